@@ -1,0 +1,249 @@
+//! Contact slots: one per candidate pair, holding its coefficients, its history and
+//! this step's force. The force law itself is in `physics::contact_law`.
+
+use crate::math::Vec3;
+use crate::neighbour::NeighbourList;
+use crate::particles::Particles;
+use crate::physics::contact_law::{
+    rolling_resistance_linear, ContactCoefficients, ContactHistory, ContactKinematics,
+};
+use crate::scene::{ContactKind, Scene};
+use rayon::prelude::*;
+
+/// Contact history of the touching contacts, keyed by particle ids: the
+/// checkpointed part of the contacts. Both lists are sorted by key.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ContactState {
+    /// Particle–particle contacts: ([id_i, id_j] with id_i < id_j, history on i).
+    pub pairs: Vec<([u64; 2], ContactHistory)>,
+    /// Particle–wall contacts: ((particle id, wall index), history on the particle).
+    pub walls: Vec<((u64, u16), ContactHistory)>,
+}
+
+/// A candidate contact and its result this step.
+#[derive(Clone, Copy, Debug, Default)]
+struct Slot<K> {
+    i: u32,
+    /// Index of body j (particle index, or wall index).
+    j: u32,
+    key: K,
+    coefficients: ContactCoefficients,
+    history: ContactHistory,
+    touching: bool,
+    force_on_i_n: Vec3,
+    torque_on_i_n_m: Vec3,
+    torque_on_j_n_m: Vec3,
+}
+
+/// Per-particle sums of contact forces, reused every step.
+#[derive(Debug, Default)]
+pub struct ContactSums {
+    /// Net contact force, N.
+    pub force_n: Vec<Vec3>,
+    /// Net contact torque, N m.
+    pub torque_n_m: Vec<Vec3>,
+    /// Sum of contact force magnitudes, N (for the force balance only).
+    pub magnitude_sum_n: Vec<f64>,
+}
+
+impl ContactSums {
+    /// Zeroes the sums for `n` particles without reallocating.
+    pub fn reset(&mut self, n: usize) {
+        for v in [&mut self.force_n, &mut self.torque_n_m] {
+            v.clear();
+            v.resize(n, Vec3::ZERO);
+        }
+        self.magnitude_sum_n.clear();
+        self.magnitude_sum_n.resize(n, 0.0);
+    }
+}
+
+/// All contact slots of the current neighbour lists.
+#[derive(Debug, Default)]
+pub struct ContactSlots {
+    pairs: Vec<Slot<[u64; 2]>>,
+    walls: Vec<Slot<(u64, u16)>>,
+    spare_pairs: Vec<Slot<[u64; 2]>>,
+    spare_walls: Vec<Slot<(u64, u16)>>,
+}
+
+/// Fills `new` from `keys`, copying the history of `old` slots with the same key
+/// (both sorted by key, so one merge walk).
+fn carry_history<K: Ord + Copy>(old: &[Slot<K>], new: &mut [Slot<K>]) {
+    let mut o = 0;
+    for slot in new.iter_mut() {
+        while o < old.len() && old[o].key < slot.key {
+            o += 1;
+        }
+        if o < old.len() && old[o].key == slot.key {
+            slot.history = old[o].history;
+            slot.touching = old[o].touching;
+        }
+    }
+}
+
+impl ContactSlots {
+    /// Slots holding only the given history, to be matched at the first rebuild.
+    pub fn from_history(history: ContactState) -> Self {
+        fn slot<K: Default>((key, history): (K, ContactHistory)) -> Slot<K> {
+            Slot { key, history, touching: true, ..Default::default() }
+        }
+        ContactSlots {
+            pairs: history.pairs.into_iter().map(slot).collect(),
+            walls: history.walls.into_iter().map(slot).collect(),
+            ..Default::default()
+        }
+    }
+
+    /// New slots for the rebuilt neighbour lists, carrying the history by key.
+    pub fn rebuild(&mut self, list: &NeighbourList, particles: &Particles, scene: &Scene) {
+        let p = particles;
+        let mass_if_moving = |k: usize| if p.fixed[k] { None } else { Some(p.mass_kg[k]) };
+        std::mem::swap(&mut self.pairs, &mut self.spare_pairs);
+        self.pairs.clear();
+        self.pairs.extend(list.pairs.iter().map(|&(i, j)| {
+            let (iu, ju) = (i as usize, j as usize);
+            let kind = ContactKind::between(p.kind[iu], Some(p.kind[ju]));
+            // A fixed body acts as infinitely heavy: contact mass is the moving one's.
+            let (mi, mj) = match (mass_if_moving(iu), mass_if_moving(ju)) {
+                (Some(mi), mj) => (mi, mj),
+                (None, Some(mj)) => (mj, None),
+                (None, None) => unreachable!("fixed–fixed pairs are never listed"),
+            };
+            Slot {
+                i,
+                j,
+                key: [p.id[iu], p.id[ju]],
+                coefficients: ContactCoefficients::new(
+                    scene.contacts.get(kind),
+                    p.radius_m[iu],
+                    Some(p.radius_m[ju]),
+                    mi,
+                    mj,
+                ),
+                ..Default::default()
+            }
+        }));
+        carry_history(&self.spare_pairs, &mut self.pairs);
+
+        std::mem::swap(&mut self.walls, &mut self.spare_walls);
+        self.walls.clear();
+        self.walls.extend(list.wall_pairs.iter().map(|&(i, w)| {
+            let iu = i as usize;
+            let kind = ContactKind::between(p.kind[iu], None);
+            Slot {
+                i,
+                j: w as u32,
+                key: (p.id[iu], w),
+                coefficients: ContactCoefficients::new(scene.contacts.get(kind), p.radius_m[iu], None, p.mass_kg[iu], None),
+                ..Default::default()
+            }
+        }));
+        carry_history(&self.spare_walls, &mut self.walls);
+    }
+
+    /// Evaluates the contact law on every slot, in parallel.
+    pub fn compute(&mut self, particles: &Particles, scene: &Scene, dt_s: f64) {
+        let p = particles;
+        self.pairs.par_iter_mut().for_each(|s| {
+            let (i, j) = (s.i as usize, s.j as usize);
+            let d = p.position_m[j] - p.position_m[i];
+            let dist = d.norm();
+            let overlap = p.radius_m[i] + p.radius_m[j] - dist;
+            if overlap <= 0.0 || dist == 0.0 {
+                separate(s);
+                return;
+            }
+            let n = d / dist;
+            let arm_i = n * (p.radius_m[i] - 0.5 * overlap);
+            let arm_j = n * -(p.radius_m[j] - 0.5 * overlap);
+            let v_i = p.velocity_m_s[i] + p.angular_velocity_rad_s[i].cross(arm_i);
+            let v_j = p.velocity_m_s[j] + p.angular_velocity_rad_s[j].cross(arm_j);
+            let kin = ContactKinematics {
+                normal: n,
+                overlap_m: overlap,
+                relative_velocity_m_s: v_j - v_i,
+                relative_angular_velocity_rad_s: p.angular_velocity_rad_s[i] - p.angular_velocity_rad_s[j],
+            };
+            let out = rolling_resistance_linear(&s.coefficients, &kin, dt_s, &mut s.history);
+            s.touching = true;
+            s.force_on_i_n = out.force_on_i_n;
+            s.torque_on_i_n_m = arm_i.cross(out.tangential_force_on_i_n) + out.rolling_moment_on_i_n_m;
+            s.torque_on_j_n_m = arm_j.cross(-out.tangential_force_on_i_n) - out.rolling_moment_on_i_n_m;
+        });
+        let walls = &scene.walls;
+        self.walls.par_iter_mut().for_each(|s| {
+            let i = s.i as usize;
+            let wall = &walls[s.j as usize];
+            let gap = wall.signed_distance_m(p.position_m[i]);
+            let overlap = p.radius_m[i] - gap;
+            if overlap <= 0.0 {
+                separate(s);
+                return;
+            }
+            let n = -wall.normal;
+            let arm_i = n * (p.radius_m[i] - 0.5 * overlap);
+            let v_i = p.velocity_m_s[i] + p.angular_velocity_rad_s[i].cross(arm_i);
+            let kin = ContactKinematics {
+                normal: n,
+                overlap_m: overlap,
+                relative_velocity_m_s: -v_i,
+                relative_angular_velocity_rad_s: p.angular_velocity_rad_s[i],
+            };
+            let out = rolling_resistance_linear(&s.coefficients, &kin, dt_s, &mut s.history);
+            s.touching = true;
+            s.force_on_i_n = out.force_on_i_n;
+            s.torque_on_i_n_m = arm_i.cross(out.tangential_force_on_i_n) + out.rolling_moment_on_i_n_m;
+        });
+    }
+
+    /// Sums this step's contact forces into particles, in slot order.
+    pub fn accumulate(&self, sums: &mut ContactSums, with_magnitudes: bool) {
+        for s in self.pairs.iter().filter(|s| s.touching) {
+            let (i, j) = (s.i as usize, s.j as usize);
+            sums.force_n[i] += s.force_on_i_n;
+            sums.force_n[j] -= s.force_on_i_n;
+            sums.torque_n_m[i] += s.torque_on_i_n_m;
+            sums.torque_n_m[j] += s.torque_on_j_n_m;
+            if with_magnitudes {
+                let m = s.force_on_i_n.norm();
+                sums.magnitude_sum_n[i] += m;
+                sums.magnitude_sum_n[j] += m;
+            }
+        }
+        for s in self.walls.iter().filter(|s| s.touching) {
+            let i = s.i as usize;
+            sums.force_n[i] += s.force_on_i_n;
+            sums.torque_n_m[i] += s.torque_on_i_n_m;
+            if with_magnitudes {
+                sums.magnitude_sum_n[i] += s.force_on_i_n.norm();
+            }
+        }
+    }
+
+    /// History of the touching contacts, by id.
+    pub fn export(&self) -> ContactState {
+        ContactState {
+            pairs: self.pairs.iter().filter(|s| s.touching).map(|s| (s.key, s.history)).collect(),
+            walls: self.walls.iter().filter(|s| s.touching).map(|s| (s.key, s.history)).collect(),
+        }
+    }
+
+    /// Touching particle–particle contacts per particle index.
+    pub fn touching_counts(&self, n: usize) -> Vec<u32> {
+        let mut counts = vec![0; n];
+        for s in self.pairs.iter().filter(|s| s.touching) {
+            counts[s.i as usize] += 1;
+            counts[s.j as usize] += 1;
+        }
+        counts
+    }
+}
+
+/// A contact that is not touching this step: no force, and its history is dropped
+/// (a new contact starts from zero shear force and moment).
+#[inline]
+fn separate<K>(s: &mut Slot<K>) {
+    s.touching = false;
+    s.history = ContactHistory::default();
+}

@@ -1,0 +1,139 @@
+//! Body forces and the integration of one step.
+//!
+//! Centred-difference (leapfrog) update as in PFC: velocities live at half steps.
+//! Translation uses the exact solution of linear Stokes drag over the step
+//! (`physics::fluid::velocity_after_linear_drag_m_s`), so stiff drag stays stable.
+//! Cundall local damping, when enabled, acts on the unbalanced force and moment.
+
+use super::contacts::ContactSums;
+use super::{ForceBalance, Instability, State};
+use crate::math::Vec3;
+use crate::physics::fluid::{
+    gravity_and_buoyancy_n, sphere_inertia_kg_m2, stokes_drag_coefficient_n_s_m,
+    velocity_after_linear_drag_m_s,
+};
+use crate::scene::Scene;
+use rayon::prelude::*;
+
+/// Per-step buffers, reused.
+#[derive(Debug, Default)]
+pub struct Workspace {
+    /// Contact force sums.
+    pub contact: ContactSums,
+    unbalanced_n: Vec<f64>,
+    applied_n: Vec<f64>,
+}
+
+impl Workspace {
+    /// Zeroes every buffer for `n` particles.
+    pub fn reset(&mut self, n: usize) {
+        self.contact.reset(n);
+        self.unbalanced_n.clear();
+        self.unbalanced_n.resize(n, 0.0);
+        self.applied_n.clear();
+        self.applied_n.resize(n, 0.0);
+    }
+}
+
+/// Cundall local damping: each component of `f` reduced by `α |f_k|` against the
+/// velocity's sign.
+#[inline]
+fn local_damping(f: Vec3, v: Vec3, alpha: f64) -> Vec3 {
+    let d = |fk: f64, vk: f64| fk - alpha * fk.abs() * sign(vk);
+    Vec3::new(d(f.x, v.x), d(f.y, v.y), d(f.z, v.z))
+}
+
+#[inline]
+fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// Integrates every moving particle over one step. Returns the force balance when
+/// asked for.
+pub fn advance(state: &mut State, scene: &Scene, work: &mut Workspace, measure: bool) -> Option<ForceBalance> {
+    let dt = state.dt_s;
+    let water = scene.water;
+    let alpha = scene.local_damping;
+    let p = &mut state.particles;
+    let c = &work.contact;
+    (
+        p.position_m.par_iter_mut(),
+        p.velocity_m_s.par_iter_mut(),
+        p.angular_velocity_rad_s.par_iter_mut(),
+        work.unbalanced_n.par_iter_mut(),
+        work.applied_n.par_iter_mut(),
+    )
+        .into_par_iter()
+        .enumerate()
+        .for_each(|(i, (x, v, w, unbalanced, applied))| {
+            if p.fixed[i] {
+                return;
+            }
+            let (m, r) = (p.mass_kg[i], p.radius_m[i]);
+            let body = gravity_and_buoyancy_n(m, r, x.z, water.surface_z_m, water.density_kg_m3, scene.gravity_m_s2);
+            let drag_coefficient = stokes_drag_coefficient_n_s_m(water.viscosity_pa_s, r, x.z, water.surface_z_m);
+            let force = c.force_n[i] + body;
+            if measure {
+                *unbalanced = (force - *v * drag_coefficient).norm();
+                *applied = c.magnitude_sum_n[i] + body.norm() + drag_coefficient * v.norm();
+            }
+            let (force, torque) = if alpha > 0.0 {
+                (local_damping(force, *v, alpha), local_damping(c.torque_n_m[i], *w, alpha))
+            } else {
+                (force, c.torque_n_m[i])
+            };
+            *v = velocity_after_linear_drag_m_s(*v, force, m, drag_coefficient, dt);
+            *w += torque * (dt / sphere_inertia_kg_m2(m, r));
+            *x += *v * dt;
+        });
+    if !measure {
+        return None;
+    }
+    let moving = p.moving_count().max(1) as f64;
+    // Serial sums: the same bits whatever the thread count.
+    let unbalanced: f64 = work.unbalanced_n.iter().sum();
+    let applied: f64 = work.applied_n.iter().sum();
+    Some(ForceBalance { mean_unbalanced_n: unbalanced / moving, mean_applied_n: applied / moving })
+}
+
+/// Finds the first moving particle whose state is not finite or that moved more
+/// than the allowed fraction of its radius in the last step.
+pub fn check_stability(state: &State, scene: &Scene) -> Result<(), Instability> {
+    let p = &state.particles;
+    let dt = state.dt_s;
+    let limit = scene.max_step_displacement_fraction;
+    let bad = |i: usize| {
+        !p.fixed[i]
+            && (!(p.position_m[i].is_finite() && p.velocity_m_s[i].is_finite() && p.angular_velocity_rad_s[i].is_finite())
+                || p.velocity_m_s[i].norm() * dt > limit * p.radius_m[i])
+    };
+    let Some(i) = (0..p.len()).into_par_iter().find_first(|&i| bad(i)) else {
+        return Ok(());
+    };
+    let what = if !p.position_m[i].is_finite() || !p.velocity_m_s[i].is_finite() || !p.angular_velocity_rad_s[i].is_finite() {
+        "has a non-finite position or velocity".to_string()
+    } else {
+        let moved = p.velocity_m_s[i].norm() * dt;
+        format!(
+            "moved {:.3e} m in one step, more than {} of its radius {:.3e} m (speed {:.3e} m/s)",
+            moved,
+            limit,
+            p.radius_m[i],
+            p.velocity_m_s[i].norm()
+        )
+    };
+    Err(Instability {
+        step: state.step,
+        time_s: state.time_s,
+        dt_s: dt,
+        particle_id: p.id[i],
+        kind: p.kind[i].name(),
+        what,
+    })
+}

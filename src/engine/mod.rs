@@ -1,0 +1,163 @@
+//! The time-step loop shared by every dynamic stage.
+//!
+//! Owns the order of the phases of one step (neighbour lists → contact forces →
+//! integration → stability check), the per-pair contact slots, and the persistent
+//! state (`State`, contact history) kept apart from the workspace (neighbour lists,
+//! force buffers), which is rebuilt after a restore.
+//!
+//! Determinism: pair forces are computed in parallel into per-pair slots and summed
+//! into particles serially in (i, j) order; per-particle updates are independent.
+//! So the result is the same, bit for bit, for any thread count, and a run restored
+//! from a checkpoint continues exactly as if uninterrupted.
+
+mod contacts;
+mod integrate;
+mod timestep;
+
+pub use contacts::ContactState;
+pub use timestep::critical_time_step_s;
+
+use crate::particles::Particles;
+use crate::scene::Scene;
+use contacts::ContactSlots;
+use crate::neighbour::NeighbourList;
+use std::time::{Duration, Instant};
+
+/// The persistent state of a run: what a checkpoint must hold to continue exactly.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct State {
+    /// All particles.
+    pub particles: Particles,
+    /// Steps taken since the start of the stage.
+    pub step: u64,
+    /// Simulated time since the start of the stage, s (= step × dt).
+    pub time_s: f64,
+    /// Time step, s.
+    pub dt_s: f64,
+}
+
+/// Wall-clock time spent in each phase of the step.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PhaseTimers {
+    /// Neighbour-list checks and rebuilds.
+    pub neighbour: Duration,
+    /// Contact detection and force law.
+    pub contacts: Duration,
+    /// Body forces and integration.
+    pub integration: Duration,
+}
+
+/// A run that went unstable: which step, which particle, and what was seen.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error(
+    "numerical instability at step {step} (t = {time_s:.6e} s): particle {particle_id} ({kind}) {what}; \
+     likely cause: the time step ({dt_s:.3e} s) is too large for the contact stiffness, or particles \
+     started with deep overlaps"
+)]
+pub struct Instability {
+    /// Step at which it was detected.
+    pub step: u64,
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// Time step, s.
+    pub dt_s: f64,
+    /// Id of the first offending particle.
+    pub particle_id: u64,
+    /// Its kind.
+    pub kind: &'static str,
+    /// What went wrong.
+    pub what: String,
+}
+
+/// Mechanical equilibrium measure of the moving particles (MODEL.md §4,
+/// PFC "ratio-average"): mean |net force| / mean |applied force|, where the
+/// applied force of a particle is the sum of the magnitudes of its contact forces,
+/// of gravity plus buoyancy, and of the drag force.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ForceBalance {
+    /// Mean magnitude of the net (unbalanced) force on moving particles, N.
+    pub mean_unbalanced_n: f64,
+    /// Mean of the summed magnitudes of applied forces, N.
+    pub mean_applied_n: f64,
+}
+
+impl ForceBalance {
+    /// The ratio; zero when nothing moves or nothing acts.
+    pub fn ratio(&self) -> f64 {
+        if self.mean_applied_n > 0.0 { self.mean_unbalanced_n / self.mean_applied_n } else { 0.0 }
+    }
+}
+
+/// The engine: scene, persistent state and workspace.
+pub struct Engine {
+    /// What is simulated.
+    pub scene: Scene,
+    /// The persistent state.
+    pub state: State,
+    neighbours: NeighbourList,
+    slots: ContactSlots,
+    work: integrate::Workspace,
+    /// Time spent per phase so far.
+    pub timers: PhaseTimers,
+}
+
+impl Engine {
+    /// An engine continuing from `state` with the given contact history.
+    pub fn new(scene: Scene, state: State, history: ContactState) -> Self {
+        Engine {
+            scene,
+            state,
+            neighbours: NeighbourList::default(),
+            slots: ContactSlots::from_history(history),
+            work: integrate::Workspace::default(),
+            timers: PhaseTimers::default(),
+        }
+    }
+
+    /// Advances one step. `measure_balance` asks for the force balance of this step.
+    pub fn step(&mut self, measure_balance: bool) -> Result<Option<ForceBalance>, Instability> {
+        let t0 = Instant::now();
+        if self.neighbours.needs_rebuild(&self.state.particles) {
+            self.neighbours.rebuild(&self.state.particles, &self.scene.walls, self.scene.skin_m);
+            self.slots.rebuild(&self.neighbours, &self.state.particles, &self.scene);
+        }
+        let t1 = Instant::now();
+        self.work.reset(self.state.particles.len());
+        self.slots.compute(&self.state.particles, &self.scene, self.state.dt_s);
+        self.slots.accumulate(&mut self.work.contact, measure_balance);
+        let t2 = Instant::now();
+        let balance = integrate::advance(&mut self.state, &self.scene, &mut self.work, measure_balance);
+        self.state.step += 1;
+        self.state.time_s = self.state.step as f64 * self.state.dt_s;
+        let check = integrate::check_stability(&self.state, &self.scene);
+        let t3 = Instant::now();
+        self.timers.neighbour += t1 - t0;
+        self.timers.contacts += t2 - t1;
+        self.timers.integration += t3 - t2;
+        check?;
+        Ok(balance)
+    }
+
+    /// The contact history to checkpoint (touching contacts only).
+    pub fn contact_state(&self) -> ContactState {
+        self.slots.export()
+    }
+
+    /// Particle–particle contacts currently touching, per particle (coordination).
+    pub fn contact_counts(&self) -> Vec<u32> {
+        self.slots.touching_counts(self.state.particles.len())
+    }
+
+    /// How many times the neighbour lists were built.
+    pub fn neighbour_builds(&self) -> u64 {
+        self.neighbours.builds
+    }
+
+    /// Replaces the particle set (after injection or removal); contact history of
+    /// surviving pairs is kept by id.
+    pub fn particles_changed(&mut self) {
+        let history = self.slots.export();
+        self.slots = ContactSlots::from_history(history);
+        self.neighbours = NeighbourList::default();
+    }
+}

@@ -1,0 +1,321 @@
+//! The rolling-resistance linear contact law (MODEL.md §2), as pure functions.
+//!
+//! Owns the stiffness rule (PFC deformability method), the dashpot coefficients and
+//! the force/moment update of one contact for one step. The engine supplies plain
+//! geometry and kinematics and stores the history this returns.
+//!
+//! Sign convention: the normal `n` points from body i to body j; every force and
+//! moment returned is the one acting on body i (body j gets the opposite force).
+//! To add a contact model, add a function of the same shape beside
+//! [`rolling_resistance_linear`] and a variant in [`ContactModel`].
+
+use crate::math::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// Which contact law a scene uses. One variant today; a new law is a new variant.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactModel {
+    /// PFC's rolling-resistance linear model (MODEL.md §2).
+    #[default]
+    RollingResistanceLinear,
+}
+
+/// Coefficients of one contact, fixed while the two bodies keep their radii.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactCoefficients {
+    /// Normal stiffness k_n, N/m.
+    pub normal_stiffness_n_m: f64,
+    /// Shear stiffness k_s, N/m.
+    pub shear_stiffness_n_m: f64,
+    /// Rolling stiffness k_r = k_s R̄², N m/rad.
+    pub rolling_stiffness_n_m_rad: f64,
+    /// Normal dashpot coefficient 2 β_n sqrt(m_c k_n), N s/m.
+    pub normal_damping_n_s_m: f64,
+    /// Shear dashpot coefficient 2 β_s sqrt(m_c k_s), N s/m.
+    pub shear_damping_n_s_m: f64,
+    /// Coulomb friction coefficient μ.
+    pub friction: f64,
+    /// Rolling limit per unit normal force, μ_r R̄, m.
+    pub rolling_limit_arm_m: f64,
+}
+
+/// Material and kind parameters from which [`ContactCoefficients`] are derived.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactMaterial {
+    /// Effective modulus E*, Pa.
+    pub effective_modulus_pa: f64,
+    /// κ = k_n / k_s.
+    pub stiffness_ratio: f64,
+    /// μ.
+    pub friction: f64,
+    /// μ_r.
+    pub rolling_friction: f64,
+    /// β_n.
+    pub normal_damping_ratio: f64,
+    /// β_s.
+    pub shear_damping_ratio: f64,
+}
+
+/// Normal stiffness from the effective modulus (MODEL.md §2, deformability method):
+/// `k_n = π r² E* / L` with `r = min(R1, R2)`, `L = R1 + R2`. Pass `radius_j_m = None`
+/// for a wall (`r = R`, `L = R`).
+///
+/// ```
+/// # use sparge_pipe::physics::contact_law::normal_stiffness_n_m;
+/// // two 10 mm grains, E* = 50 MPa: π·1e-4·5e7/0.02 = 785398 N/m
+/// let k = normal_stiffness_n_m(5e7, 0.01, Some(0.01));
+/// assert!((k - 785_398.16).abs() < 0.01);
+/// ```
+pub fn normal_stiffness_n_m(effective_modulus_pa: f64, radius_i_m: f64, radius_j_m: Option<f64>) -> f64 {
+    let (r, l) = match radius_j_m {
+        Some(rj) => (radius_i_m.min(rj), radius_i_m + rj),
+        None => (radius_i_m, radius_i_m),
+    };
+    std::f64::consts::PI * r * r * effective_modulus_pa / l
+}
+
+/// Effective radius R̄ of a contact (MODEL.md §2): `1/R̄ = 1/R1 + 1/R2`, `R̄ = R` on a wall.
+pub fn effective_radius_m(radius_i_m: f64, radius_j_m: Option<f64>) -> f64 {
+    match radius_j_m {
+        Some(rj) => radius_i_m * rj / (radius_i_m + rj),
+        None => radius_i_m,
+    }
+}
+
+/// Contact mass `m_c = m1 m2 / (m1 + m2)`, `m_c = m` on a wall or a fixed body
+/// (MODEL.md §2, dashpot).
+pub fn contact_mass_kg(mass_i_kg: f64, mass_j_kg: Option<f64>) -> f64 {
+    match mass_j_kg {
+        Some(mj) => mass_i_kg * mj / (mass_i_kg + mj),
+        None => mass_i_kg,
+    }
+}
+
+/// Dashpot coefficient `c = 2 β sqrt(m_c k)` (MODEL.md §2).
+pub fn dashpot_coefficient_n_s_m(damping_ratio: f64, contact_mass_kg: f64, stiffness_n_m: f64) -> f64 {
+    2.0 * damping_ratio * (contact_mass_kg * stiffness_n_m).sqrt()
+}
+
+/// Coefficient of restitution of a linear spring–dashpot collision:
+/// `e = exp(-π β / sqrt(1 - β²))` (MODEL.md §2).
+///
+/// ```
+/// # use sparge_pipe::physics::contact_law::restitution_coefficient;
+/// assert!((restitution_coefficient(0.1) - 0.72925).abs() < 1e-5);
+/// assert_eq!(restitution_coefficient(0.0), 1.0);
+/// ```
+pub fn restitution_coefficient(damping_ratio: f64) -> f64 {
+    (-std::f64::consts::PI * damping_ratio / (1.0 - damping_ratio * damping_ratio).sqrt()).exp()
+}
+
+/// Duration of a linear spring–dashpot collision, `π / ω_d` with
+/// `ω_d = sqrt(k_n / m_c) sqrt(1 - β²)`.
+pub fn collision_duration_s(normal_stiffness_n_m: f64, contact_mass_kg: f64, damping_ratio: f64) -> f64 {
+    std::f64::consts::PI
+        / ((normal_stiffness_n_m / contact_mass_kg).sqrt() * (1.0 - damping_ratio * damping_ratio).sqrt())
+}
+
+impl ContactCoefficients {
+    /// Coefficients of a contact between body i and body j (`None` for a wall;
+    /// `mass_j_kg = None` also for a fixed body, which acts as infinitely heavy).
+    pub fn new(
+        material: &ContactMaterial,
+        radius_i_m: f64,
+        radius_j_m: Option<f64>,
+        mass_i_kg: f64,
+        mass_j_kg: Option<f64>,
+    ) -> Self {
+        let k_n = normal_stiffness_n_m(material.effective_modulus_pa, radius_i_m, radius_j_m);
+        let k_s = k_n / material.stiffness_ratio;
+        let r_bar = effective_radius_m(radius_i_m, radius_j_m);
+        let m_c = contact_mass_kg(mass_i_kg, mass_j_kg);
+        ContactCoefficients {
+            normal_stiffness_n_m: k_n,
+            shear_stiffness_n_m: k_s,
+            rolling_stiffness_n_m_rad: k_s * r_bar * r_bar,
+            normal_damping_n_s_m: dashpot_coefficient_n_s_m(material.normal_damping_ratio, m_c, k_n),
+            shear_damping_n_s_m: dashpot_coefficient_n_s_m(material.shear_damping_ratio, m_c, k_s),
+            friction: material.friction,
+            rolling_limit_arm_m: material.rolling_friction * r_bar,
+        }
+    }
+}
+
+/// What the engine knows of a contact this step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactKinematics {
+    /// Unit normal from body i to body j.
+    pub normal: Vec3,
+    /// Overlap −g_s > 0, m.
+    pub overlap_m: f64,
+    /// Velocity of body j's contact point relative to body i's, m/s.
+    pub relative_velocity_m_s: Vec3,
+    /// Angular velocity of body i minus that of body j, rad/s.
+    pub relative_angular_velocity_rad_s: Vec3,
+}
+
+/// The state a contact carries from step to step (the part that is checkpointed).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ContactHistory {
+    /// Linear shear force on body i, N (in the contact plane).
+    pub shear_force_n: Vec3,
+    /// Rolling resistance moment on body i, N m (in the contact plane).
+    pub rolling_moment_n_m: Vec3,
+}
+
+/// Force and moment on body i from one contact this step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactOutcome {
+    /// Total force on body i (linear + dashpot, normal + shear), N.
+    pub force_on_i_n: Vec3,
+    /// Tangential part of that force, N (makes the torque about each centre).
+    pub tangential_force_on_i_n: Vec3,
+    /// Rolling resistance moment on body i, N m.
+    pub rolling_moment_on_i_n_m: Vec3,
+    /// Whether the shear force sits on the Coulomb limit.
+    pub sliding: bool,
+}
+
+/// One step of the rolling-resistance linear law (MODEL.md §2) for a touching contact.
+///
+/// Updates `history` in place: rotates the stored shear force and rolling moment into
+/// the current contact plane (magnitude kept), adds the increments
+/// `ΔF_s = k_s Δδ_s` and `ΔM_r = -k_r Δθ_b`, and applies the Coulomb limit
+/// `|F_s| ≤ μ |F_n|` and the rolling limit `|M_r| ≤ μ_r R̄ |F_n|`.
+/// The linear normal force is compressive only; the dashpots act on the relative
+/// velocity in full (no tension cut), which gives the analytic restitution.
+///
+/// ```
+/// # use sparge_pipe::math::Vec3;
+/// # use sparge_pipe::physics::contact_law::*;
+/// let c = ContactCoefficients { normal_stiffness_n_m: 1000.0, friction: 0.5, ..Default::default() };
+/// let kin = ContactKinematics {
+///     normal: Vec3::new(0.0, 0.0, 1.0),
+///     overlap_m: 1e-3,
+///     relative_velocity_m_s: Vec3::ZERO,
+///     relative_angular_velocity_rad_s: Vec3::ZERO,
+/// };
+/// let mut h = ContactHistory::default();
+/// let out = rolling_resistance_linear(&c, &kin, 1e-5, &mut h);
+/// // 1 N pushing body i away from body j, along -n
+/// assert_eq!(out.force_on_i_n, Vec3::new(0.0, 0.0, -1.0));
+/// ```
+pub fn rolling_resistance_linear(
+    coefficients: &ContactCoefficients,
+    kinematics: &ContactKinematics,
+    dt_s: f64,
+    history: &mut ContactHistory,
+) -> ContactOutcome {
+    let n = kinematics.normal;
+    let c = coefficients;
+
+    // Normal: linear spring on the overlap (compressive) plus dashpot.
+    let normal_speed_m_s = kinematics.relative_velocity_m_s.dot(n);
+    let linear_normal_n = c.normal_stiffness_n_m * kinematics.overlap_m;
+    let normal_force_on_i = n * (-linear_normal_n + c.normal_damping_n_s_m * normal_speed_m_s);
+
+    // Shear: rotate the stored force into the current plane, then add the increment.
+    let tangential_velocity = kinematics.relative_velocity_m_s.reject_from_unit(n);
+    let mut shear = rotate_into_plane(history.shear_force_n, n);
+    shear += tangential_velocity * (c.shear_stiffness_n_m * dt_s);
+    let shear_limit_n = c.friction * linear_normal_n;
+    let shear_magnitude = shear.norm();
+    let sliding = shear_magnitude > shear_limit_n;
+    if sliding {
+        shear = if shear_magnitude > 0.0 { shear * (shear_limit_n / shear_magnitude) } else { Vec3::ZERO };
+    }
+    history.shear_force_n = shear;
+    // The shear dashpot acts only while sticking (PFC: no dashpot force when sliding).
+    let shear_dashpot = if sliding { Vec3::ZERO } else { tangential_velocity * c.shear_damping_n_s_m };
+    let tangential_force_on_i = shear + shear_dashpot;
+
+    // Rolling: relative bend rotation increment, projected onto the contact plane.
+    let bend_rate = kinematics.relative_angular_velocity_rad_s.reject_from_unit(n);
+    let mut rolling = rotate_into_plane(history.rolling_moment_n_m, n);
+    rolling -= bend_rate * (c.rolling_stiffness_n_m_rad * dt_s);
+    let rolling_limit_n_m = c.rolling_limit_arm_m * linear_normal_n;
+    let rolling_magnitude = rolling.norm();
+    if rolling_magnitude > rolling_limit_n_m {
+        rolling = if rolling_magnitude > 0.0 { rolling * (rolling_limit_n_m / rolling_magnitude) } else { Vec3::ZERO };
+    }
+    history.rolling_moment_n_m = rolling;
+
+    ContactOutcome {
+        force_on_i_n: normal_force_on_i + tangential_force_on_i,
+        tangential_force_on_i_n: tangential_force_on_i,
+        rolling_moment_on_i_n_m: rolling,
+        sliding,
+    }
+}
+
+/// Projects a stored in-plane vector onto the plane normal to `n`, keeping its
+/// magnitude, so that it follows the contact plane as the bodies turn.
+#[inline]
+fn rotate_into_plane(v: Vec3, n: Vec3) -> Vec3 {
+    let magnitude_sq = v.norm_sq();
+    if magnitude_sq == 0.0 {
+        return Vec3::ZERO;
+    }
+    let projected = v.reject_from_unit(n);
+    let projected_sq = projected.norm_sq();
+    if projected_sq == 0.0 {
+        return Vec3::ZERO;
+    }
+    projected * (magnitude_sq / projected_sq).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn kin(normal: Vec3, overlap_m: f64, v: Vec3, w: Vec3) -> ContactKinematics {
+        ContactKinematics {
+            normal,
+            overlap_m,
+            relative_velocity_m_s: v,
+            relative_angular_velocity_rad_s: w,
+        }
+    }
+
+    #[test]
+    fn shear_force_is_capped_by_coulomb_limit() {
+        let c = ContactCoefficients {
+            normal_stiffness_n_m: 1000.0,
+            shear_stiffness_n_m: 1000.0,
+            friction: 0.4,
+            ..Default::default()
+        };
+        let mut h = ContactHistory::default();
+        let k = kin(Vec3::new(0.0, 0.0, 1.0), 1e-3, Vec3::new(10.0, 0.0, 0.0), Vec3::ZERO);
+        let out = rolling_resistance_linear(&c, &k, 1e-3, &mut h);
+        assert!(out.sliding);
+        assert!((h.shear_force_n.norm() - 0.4).abs() < 1e-12);
+    }
+
+    #[test]
+    fn stored_shear_force_follows_rotated_plane_without_normal_part() {
+        let mut h = ContactHistory { shear_force_n: Vec3::new(1.0, 0.0, 0.0), ..Default::default() };
+        let c = ContactCoefficients { normal_stiffness_n_m: 1e6, friction: 10.0, ..Default::default() };
+        let tilted = Vec3::new(0.1, 0.0, 1.0) / (1.01f64).sqrt();
+        rolling_resistance_linear(&c, &kin(tilted, 1e-3, Vec3::ZERO, Vec3::ZERO), 1e-5, &mut h);
+        assert!(h.shear_force_n.dot(tilted).abs() < 1e-14);
+        assert!((h.shear_force_n.norm() - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn rolling_moment_is_capped_by_rolling_limit() {
+        let c = ContactCoefficients {
+            normal_stiffness_n_m: 1000.0,
+            rolling_stiffness_n_m_rad: 1.0,
+            rolling_limit_arm_m: 0.3 * 0.01,
+            friction: 1.0,
+            ..Default::default()
+        };
+        let mut h = ContactHistory::default();
+        let k = kin(Vec3::new(0.0, 0.0, 1.0), 1e-3, Vec3::ZERO, Vec3::new(100.0, 0.0, 0.0));
+        rolling_resistance_linear(&c, &k, 1.0, &mut h);
+        assert!((h.rolling_moment_n_m.norm() - 0.3 * 0.01 * 1.0).abs() < 1e-15);
+        assert!(h.rolling_moment_n_m.x < 0.0, "the moment opposes the relative rotation");
+    }
+}
