@@ -284,7 +284,8 @@ pub enum TimeStepConfig {
     /// dt = safety × min over the scene's contact kinds of sqrt(m_c / k_n), taken at
     /// the lightest particle and the stiffest contact.
     Auto {
-        /// Safety factor, in (0, 1]. Default 0.2.
+        /// Safety factor, in (0, 1]. Default 0.05: a collision then takes about 60
+        /// steps and restitution is within 1 % (BENCHMARKS.md); 0.2 is ±2 %.
         #[serde(default = "default_safety")]
         safety: f64,
     },
@@ -295,7 +296,7 @@ pub enum TimeStepConfig {
     },
 }
 fn default_safety() -> f64 {
-    0.2
+    0.05
 }
 impl Default for TimeStepConfig {
     fn default() -> Self {
@@ -307,7 +308,7 @@ impl Default for TimeStepConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct NumericsConfig {
-    /// Time step choice. Default auto with safety 0.2.
+    /// Time step choice. Default auto with safety 0.05.
     pub time_step: TimeStepConfig,
     /// Verlet skin as a fraction of the smallest radius. Default 0.4.
     pub skin_fraction: f64,
