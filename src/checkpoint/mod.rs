@@ -70,3 +70,113 @@ pub struct Checkpoint {
     /// Named scalar results (porosity, bed height, …), documented in `docs/CHECKPOINT.md`.
     pub measurements: BTreeMap<String, f64>,
 }
+
+mod layout;
+mod read;
+mod summary;
+mod write;
+
+pub use read::read;
+pub use summary::summary;
+pub use write::{write, write_with};
+
+use std::path::{Path, PathBuf};
+
+impl Status {
+    /// The string stored in the `status` attribute.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Final => "final",
+            Status::Periodic => "periodic",
+        }
+    }
+    /// Inverse of [`Status::as_str`].
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "final" => Some(Status::Final),
+            "periodic" => Some(Status::Periodic),
+            _ => None,
+        }
+    }
+}
+
+/// Why a checkpoint could not be written, read or summarised. Every variant names
+/// the file concerned; messages include their cause, so that one line (as in the
+/// summary of a broken parent) says everything.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    /// The output exists and overwriting was not asked for.
+    #[error("{}: already exists; pass --force to overwrite it", path.display())]
+    Exists {
+        /// The output path.
+        path: PathBuf,
+    },
+    /// The checkpoint holds a NaN or infinite value; nothing was written.
+    #[error("{}: refusing to write a checkpoint holding a non-finite value: {what}", path.display())]
+    NonFinite {
+        /// The output path.
+        path: PathBuf,
+        /// Which value (field, particle id or contact).
+        what: String,
+    },
+    /// The data is inconsistent (array lengths, unsorted ids, unknown codes).
+    #[error("{}: invalid checkpoint: {what}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        what: String,
+    },
+    /// The file is HDF5 (or not even that) but not a sparge-pipe checkpoint.
+    #[error("{}: not a sparge-pipe checkpoint: {reason}", path.display())]
+    NotCheckpoint {
+        /// The file.
+        path: PathBuf,
+        /// Why it was not recognised.
+        reason: String,
+    },
+    /// A checkpoint of another layout version.
+    #[error(
+        "{}: checkpoint schema version {found}, but this sparge-pipe reads version {expected}; \
+         use the sparge-pipe version that wrote it",
+        path.display()
+    )]
+    SchemaVersion {
+        /// The file.
+        path: PathBuf,
+        /// Version in the file.
+        found: u64,
+        /// Version this program reads ([`SCHEMA_VERSION`]).
+        expected: u32,
+    },
+    /// A file-system operation failed.
+    #[error("{}: {action}: {cause}", path.display())]
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// What was being done.
+        action: &'static str,
+        /// The cause.
+        cause: std::io::Error,
+    },
+    /// The HDF5 library reported an error.
+    #[error("{}: HDF5 error while {action}: {cause}", path.display())]
+    Hdf5 {
+        /// The file.
+        path: PathBuf,
+        /// What was being done.
+        action: String,
+        /// The cause.
+        cause: hdf5::Error,
+    },
+}
+
+/// SHA-256 of a file's bytes, as lower-case hex (for `provenance.parent_sha256`).
+pub fn file_sha256(path: &Path) -> Result<String, CheckpointError> {
+    use sha2::{Digest, Sha256};
+    let io_err = |cause| CheckpointError::Io { path: path.to_path_buf(), action: "reading for checksum", cause };
+    let mut file = std::fs::File::open(path).map_err(io_err)?;
+    let mut hasher = Sha256::new();
+    std::io::copy(&mut file, &mut hasher).map_err(io_err)?;
+    Ok(hasher.finalize().iter().map(|b| format!("{b:02x}")).collect())
+}

@@ -1,13 +1,19 @@
-//! `sparge-pipe inspect` (being written).
+//! `sparge-pipe inspect FILE`: prints the summary of a checkpoint (stage, counts,
+//! time, measurements, provenance chain). The summary itself is
+//! `checkpoint::summary`; this file only parses the argument.
+
+use sparge_pipe::checkpoint;
+use std::path::PathBuf;
 
 /// Arguments of `inspect`.
 #[derive(Debug, clap::Args)]
 pub struct InspectArgs {
-    /// Input file(s).
-    pub files: Vec<std::path::PathBuf>,
+    /// Checkpoint file (HDF5) to summarise.
+    pub file: PathBuf,
 }
 
 /// Runs `inspect`.
-pub fn run(_args: InspectArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`inspect` is not implemented yet")
+pub fn run(args: InspectArgs) -> anyhow::Result<()> {
+    print!("{}", checkpoint::summary(&args.file)?);
+    Ok(())
 }

@@ -1,0 +1,63 @@
+//! Names of the groups, datasets and attributes of the file layout, shared by the
+//! writer, the reader and the summary. `docs/CHECKPOINT.md` documents each one.
+
+/// Root attribute identifying the file as ours.
+pub const FORMAT_ATTR: &str = "format";
+/// Value of [`FORMAT_ATTR`].
+pub const FORMAT: &str = "sparge-pipe checkpoint";
+
+pub const SCHEMA_VERSION: &str = "schema_version";
+pub const STAGE: &str = "stage";
+pub const STATUS: &str = "status";
+pub const PROGRAM_VERSION: &str = "program_version";
+pub const STEP: &str = "step";
+pub const TIME_S: &str = "time_s";
+pub const DT_S: &str = "dt_s";
+pub const SEED: &str = "seed";
+pub const CONFIG_YAML: &str = "config_yaml";
+
+pub const PARTICLES: &str = "particles";
+pub const ID: &str = "id";
+pub const KIND: &str = "kind";
+pub const RADIUS_M: &str = "radius_m";
+pub const MASS_KG: &str = "mass_kg";
+pub const POSITION_M: &str = "position_m";
+pub const VELOCITY_M_S: &str = "velocity_m_s";
+pub const ANGULAR_VELOCITY_RAD_S: &str = "angular_velocity_rad_s";
+pub const FIXED: &str = "fixed";
+
+pub const CONTACTS: &str = "contacts";
+pub const PAIR_IDS: &str = "pair_ids";
+pub const PAIR_SHEAR: &str = "pair_shear_force_n";
+pub const PAIR_ROLLING: &str = "pair_rolling_moment_n_m";
+pub const WALL_PARTICLE_IDS: &str = "wall_particle_ids";
+pub const WALL_INDEX: &str = "wall_index";
+pub const WALL_SHEAR: &str = "wall_shear_force_n";
+pub const WALL_ROLLING: &str = "wall_rolling_moment_n_m";
+
+pub const WALLS: &str = "walls";
+pub const NAME: &str = "name";
+pub const POINT_M: &str = "point_m";
+pub const NORMAL: &str = "normal";
+
+pub const RNG: &str = "rng";
+pub const ALGORITHM: &str = "algorithm";
+/// Value of [`ALGORITHM`].
+pub const CHACHA8: &str = "ChaCha8Rng";
+pub const STREAM: &str = "stream";
+pub const WORD_POS_HI: &str = "word_pos_hi";
+pub const WORD_POS_LO: &str = "word_pos_lo";
+
+pub const PROVENANCE: &str = "provenance";
+pub const PARENT_PATH: &str = "parent_path";
+pub const PARENT_SHA256: &str = "parent_sha256";
+pub const PARENT_STAGE: &str = "parent_stage";
+pub const COMMAND_LINE: &str = "command_line";
+
+pub const MEASUREMENTS: &str = "measurements";
+
+/// Attribute giving the unit of a dataset.
+pub const UNITS: &str = "units";
+
+/// Groups written by this module; anything else at the root is a stage's extra.
+pub const CORE_GROUPS: [&str; 6] = [PARTICLES, CONTACTS, WALLS, RNG, PROVENANCE, MEASUREMENTS];

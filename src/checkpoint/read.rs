@@ -1,0 +1,268 @@
+//! Reading a checkpoint back: recognising the file (format and schema version),
+//! checking every dataset's shape, and rebuilding a [`Checkpoint`] bit for bit.
+
+use super::layout as l;
+use super::write::{check_contact_keys, check_sorted};
+use super::{Checkpoint, CheckpointError, Provenance, RngState, Status, SCHEMA_VERSION};
+use crate::engine::{ContactState, State};
+use crate::math::Vec3;
+use crate::particles::{ParticleKind, Particles};
+use crate::physics::contact_law::ContactHistory;
+use crate::scene::Wall;
+use hdf5::types::VarLenUnicode;
+use hdf5::{Group, H5Type, Location};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Reads the checkpoint at `path`. Fails with a clear error for a missing file, a
+/// file that is not a sparge-pipe checkpoint, one of another schema version, or
+/// inconsistent contents. Groups that a stage added (see [`super::write_with`]) are
+/// ignored.
+pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
+    let file = open(path)?;
+    let r = Reader { path };
+    let stage = r.str_attr(&file, "", l::STAGE)?;
+    let status_name = r.str_attr(&file, "", l::STATUS)?;
+    let status = Status::from_name(&status_name)
+        .ok_or_else(|| r.invalid(format!("status is {status_name:?}, expected \"final\" or \"periodic\"")))?;
+    let step = r.scalar_attr::<u64>(&file, "", l::STEP)?;
+    let time_s = r.scalar_attr::<f64>(&file, "", l::TIME_S)?;
+    let dt_s = r.scalar_attr::<f64>(&file, "", l::DT_S)?;
+    let config_yaml = r.str_attr(&file, "", l::CONFIG_YAML)?;
+
+    let g = r.group(&file, l::PARTICLES)?;
+    let id: Vec<u64> = r.array(&g, l::PARTICLES, l::ID, None)?;
+    let n = id.len();
+    let kind = r
+        .array::<u8>(&g, l::PARTICLES, l::KIND, Some(&[n]))?
+        .into_iter()
+        .enumerate()
+        .map(|(k, code)| {
+            ParticleKind::from_code(code)
+                .ok_or_else(|| r.invalid(format!("particle {} has kind code {code} (0 soil, 1 bubble)", id[k])))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let fixed = r
+        .array::<u8>(&g, l::PARTICLES, l::FIXED, Some(&[n]))?
+        .into_iter()
+        .enumerate()
+        .map(|(k, code)| match code {
+            0 => Ok(false),
+            1 => Ok(true),
+            _ => Err(r.invalid(format!("particle {} has fixed = {code} (0 or 1)", id[k]))),
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let particles = Particles {
+        kind,
+        radius_m: r.array(&g, l::PARTICLES, l::RADIUS_M, Some(&[n]))?,
+        mass_kg: r.array(&g, l::PARTICLES, l::MASS_KG, Some(&[n]))?,
+        position_m: r.vec3s(&g, l::PARTICLES, l::POSITION_M, n)?,
+        velocity_m_s: r.vec3s(&g, l::PARTICLES, l::VELOCITY_M_S, n)?,
+        angular_velocity_rad_s: r.vec3s(&g, l::PARTICLES, l::ANGULAR_VELOCITY_RAD_S, n)?,
+        fixed,
+        id,
+    };
+    check_sorted(&particles.id, "particle ids").map_err(|w| r.invalid(w))?;
+
+    let g = r.group(&file, l::WALLS)?;
+    let names: Vec<VarLenUnicode> = r.array(&g, l::WALLS, l::NAME, None)?;
+    let w = names.len();
+    let points = r.vec3s(&g, l::WALLS, l::POINT_M, w)?;
+    let normals = r.vec3s(&g, l::WALLS, l::NORMAL, w)?;
+    let walls: Vec<Wall> = names
+        .iter()
+        .zip(points)
+        .zip(normals)
+        // Not `Wall::new`: it renormalises, and the stored normal must come back exactly.
+        .map(|((name, point_m), normal)| Wall { name: name.as_str().to_string(), point_m, normal })
+        .collect();
+
+    let g = r.group(&file, l::CONTACTS)?;
+    let m = r.dataset(&g, l::CONTACTS, l::PAIR_IDS)?.shape().first().copied().unwrap_or(0);
+    let pair_ids: Vec<u64> = r.array(&g, l::CONTACTS, l::PAIR_IDS, Some(&[m, 2]))?;
+    let histories = |shear, rolling, count| -> Result<Vec<ContactHistory>, CheckpointError> {
+        let shear = r.vec3s(&g, l::CONTACTS, shear, count)?;
+        let rolling = r.vec3s(&g, l::CONTACTS, rolling, count)?;
+        Ok(shear
+            .into_iter()
+            .zip(rolling)
+            .map(|(shear_force_n, rolling_moment_n_m)| ContactHistory { shear_force_n, rolling_moment_n_m })
+            .collect())
+    };
+    let pairs: Vec<([u64; 2], ContactHistory)> = pair_ids
+        .chunks_exact(2)
+        .map(|c| [c[0], c[1]])
+        .zip(histories(l::PAIR_SHEAR, l::PAIR_ROLLING, m)?)
+        .collect();
+    let wall_ids: Vec<u64> = r.array(&g, l::CONTACTS, l::WALL_PARTICLE_IDS, None)?;
+    let k = wall_ids.len();
+    let wall_index: Vec<u16> = r.array(&g, l::CONTACTS, l::WALL_INDEX, Some(&[k]))?;
+    let wall_contacts: Vec<((u64, u16), ContactHistory)> = wall_ids
+        .into_iter()
+        .zip(wall_index)
+        .zip(histories(l::WALL_SHEAR, l::WALL_ROLLING, k)?)
+        .collect();
+    check_contact_keys(pairs.iter().map(|(k, _)| *k), wall_contacts.iter().map(|(k, _)| *k), walls.len())
+        .map_err(|w| r.invalid(w))?;
+
+    let rng = if file.link_exists(l::RNG) {
+        let g = r.group(&file, l::RNG)?;
+        let algorithm = r.str_attr(&g, l::RNG, l::ALGORITHM)?;
+        if algorithm != l::CHACHA8 {
+            return Err(r.invalid(format!("rng algorithm is {algorithm:?}, expected {:?}", l::CHACHA8)));
+        }
+        let hi = r.scalar_attr::<u64>(&g, l::RNG, l::WORD_POS_HI)?;
+        let lo = r.scalar_attr::<u64>(&g, l::RNG, l::WORD_POS_LO)?;
+        Some(RngState {
+            seed: r.scalar_attr(&g, l::RNG, l::SEED)?,
+            stream: r.scalar_attr(&g, l::RNG, l::STREAM)?,
+            word_pos: (u128::from(hi) << 64) | u128::from(lo),
+        })
+    } else {
+        None
+    };
+
+    let provenance = read_provenance(&r, &file)?;
+
+    let g = r.group(&file, l::MEASUREMENTS)?;
+    let mut measurements = BTreeMap::new();
+    for name in g.attr_names().map_err(|e| r.hdf5(l::MEASUREMENTS, e))? {
+        let value = r.scalar_attr::<f64>(&g, l::MEASUREMENTS, &name)?;
+        measurements.insert(name, value);
+    }
+
+    Ok(Checkpoint {
+        stage,
+        status,
+        config_yaml,
+        state: State { particles, step, time_s, dt_s },
+        contacts: ContactState { pairs, walls: wall_contacts },
+        walls,
+        rng,
+        provenance,
+        measurements,
+    })
+}
+
+/// Opens `path` read-only and checks that it is a checkpoint of [`SCHEMA_VERSION`].
+pub(super) fn open(path: &Path) -> Result<hdf5::File, CheckpointError> {
+    std::fs::metadata(path).map_err(|cause| CheckpointError::Io {
+        path: path.to_path_buf(),
+        action: "opening",
+        cause,
+    })?;
+    let not_ours = |reason: String| CheckpointError::NotCheckpoint { path: path.to_path_buf(), reason };
+    let file = hdf5::File::open(path).map_err(|e| not_ours(format!("not a readable HDF5 file ({e})")))?;
+    let r = Reader { path };
+    let names = file.attr_names().map_err(|e| r.hdf5("root attributes", e))?;
+    if !names.iter().any(|n| n == l::FORMAT_ATTR) {
+        return Err(not_ours(format!("an HDF5 file without the root attribute `{}`", l::FORMAT_ATTR)));
+    }
+    let format = r.str_attr(&file, "", l::FORMAT_ATTR)?;
+    if format != l::FORMAT {
+        return Err(not_ours(format!("its `{}` attribute is {format:?}, expected {:?}", l::FORMAT_ATTR, l::FORMAT)));
+    }
+    let found = r.scalar_attr::<u64>(&file, "", l::SCHEMA_VERSION)?;
+    if found != u64::from(SCHEMA_VERSION) {
+        return Err(CheckpointError::SchemaVersion { path: path.to_path_buf(), found, expected: SCHEMA_VERSION });
+    }
+    Ok(file)
+}
+
+/// The `/provenance` group.
+pub(super) fn read_provenance(r: &Reader, file: &hdf5::File) -> Result<Provenance, CheckpointError> {
+    let g = r.group(file, l::PROVENANCE)?;
+    Ok(Provenance {
+        program_version: r.str_attr(&g, l::PROVENANCE, l::PROGRAM_VERSION)?,
+        seed: r.scalar_attr(&g, l::PROVENANCE, l::SEED)?,
+        parent_path: r.opt_str_attr(&g, l::PROVENANCE, l::PARENT_PATH)?,
+        parent_sha256: r.opt_str_attr(&g, l::PROVENANCE, l::PARENT_SHA256)?,
+        parent_stage: r.opt_str_attr(&g, l::PROVENANCE, l::PARENT_STAGE)?,
+        command_line: r.str_attr(&g, l::PROVENANCE, l::COMMAND_LINE)?,
+    })
+}
+
+/// Reading helpers that turn every failure into an error naming the file and the
+/// object (`/group/name`).
+pub(super) struct Reader<'p> {
+    pub(super) path: &'p Path,
+}
+
+fn full_name(group: &str, name: &str) -> String {
+    if group.is_empty() { format!("/{name}") } else { format!("/{group}/{name}") }
+}
+
+impl Reader<'_> {
+    pub(super) fn invalid(&self, what: String) -> CheckpointError {
+        CheckpointError::Invalid { path: self.path.to_path_buf(), what }
+    }
+
+    pub(super) fn hdf5(&self, object: &str, cause: hdf5::Error) -> CheckpointError {
+        CheckpointError::Hdf5 { path: self.path.to_path_buf(), action: format!("reading {object}"), cause }
+    }
+
+    pub(super) fn group(&self, file: &hdf5::File, name: &str) -> Result<Group, CheckpointError> {
+        if !file.link_exists(name) {
+            return Err(self.invalid(format!("missing group /{name}")));
+        }
+        file.group(name).map_err(|e| self.hdf5(&full_name("", name), e))
+    }
+
+    fn has_attr(&self, loc: &Location, group: &str, name: &str) -> Result<bool, CheckpointError> {
+        let names = loc.attr_names().map_err(|e| self.hdf5(&full_name(group, "(attributes)"), e))?;
+        Ok(names.iter().any(|n| n == name))
+    }
+
+    /// A required scalar attribute of `loc` (group `group`, "" for the root).
+    pub(super) fn scalar_attr<T: H5Type>(&self, loc: &Location, group: &str, name: &str) -> Result<T, CheckpointError> {
+        let full = full_name(group, name);
+        if !self.has_attr(loc, group, name)? {
+            return Err(self.invalid(format!("missing attribute {full}")));
+        }
+        loc.attr(name).and_then(|a| a.read_scalar::<T>()).map_err(|e| self.hdf5(&full, e))
+    }
+
+    pub(super) fn str_attr(&self, loc: &Location, group: &str, name: &str) -> Result<String, CheckpointError> {
+        Ok(self.scalar_attr::<VarLenUnicode>(loc, group, name)?.as_str().to_string())
+    }
+
+    pub(super) fn opt_str_attr(&self, loc: &Location, group: &str, name: &str) -> Result<Option<String>, CheckpointError> {
+        if self.has_attr(loc, group, name)? { self.str_attr(loc, group, name).map(Some) } else { Ok(None) }
+    }
+
+    fn dataset(&self, g: &Group, group: &str, name: &str) -> Result<hdf5::Dataset, CheckpointError> {
+        if !g.link_exists(name) {
+            return Err(self.invalid(format!("missing dataset {}", full_name(group, name))));
+        }
+        g.dataset(name).map_err(|e| self.hdf5(&full_name(group, name), e))
+    }
+
+    fn check_shape(&self, g: &Group, group: &str, name: &str, expected: &[usize]) -> Result<(), CheckpointError> {
+        let shape = self.dataset(g, group, name)?.shape();
+        if shape != expected {
+            return Err(self.invalid(format!("{} has shape {shape:?}, expected {expected:?}", full_name(group, name))));
+        }
+        Ok(())
+    }
+
+    /// A dataset's values in storage order; with `shape`, checked to have it
+    /// (without, it must be one-dimensional).
+    fn array<T: H5Type>(&self, g: &Group, group: &str, name: &str, shape: Option<&[usize]>) -> Result<Vec<T>, CheckpointError> {
+        let ds = self.dataset(g, group, name)?;
+        match shape {
+            Some(expected) => self.check_shape(g, group, name, expected)?,
+            None if ds.ndim() != 1 => {
+                let shape = ds.shape();
+                return Err(self.invalid(format!("{} has shape {shape:?}, expected one dimension", full_name(group, name))));
+            }
+            None => {}
+        }
+        ds.read_raw::<T>().map_err(|e| self.hdf5(&full_name(group, name), e))
+    }
+
+    /// An (n, 3) array of f64 as vectors.
+    fn vec3s(&self, g: &Group, group: &str, name: &str, n: usize) -> Result<Vec<Vec3>, CheckpointError> {
+        let flat: Vec<f64> = self.array(g, group, name, Some(&[n, 3]))?;
+        Ok(flat.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect())
+    }
+}
