@@ -218,6 +218,41 @@ fn sphere_on_floor_wall_matches_analytic_collision() {
     assert_within_one_percent("floor wall", worst);
 }
 
+/// A soil sphere dropped from rest 0.5 mm above the floor under gravity (no water):
+/// it meets the floor at about 0.1 m/s and rebounds with the wall restitution
+/// within 1 % at the default time step, the contact lasting π / ω_d within 1 %
+/// (gravity shifts both by about g / (ω v) ≈ 5e-4).
+#[test]
+fn sphere_dropped_on_floor_under_gravity_rebounds_with_analytic_restitution() {
+    let beta = 0.1;
+    let mut c = config(G, None);
+    contact_mut(&mut c, ContactKind::SoilWall).normal_damping_ratio = beta;
+    let r = SOIL_RADIUS_M;
+    let m = sphere_mass_kg(r, SOIL_DENSITY);
+    let mut particles = Particles::default();
+    push_sphere(&mut particles, ParticleKind::Soil, r, SOIL_DENSITY, Vec3::new(0.0, 0.0, r + 5e-4), Vec3::ZERO);
+    let scene = scene(&c, vec![floor()], &particles);
+    let dt = default_dt(&particles, &scene);
+    let mut e = engine(scene, particles, dt);
+    let hit = with_threads(1, || {
+        observe_collision(&mut e, |p| p.position_m[0].z - p.radius_m[0], |p| p.velocity_m_s[0].z, 1_000_000)
+    });
+    let errs = (
+        rel_err(hit.duration_s(), analytic_duration(analytic_stiffness(r, None), m, beta)),
+        rel_err(hit.restitution(), analytic_restitution(beta)),
+    );
+    println!(
+        "dropped: impact {:.5} m/s, duration err {:.3e} ({} steps), e {:.6} err {:.3e}",
+        hit.approach_speed_m_s,
+        errs.0,
+        hit.steps_in_contact,
+        hit.restitution(),
+        errs.1
+    );
+    assert!((hit.approach_speed_m_s - (2.0 * G * 5e-4f64).sqrt()).abs() < 1e-3, "impact speed {}", hit.approach_speed_m_s);
+    assert_within_one_percent("dropped on the floor", errs);
+}
+
 /// A bubble (R = 1 mm, 1.5 kg/m³) thrown at a fixed soil grain (R = 0.8 mm), no
 /// gravity, no water: the soil–bubble contact (E* = 1e5 Pa) with k_n from the
 /// smaller radius, and m_c = m_bubble because a fixed body acts as infinitely heavy.

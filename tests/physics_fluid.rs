@@ -167,3 +167,63 @@ fn sphere_above_the_surface_falls_freely() {
     let v = e.state.particles.velocity_m_s[0].z;
     assert!(rel_err(v, -G * e.state.time_s) < 1e-12, "v {v} after {} s", e.state.time_s);
 }
+
+/// Two soil grains stacked on the floor under water (0.8 and 1.0 mm, the lighter
+/// on top): at rest the floor carries both submerged weights, `k_wall δ_wall =
+/// W1 + W2`, and the grain–grain contact the upper one, `k_pair δ_pair = W_top`,
+/// with `k_pair = π min(R)² E* / (R1 + R2)`; both within 0.5 %.
+#[test]
+fn stacked_grains_under_water_pass_their_submerged_weights_down() {
+    let (r_bottom, r_top, rho) = (1e-3, 8e-4, 1650.0);
+    let c = config(G, Some(0.8));
+    let mut particles = Particles::default();
+    push_sphere(&mut particles, ParticleKind::Soil, r_bottom, rho, Vec3::new(0.0, 0.0, r_bottom), Vec3::ZERO);
+    push_sphere(&mut particles, ParticleKind::Soil, r_top, rho, Vec3::new(0.0, 0.0, 2.0 * r_bottom + r_top), Vec3::ZERO);
+    let scene = scene(&c, vec![floor()], &particles);
+    let dt = default_dt(&particles, &scene);
+    let e_star = c.contacts.soil_soil.effective_modulus_pa;
+    let k_wall = PI * r_bottom * c.contacts.soil_wall.effective_modulus_pa;
+    let k_pair = PI * r_top * r_top * e_star / (r_bottom + r_top);
+    let submerged = |r: f64| (rho - WATER_DENSITY) * sphere_volume_m3(r) * G;
+    // The slowest mode is the top grain on the pair spring; wait 60 e-foldings of it.
+    let omega = (k_pair / sphere_mass_kg(r_top, rho)).sqrt();
+    let settle_s = 60.0 / (c.contacts.soil_soil.normal_damping_ratio * omega);
+    let mut e = engine(scene, particles, dt);
+    with_threads(1, || run_steps(&mut e, (settle_s / dt) as u64));
+    let p = &e.state.particles;
+    let wall_force = k_wall * (r_bottom - p.position_m[0].z);
+    let pair_force = k_pair * (r_bottom + r_top - (p.position_m[1] - p.position_m[0]).norm());
+    let (wall_expected, pair_expected) = (submerged(r_bottom) + submerged(r_top), submerged(r_top));
+    println!(
+        "floor {wall_force:.6e} N (expected {wall_expected:.6e}), pair {pair_force:.6e} N (expected {pair_expected:.6e}), \
+         lateral drift {:.3e} m",
+        p.position_m[1].x.hypot(p.position_m[1].y)
+    );
+    assert!(rel_err(wall_force, wall_expected) < 0.005, "floor force off by {:.3} %", 100.0 * rel_err(wall_force, wall_expected));
+    assert!(rel_err(pair_force, pair_expected) < 0.005, "pair force off by {:.3} %", 100.0 * rel_err(pair_force, pair_expected));
+}
+
+/// Partial immersion (exact cap buoyancy, drag scaled by the immersed fraction): a
+/// sphere of half the water's density floats with its centre at the surface, where
+/// the immersed cap is half the sphere. Within 0.5 % of R, after the heave
+/// oscillation (ω = sqrt(ρ_w g π R² / m)) has been damped by the drag for 40 τ.
+/// No contacts, so the step is ω dt = 0.01.
+#[test]
+fn half_density_sphere_floats_with_its_centre_at_the_surface() {
+    let (r, rho, eta, surface) = (8e-4, 500.0, 1.3e-3, 0.5);
+    let mut c = config(G, Some(surface));
+    c.water.viscosity_pa_s = eta;
+    let mut particles = Particles::default();
+    push_sphere(&mut particles, ParticleKind::Soil, r, rho, Vec3::new(0.0, 0.0, surface - 0.7 * r), Vec3::ZERO);
+    let scene = scene(&c, vec![], &particles);
+    let m = sphere_mass_kg(r, rho);
+    let omega = (WATER_DENSITY * G * PI * r * r / m).sqrt();
+    // The drag acts on the immersed half only: relaxation time 2 τ.
+    let tau = m / (6.0 * PI * eta * r);
+    let dt = 0.01 / omega;
+    let mut e = engine(scene, particles, dt);
+    with_threads(1, || run_steps(&mut e, (40.0 * tau / dt) as u64));
+    let z = e.state.particles.position_m[0].z;
+    println!("floating centre {:.6e} R from the surface (ω {omega:.1} rad/s, τ {tau:.3e} s)", (z - surface) / r);
+    assert!((z - surface).abs() < 0.005 * r, "floats at {:.4} R from the surface", (z - surface) / r);
+}

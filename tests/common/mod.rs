@@ -177,20 +177,20 @@ impl Collision {
 /// velocities. Between two steps the positions move on a straight line (the engine
 /// moves every particle by `v dt` with one velocity per step), so the time the gap
 /// crosses zero is interpolated linearly within the step where it changes sign.
-/// The separation speed is read after the first step that ends out of contact: no
-/// force acts after it.
+/// The approach speed is the one that carried the bodies into contact (read before
+/// the first step that ends overlapping), the separation speed the one that carries
+/// them out (read after the first step that ends apart again).
 pub fn observe_collision(
     engine: &mut Engine,
     gap: impl Fn(&Particles) -> f64,
     opening_rate: impl Fn(&Particles) -> f64,
     max_steps: u64,
 ) -> Collision {
-    let approach = -opening_rate(&engine.state.particles);
-    assert!(approach > 0.0, "the bodies must start approaching");
     let mut previous_gap = gap(&engine.state.particles);
     assert!(previous_gap > 0.0, "the bodies must start apart");
+    let mut previous_rate = opening_rate(&engine.state.particles);
     let mut previous_time = engine.state.time_s;
-    let mut start = None;
+    let mut start: Option<(f64, f64)> = None;
     let mut steps_in_contact = 0;
     for _ in 0..max_steps {
         engine.step(false).expect("stable step");
@@ -199,14 +199,15 @@ pub fn observe_collision(
         let crossing = || previous_time + (t - previous_time) * previous_gap / (previous_gap - g);
         match start {
             None if g < 0.0 => {
-                start = Some(crossing());
+                start = Some((crossing(), -previous_rate));
                 steps_in_contact = 1;
             }
-            Some(start_s) if g >= 0.0 => {
+            Some((start_s, approach_speed_m_s)) if g >= 0.0 => {
+                assert!(approach_speed_m_s > 0.0, "the bodies must meet approaching");
                 return Collision {
                     start_s,
                     end_s: crossing(),
-                    approach_speed_m_s: approach,
+                    approach_speed_m_s,
                     separation_speed_m_s: opening_rate(&engine.state.particles),
                     steps_in_contact,
                 };
@@ -215,6 +216,7 @@ pub fn observe_collision(
             None => {}
         }
         previous_gap = g;
+        previous_rate = opening_rate(&engine.state.particles);
         previous_time = t;
     }
     panic!("no complete collision within {max_steps} steps (started: {start:?})");
