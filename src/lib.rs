@@ -9,11 +9,15 @@
 //! laws) ← `stages` (pack, settle, …, thin over the engine) ↔ `checkpoint` (HDF5).
 #![warn(missing_docs)]
 
+pub mod analyze;
 pub mod checkpoint;
 pub mod config;
 pub mod engine;
 pub mod math;
+pub mod measure;
 pub mod neighbour;
 pub mod particles;
 pub mod physics;
 pub mod scene;
+pub mod stages;
+pub mod xdmf;

@@ -1,12 +1,17 @@
-//! Neighbour search: a cell grid with a Verlet skin.
+//! Neighbour search: cell grids with a Verlet skin.
 //!
-//! Owns the candidate lists (particle pairs within contact distance plus the skin,
-//! and particle–wall candidates) and the rule for rebuilding them (when some moving
-//! particle has moved more than half the skin since the last build). Pairs of two
-//! fixed particles are never listed: fixed soil costs nothing here.
+//! Owns the candidate lists (particle pairs closer than R_i + R_j + skin, and
+//! particle–wall candidates) and the rule for rebuilding them (when a moving
+//! particle has moved more than half the skin since the last build).
 //!
-//! Lists are sorted by (i, j), so every loop over them is deterministic whatever
-//! the thread count. This is workspace: never checkpointed, rebuilt after a restore.
+//! Fixed particles cost nothing they need not: they sit in a static grid built
+//! once (again only if the fixed set changes), sized for the moving–fixed reach;
+//! moving particles sit in their own grid sized for themselves (bubbles are ten
+//! times smaller than grains); pairs of two fixed particles are never listed.
+//!
+//! Lists are sorted by (j, i) with i < j, the larger index first, so a particle
+//! appended with the largest index adds its pairs at the end and the order stays
+//! canonical. This is workspace: never checkpointed, rebuilt after a restore.
 
 use crate::math::Vec3;
 use crate::particles::Particles;
@@ -16,7 +21,7 @@ use rayon::prelude::*;
 /// Particles per parallel chunk when building lists.
 const CHUNK: usize = 256;
 
-/// A uniform grid of cells, filled by counting sort (no per-cell allocation).
+/// A uniform grid over a subset of particles, filled by counting sort.
 #[derive(Debug, Default)]
 struct CellGrid {
     origin_m: Vec3,
@@ -26,6 +31,7 @@ struct CellGrid {
     cell_start: Vec<u32>,
     cell_particles: Vec<u32>,
     particle_cell: Vec<u32>,
+    fill: Vec<u32>,
 }
 
 impl CellGrid {
@@ -41,25 +47,25 @@ impl CellGrid {
         (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
     }
 
-    fn build(&mut self, positions: &[Vec3], cell_size_m: f64) {
+    /// Bins the particles `members` (indices into `positions`).
+    fn build(&mut self, positions: &[Vec3], members: &[u32], cell_size_m: f64) {
         let (mut lo, mut hi) = (Vec3::new(f64::MAX, f64::MAX, f64::MAX), Vec3::new(f64::MIN, f64::MIN, f64::MIN));
-        for p in positions {
+        for &i in members {
+            let p = positions[i as usize];
             lo = Vec3::new(lo.x.min(p.x), lo.y.min(p.y), lo.z.min(p.z));
             hi = Vec3::new(hi.x.max(p.x), hi.y.max(p.y), hi.z.max(p.z));
         }
-        if positions.is_empty() {
-            lo = Vec3::ZERO;
-            hi = Vec3::ZERO;
+        if members.is_empty() {
+            (lo, hi) = (Vec3::ZERO, Vec3::ZERO);
         }
         self.origin_m = lo;
-        self.cell_size_m = cell_size_m;
-        // Cap the cell count so a single far-away particle cannot blow up memory.
+        // Cap the cell count so one far-away particle cannot blow up memory.
         let span = hi - lo;
         let mut size = cell_size_m;
         loop {
             let d = |s: f64| ((s / size).floor() as usize + 1).max(1);
             self.dims = [d(span.x), d(span.y), d(span.z)];
-            if self.dims.iter().product::<usize>() <= 4 * positions.len().max(1024) {
+            if self.dims.iter().product::<usize>() <= 8 * members.len().max(1024) {
                 break;
             }
             size *= 1.5;
@@ -69,8 +75,8 @@ impl CellGrid {
         self.cell_start.clear();
         self.cell_start.resize(n_cells + 1, 0);
         self.particle_cell.clear();
-        for p in positions {
-            let c = self.linear(self.cell_coords(*p)) as u32;
+        for &i in members {
+            let c = self.linear(self.cell_coords(positions[i as usize])) as u32;
             self.particle_cell.push(c);
             self.cell_start[c as usize + 1] += 1;
         }
@@ -78,26 +84,30 @@ impl CellGrid {
             self.cell_start[c + 1] += self.cell_start[c];
         }
         self.cell_particles.clear();
-        self.cell_particles.resize(positions.len(), 0);
-        let mut fill = self.cell_start.clone();
-        for (i, &c) in self.particle_cell.iter().enumerate() {
-            self.cell_particles[fill[c as usize] as usize] = i as u32;
-            fill[c as usize] += 1;
+        self.cell_particles.resize(members.len(), 0);
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.cell_start[..n_cells]);
+        for (&i, &c) in members.iter().zip(&self.particle_cell) {
+            self.cell_particles[self.fill[c as usize] as usize] = i;
+            self.fill[c as usize] += 1;
         }
     }
 
-    /// Calls `f(j)` for every particle in the 27 cells around the cell of `p`.
-    fn for_each_near(&self, p: Vec3, mut f: impl FnMut(u32)) {
+    /// Calls `f(j)` for every member in the cells within `reach_m` of `p`'s cell.
+    fn for_each_near(&self, p: Vec3, reach_m: f64, mut f: impl FnMut(u32)) {
+        if self.cell_particles.is_empty() {
+            return;
+        }
         let c = self.cell_coords(p);
-        let range = |k: usize| c[k].saturating_sub(1)..=(c[k] + 1).min(self.dims[k] - 1);
+        let w = (reach_m / self.cell_size_m).ceil().max(1.0) as usize;
+        let range = |k: usize| c[k].saturating_sub(w)..=(c[k] + w).min(self.dims[k] - 1);
         for z in range(2) {
             for y in range(1) {
-                for x in range(0) {
-                    let cell = self.linear([x, y, z]);
-                    let (a, b) = (self.cell_start[cell] as usize, self.cell_start[cell + 1] as usize);
-                    for &j in &self.cell_particles[a..b] {
-                        f(j);
-                    }
+                let row = self.linear([0, y, z]);
+                let (x0, x1) = (c[0].saturating_sub(w), (c[0] + w).min(self.dims[0] - 1));
+                let (a, b) = (self.cell_start[row + x0] as usize, self.cell_start[row + x1 + 1] as usize);
+                for &j in &self.cell_particles[a..b] {
+                    f(j);
                 }
             }
         }
@@ -107,16 +117,24 @@ impl CellGrid {
 /// Candidate contacts of one build, and what is needed to know when to rebuild.
 #[derive(Debug, Default)]
 pub struct NeighbourList {
-    /// Particle pairs (i < j) closer than R_i + R_j + skin at the last build, sorted.
+    /// Particle pairs (i < j) closer than R_i + R_j + skin at the last build,
+    /// sorted by (j, i).
     pub pairs: Vec<(u32, u32)>,
     /// Particle–wall candidates (particle index, wall index), sorted.
     pub wall_pairs: Vec<(u32, u16)>,
     reference_positions_m: Vec<Vec3>,
-    grid: CellGrid,
+    moving_grid: CellGrid,
+    static_grid: CellGrid,
+    /// Ids of the fixed particles the static grid was built for.
+    static_ids: Vec<u64>,
+    moving: Vec<u32>,
+    fixed: Vec<u32>,
     chunk_pairs: Vec<Vec<(u32, u32)>>,
     skin_m: f64,
     /// How many times the lists were built.
     pub builds: u64,
+    /// How many times the static grid of fixed particles was built.
+    pub static_builds: u64,
 }
 
 impl NeighbourList {
@@ -135,35 +153,70 @@ impl NeighbourList {
             .any(|((p, r), &fixed)| !fixed && (*p - *r).norm_sq() > half_skin_sq)
     }
 
+    /// Forgets the lists (not the static grid) so the next check rebuilds them.
+    pub fn invalidate(&mut self) {
+        self.builds = 0;
+    }
+
     /// Rebuilds both lists for the current positions.
     pub fn rebuild(&mut self, particles: &Particles, walls: &[Wall], skin_m: f64) {
+        let p = particles;
         self.skin_m = skin_m;
-        let n = particles.len();
-        let max_radius = particles.radius_m.iter().cloned().fold(0.0, f64::max);
-        self.grid.build(&particles.position_m, 2.0 * max_radius + skin_m);
+        let n = p.len();
+        self.moving.clear();
+        self.fixed.clear();
+        let (mut r_moving, mut r_fixed) = (0.0f64, 0.0f64);
+        for i in 0..n {
+            if p.fixed[i] {
+                self.fixed.push(i as u32);
+                r_fixed = r_fixed.max(p.radius_m[i]);
+            } else {
+                self.moving.push(i as u32);
+                r_moving = r_moving.max(p.radius_m[i]);
+            }
+        }
+        let static_same = self.static_builds > 0
+            && self.static_ids.len() == self.fixed.len()
+            && self.fixed.iter().zip(&self.static_ids).all(|(&i, &id)| p.id[i as usize] == id);
+        if !static_same {
+            self.static_grid.build(&p.position_m, &self.fixed, r_moving.max(r_fixed) + r_fixed + skin_m);
+            self.static_ids.clear();
+            self.static_ids.extend(self.fixed.iter().map(|&i| p.id[i as usize]));
+            self.static_builds += 1;
+        }
+        self.moving_grid.build(&p.position_m, &self.moving, 2.0 * r_moving + skin_m);
         self.reference_positions_m.clear();
-        self.reference_positions_m.extend_from_slice(&particles.position_m);
+        self.reference_positions_m.extend_from_slice(&p.position_m);
+        let first_moving = self.moving.first().map_or(u32::MAX, |&i| i);
 
         let n_chunks = n.div_ceil(CHUNK);
         if self.chunk_pairs.len() < n_chunks {
             self.chunk_pairs.resize_with(n_chunks, Vec::new);
         }
-        let grid = &self.grid;
+        let (moving_grid, static_grid) = (&self.moving_grid, &self.static_grid);
         self.chunk_pairs[..n_chunks].par_iter_mut().enumerate().for_each(|(chunk, out)| {
             out.clear();
-            for i in chunk * CHUNK..((chunk + 1) * CHUNK).min(n) {
-                let (pi, ri, fi) = (particles.position_m[i], particles.radius_m[i], particles.fixed[i]);
+            for j in chunk * CHUNK..((chunk + 1) * CHUNK).min(n) {
+                let (pj, rj, fj) = (p.position_m[j], p.radius_m[j], p.fixed[j]);
                 let start = out.len();
-                grid.for_each_near(pi, |j| {
-                    let j_us = j as usize;
-                    if j_us <= i || (fi && particles.fixed[j_us]) {
+                let mut consider = |i: u32| {
+                    let iu = i as usize;
+                    if iu >= j {
                         return;
                     }
-                    let reach = ri + particles.radius_m[j_us] + skin_m;
-                    if (particles.position_m[j_us] - pi).norm_sq() < reach * reach {
-                        out.push((i as u32, j));
+                    let reach = rj + p.radius_m[iu] + skin_m;
+                    if (p.position_m[iu] - pj).norm_sq() < reach * reach {
+                        out.push((i, j as u32));
                     }
-                });
+                };
+                // Moving partners with a smaller index (none for a fixed particle
+                // that precedes every moving one, the usual case in sparge).
+                if (j as u32) > first_moving {
+                    moving_grid.for_each_near(pj, rj + r_moving + skin_m, &mut consider);
+                }
+                if !fj {
+                    static_grid.for_each_near(pj, rj + r_fixed + skin_m, &mut consider);
+                }
                 out[start..].sort_unstable();
             }
         });
@@ -173,13 +226,10 @@ impl NeighbourList {
         }
 
         self.wall_pairs.clear();
-        for i in 0..n {
-            if particles.fixed[i] {
-                continue;
-            }
+        for &i in &self.moving {
             for (w, wall) in walls.iter().enumerate() {
-                if wall.signed_distance_m(particles.position_m[i]) < particles.radius_m[i] + skin_m {
-                    self.wall_pairs.push((i as u32, w as u16));
+                if wall.signed_distance_m(p.position_m[i as usize]) < p.radius_m[i as usize] + skin_m {
+                    self.wall_pairs.push((i, w as u16));
                 }
             }
         }
@@ -193,11 +243,11 @@ mod tests {
     use crate::particles::ParticleKind;
     use rand::{Rng, SeedableRng};
 
-    /// Brute force: all pairs within reach, skipping fixed–fixed.
+    /// Brute force: all pairs within reach, skipping fixed–fixed, sorted by (j, i).
     fn brute(p: &Particles, skin: f64) -> Vec<(u32, u32)> {
         let mut out = vec![];
-        for i in 0..p.len() {
-            for j in i + 1..p.len() {
+        for j in 0..p.len() {
+            for i in 0..j {
                 let reach = p.radius_m[i] + p.radius_m[j] + skin;
                 if !(p.fixed[i] && p.fixed[j]) && (p.position_m[j] - p.position_m[i]).norm() < reach {
                     out.push((i as u32, j as u32));
@@ -207,18 +257,35 @@ mod tests {
         out
     }
 
-    #[test]
-    fn grid_finds_exactly_the_brute_force_pairs() {
+    fn scene(n: u64, fixed: impl Fn(u64) -> bool, radius: impl Fn(u64, f64) -> f64) -> Particles {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let mut p = Particles::default();
-        for id in 0..800 {
-            let pos = Vec3::new(rng.random::<f64>(), rng.random::<f64>() * 0.3, rng.random::<f64>() * 0.5);
-            let r = 0.01 + 0.02 * rng.random::<f64>();
-            p.push(id, ParticleKind::Soil, r, 1.0, pos, Vec3::ZERO, id % 3 == 0);
+        for id in 0..n {
+            let pos = Vec3::new(rng.random::<f64>() * 0.3, rng.random::<f64>() * 0.1, rng.random::<f64>() * 0.2);
+            let r = radius(id, rng.random::<f64>());
+            p.push(id, ParticleKind::Soil, r, 1.0, pos, Vec3::ZERO, fixed(id));
         }
+        p
+    }
+
+    #[test]
+    fn grids_find_exactly_the_brute_force_pairs_with_mixed_fixed_particles() {
+        let p = scene(800, |id| id % 3 == 0, |_, u| 0.004 + 0.008 * u);
         let mut list = NeighbourList::default();
-        list.rebuild(&p, &[], 0.004);
-        assert_eq!(list.pairs, brute(&p, 0.004));
+        list.rebuild(&p, &[], 0.002);
+        assert_eq!(list.pairs, brute(&p, 0.002));
         assert!(!list.needs_rebuild(&p));
+    }
+
+    #[test]
+    fn small_moving_particles_among_large_fixed_ones_are_all_found() {
+        // 300 fixed 10 mm grains first, then 2000 moving 1 mm bubbles (the sparge layout)
+        let p = scene(2300, |id| id < 300, |id, _| if id < 300 { 0.01 } else { 0.001 });
+        let mut list = NeighbourList::default();
+        list.rebuild(&p, &[], 0.0004);
+        assert_eq!(list.pairs, brute(&p, 0.0004));
+        list.invalidate();
+        list.rebuild(&p, &[], 0.0004);
+        assert_eq!(list.static_builds, 1, "the static grid is built once");
     }
 }

@@ -2,6 +2,9 @@
 
 mod analyze;
 mod inspect;
+mod pack;
+mod run;
+mod settle;
 
 use clap::{Parser, Subcommand};
 
@@ -18,6 +21,12 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Place the soil grains by random sequential addition.
+    Pack(pack::PackArgs),
+    /// Settle a packed sample under gravity in water to equilibrium.
+    Settle(settle::SettleArgs),
+    /// Run every stage of a pipeline file (skipping those up to date).
+    Run(run::RunArgs),
     /// Summarise a checkpoint: stage, counts, time, measurements, provenance chain.
     Inspect(inspect::InspectArgs),
     /// Measure aeration angle, radius of influence and time behaviour of sparge results.
@@ -30,7 +39,35 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         rayon::ThreadPoolBuilder::new().num_threads(n).build_global()?;
     }
     match cli.command {
+        Command::Pack(args) => pack::run(args),
+        Command::Settle(args) => settle::run(args),
+        Command::Run(args) => run::run(args),
         Command::Inspect(args) => inspect::run(args),
         Command::Analyze(args) => analyze::run(args),
+    }
+}
+
+/// Where a command's configuration comes from.
+#[derive(Debug, clap::Args)]
+pub struct ConfigArgs {
+    /// Scene/pipeline YAML file (see pipelines/).
+    #[arg(short, long)]
+    config: Option<std::path::PathBuf>,
+    /// Override a key, e.g. --set soil.size.radius_m=0.01 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+}
+
+impl ConfigArgs {
+    /// True when a file or an override was given.
+    pub fn is_given(&self) -> bool {
+        self.config.is_some() || !self.overrides.is_empty()
+    }
+    /// The validated configuration (defaults when no file is given).
+    pub fn load(&self) -> anyhow::Result<sparge_pipe::config::Config> {
+        Ok(match &self.config {
+            Some(path) => sparge_pipe::config::load(path, &self.overrides)?,
+            None => sparge_pipe::config::load_str("{}", "defaults", &self.overrides)?,
+        })
     }
 }

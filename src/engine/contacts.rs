@@ -11,7 +11,8 @@ use crate::scene::{ContactKind, Scene};
 use rayon::prelude::*;
 
 /// Contact history of the touching contacts, keyed by particle ids: the
-/// checkpointed part of the contacts. Both lists are sorted by key.
+/// checkpointed part of the contacts. Pairs are sorted by (id_j, id_i), wall
+/// contacts by (id, wall).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ContactState {
     /// Particle–particle contacts: ([id_i, id_j] with id_i < id_j, history on i).
@@ -23,6 +24,7 @@ pub struct ContactState {
 /// A candidate contact and its result this step.
 #[derive(Clone, Copy, Debug, Default)]
 struct Slot<K> {
+    /// Index of body i (for pairs the smaller index).
     i: u32,
     /// Index of body j (particle index, or wall index).
     j: u32,
@@ -61,6 +63,7 @@ impl ContactSums {
 /// All contact slots of the current neighbour lists.
 #[derive(Debug, Default)]
 pub struct ContactSlots {
+    /// Keyed [id_j, id_i] (larger id first), the order of the neighbour list.
     pairs: Vec<Slot<[u64; 2]>>,
     walls: Vec<Slot<(u64, u16)>>,
     spare_pairs: Vec<Slot<[u64; 2]>>,
@@ -88,8 +91,10 @@ impl ContactSlots {
         fn slot<K: Default>((key, history): (K, ContactHistory)) -> Slot<K> {
             Slot { key, history, touching: true, ..Default::default() }
         }
+        let mut pairs: Vec<_> = history.pairs.into_iter().map(|([lo, hi], h)| slot(([hi, lo], h))).collect();
+        pairs.sort_unstable_by_key(|s| s.key);
         ContactSlots {
-            pairs: history.pairs.into_iter().map(slot).collect(),
+            pairs,
             walls: history.walls.into_iter().map(slot).collect(),
             ..Default::default()
         }
@@ -113,7 +118,7 @@ impl ContactSlots {
             Slot {
                 i,
                 j,
-                key: [p.id[iu], p.id[ju]],
+                key: [p.id[ju], p.id[iu]],
                 coefficients: ContactCoefficients::new(
                     scene.contacts.get(kind),
                     p.radius_m[iu],
@@ -224,7 +229,7 @@ impl ContactSlots {
     /// History of the touching contacts, by id.
     pub fn export(&self) -> ContactState {
         ContactState {
-            pairs: self.pairs.iter().filter(|s| s.touching).map(|s| (s.key, s.history)).collect(),
+            pairs: self.pairs.iter().filter(|s| s.touching).map(|s| ([s.key[1], s.key[0]], s.history)).collect(),
             walls: self.walls.iter().filter(|s| s.touching).map(|s| (s.key, s.history)).collect(),
         }
     }

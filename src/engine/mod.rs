@@ -158,6 +158,6 @@ impl Engine {
     pub fn particles_changed(&mut self) {
         let history = self.slots.export();
         self.slots = ContactSlots::from_history(history);
-        self.neighbours = NeighbourList::default();
+        self.neighbours.invalidate();
     }
 }

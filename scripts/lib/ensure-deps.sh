@@ -1,0 +1,29 @@
+# Installs what cargo does not bring, when it is missing: the HDF5 C library
+# (Debian/Ubuntu libhdf5-dev) and, for the h5py check, Python's h5py.
+# Sourced by scripts/demo and scripts/test. On other systems install HDF5 yourself
+# and set HDF5_DIR (or `module load hdf5`), see README.md.
+
+as_root() {
+    if [ "$(id -u)" = 0 ]; then "$@"; elif command -v sudo >/dev/null; then sudo "$@"; else
+        echo "need root to install $*: install it by hand (see README.md)" >&2; return 1; fi
+}
+
+ensure_hdf5() {
+    if [ -n "${HDF5_DIR:-}" ] || pkg-config --exists hdf5 2>/dev/null || dpkg -s libhdf5-dev >/dev/null 2>&1; then
+        return 0
+    fi
+    if command -v apt-get >/dev/null; then
+        echo "installing the HDF5 C library (libhdf5-dev) ..." >&2
+        as_root apt-get update -qq && as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libhdf5-dev pkg-config >/dev/null
+    else
+        echo "HDF5 not found: install the HDF5 C library and set HDF5_DIR (see README.md)" >&2
+        return 1
+    fi
+}
+
+ensure_h5py() {
+    python3 -c 'import h5py, numpy' 2>/dev/null && return 0
+    echo "installing h5py for the h5py check ..." >&2
+    python3 -m pip install -q h5py numpy 2>/dev/null \
+        || python3 -m pip install -q --break-system-packages h5py numpy
+}

@@ -1,0 +1,34 @@
+//! `sparge-pipe run`: every stage of a pipeline file, skipping those up to date.
+
+use super::ConfigArgs;
+use sparge_pipe::stages::pipeline::{run_pipeline, StageRun};
+use std::path::PathBuf;
+
+/// Arguments of `run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    #[command(flatten)]
+    config: ConfigArgs,
+    /// Output directory (default: output.dir of the pipeline).
+    #[arg(short, long)]
+    output_dir: Option<PathBuf>,
+    /// Make every stage again even if its output exists.
+    #[arg(long)]
+    force: bool,
+}
+
+/// Runs `run`.
+pub fn run(args: RunArgs) -> anyhow::Result<()> {
+    let config = args.config.load()?;
+    let dir = args.output_dir.unwrap_or_else(|| PathBuf::from(&config.output.dir));
+    for stage in run_pipeline(&config, &dir, args.force)? {
+        match stage {
+            StageRun::Ran { stage, output, summary } => println!("{stage:?}: {summary}\n  -> {}", output.display()),
+            StageRun::UpToDate { stage, output } => println!("{stage:?}: up to date, {}", output.display()),
+            StageRun::Paused { stage, periodic } => {
+                println!("{stage:?}: paused; run the same command again to continue from {}", periodic.display())
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,312 @@
+//! The `pack` stage: random sequential addition (RSA) of soil grains (MODEL.md §4).
+//!
+//! Owns the placement: a random centre in the region (drawn so the grain lies wholly
+//! inside it), rejected if the grain overlaps one already placed. The generator is
+//! ChaCha8Rng seeded from the configuration's seed (stream 0), so the same seed gives
+//! the same packing on any machine; its state is recorded in the checkpoint.
+
+use crate::checkpoint::{self, Checkpoint, Provenance, RngState, Status};
+use crate::engine::{ContactState, State};
+use crate::scene::box_walls;
+use anyhow::Context;
+use std::collections::BTreeMap;
+use std::path::Path;
+use crate::config::{Config, PackAmount, SizeDistribution};
+use crate::math::Vec3;
+use crate::particles::{ParticleKind, Particles};
+use crate::physics::fluid::sphere_volume_m3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Random stream used by `pack` (each stage draws from its own stream).
+pub const PACK_STREAM: u64 = 0;
+
+/// RSA jams near this solid fraction for monosize spheres (Widom; Torquato):
+/// requests above it cannot be placed and are refused with a hint.
+pub const RSA_JAMMING_SOLID_FRACTION: f64 = 0.384;
+
+/// An axis-aligned box, m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    /// Lower corner.
+    pub min_m: Vec3,
+    /// Upper corner.
+    pub max_m: Vec3,
+}
+
+impl Aabb {
+    /// Volume, m³.
+    pub fn volume_m3(&self) -> f64 {
+        let d = self.max_m - self.min_m;
+        d.x * d.y * d.z
+    }
+}
+
+/// The packing region of a configuration (missing bounds are the box's).
+pub fn pack_region(config: &Config) -> Aabb {
+    let (b, r) = (&config.r#box, &config.pack.region);
+    Aabb {
+        min_m: Vec3::new(r.x_min_m.unwrap_or(-b.x_m / 2.0), r.y_min_m.unwrap_or(-b.y_m / 2.0), r.z_min_m.unwrap_or(0.0)),
+        max_m: Vec3::new(r.x_max_m.unwrap_or(b.x_m / 2.0), r.y_max_m.unwrap_or(b.y_m / 2.0), r.z_max_m.unwrap_or(b.z_m)),
+    }
+}
+
+/// What `pack` produced.
+#[derive(Clone, Debug)]
+pub struct PackOutcome {
+    /// The grains, at rest.
+    pub particles: Particles,
+    /// The region they were placed in.
+    pub region: Aabb,
+    /// Generator state after packing.
+    pub rng: RngState,
+    /// Solid fraction of the region (placed volume / region volume).
+    pub solid_fraction: f64,
+}
+
+/// Why `pack` could not place what was asked.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum PackError {
+    /// Asked for more than RSA can reach.
+    #[error(
+        "pack: {requested} grains need a solid fraction of {fraction:.3} in the region, above what random \
+         sequential addition can reach ({RSA_JAMMING_SOLID_FRACTION}); enlarge pack.region (z_max_m may exceed \
+         the box top: the soil sees no top wall) or lower pack.amount"
+    )]
+    AboveJamming {
+        /// Requested count.
+        requested: usize,
+        /// Requested solid fraction.
+        fraction: f64,
+    },
+    /// Ran out of attempts.
+    #[error(
+        "pack: placed {placed} of {requested} grains; grain {next} found no free position in {attempts} attempts \
+         (the region is too full for random sequential addition); enlarge pack.region or lower pack.amount"
+    )]
+    Stuck {
+        /// Grains placed.
+        placed: usize,
+        /// Grains requested.
+        requested: usize,
+        /// Index of the grain that failed.
+        next: usize,
+        /// Attempts made for it.
+        attempts: u64,
+    },
+    /// The region cannot hold even one grain.
+    #[error("pack: the region is smaller than a grain of radius {radius_m} m in some direction")]
+    RegionTooSmall {
+        /// Radius of the grain.
+        radius_m: f64,
+    },
+}
+
+/// Number of grains requested by a configuration.
+pub fn requested_count(config: &Config, region: &Aabb) -> usize {
+    match config.pack.amount {
+        PackAmount::Count(n) => n,
+        // PFC `ball distribute`: solid volume (1 − porosity) of the region.
+        PackAmount::Porosity(p) => ((1.0 - p) * region.volume_m3() / config.soil.size.mean_volume_m3()).round() as usize,
+    }
+}
+
+/// Uniform grid of placed grain indices, for overlap tests during placement.
+struct PlacementGrid {
+    origin_m: Vec3,
+    cell_m: f64,
+    dims: [usize; 3],
+    cells: Vec<Vec<u32>>,
+}
+
+impl PlacementGrid {
+    fn new(region: &Aabb, cell_m: f64) -> Self {
+        let d = region.max_m - region.min_m;
+        let dims = [d.x, d.y, d.z].map(|s| ((s / cell_m).ceil() as usize).max(1));
+        PlacementGrid { origin_m: region.min_m, cell_m, dims, cells: vec![Vec::new(); dims[0] * dims[1] * dims[2]] }
+    }
+    fn coords(&self, p: Vec3) -> [usize; 3] {
+        let c = |k: usize| (((p.axis(k) - self.origin_m.axis(k)) / self.cell_m).floor().max(0.0) as usize).min(self.dims[k] - 1);
+        [c(0), c(1), c(2)]
+    }
+    fn index(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+    }
+    fn insert(&mut self, p: Vec3, i: u32) {
+        let k = self.index(self.coords(p));
+        self.cells[k].push(i);
+    }
+    fn overlaps(&self, p: Vec3, r: f64, particles: &Particles) -> bool {
+        let c = self.coords(p);
+        let range = |k: usize| c[k].saturating_sub(1)..=(c[k] + 1).min(self.dims[k] - 1);
+        for z in range(2) {
+            for y in range(1) {
+                for x in range(0) {
+                    for &j in &self.cells[self.index([x, y, z])] {
+                        let j = j as usize;
+                        let reach = r + particles.radius_m[j];
+                        if (particles.position_m[j] - p).norm_sq() < reach * reach {
+                            return true;
+                        }
+                    }
+                }
+            }
+        }
+        false
+    }
+}
+
+fn draw_radius(size: &SizeDistribution, rng: &mut ChaCha8Rng) -> f64 {
+    match *size {
+        SizeDistribution::Monosize { radius_m } => radius_m,
+        SizeDistribution::Uniform { min_radius_m, max_radius_m } => {
+            min_radius_m + (max_radius_m - min_radius_m) * rng.random::<f64>()
+        }
+    }
+}
+
+/// Places the soil grains of a configuration by RSA.
+pub fn pack(config: &Config) -> Result<PackOutcome, PackError> {
+    let region = pack_region(config);
+    let requested = requested_count(config, &region);
+    let fraction = requested as f64 * config.soil.size.mean_volume_m3() / region.volume_m3();
+    if fraction > RSA_JAMMING_SOLID_FRACTION {
+        return Err(PackError::AboveJamming { requested, fraction });
+    }
+    let r_max = config.soil.size.max_radius_m();
+    let extent = region.max_m - region.min_m;
+    if [extent.x, extent.y, extent.z].iter().any(|&e| e <= 2.0 * r_max) {
+        return Err(PackError::RegionTooSmall { radius_m: r_max });
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+    rng.set_stream(PACK_STREAM);
+    let mut grid = PlacementGrid::new(&region, 2.0 * r_max);
+    let mut particles = Particles::default();
+    let mut solid_m3 = 0.0;
+    for next in 0..requested {
+        let r = draw_radius(&config.soil.size, &mut rng);
+        let lo = region.min_m + Vec3::new(r, r, r);
+        let span = extent - Vec3::new(2.0 * r, 2.0 * r, 2.0 * r);
+        let mut placed = false;
+        for _ in 0..config.pack.max_attempts_per_particle {
+            let p = lo + Vec3::new(span.x * rng.random::<f64>(), span.y * rng.random::<f64>(), span.z * rng.random::<f64>());
+            if !grid.overlaps(p, r, &particles) {
+                let mass = config.soil.density_kg_m3 * sphere_volume_m3(r);
+                particles.push(next as u64, ParticleKind::Soil, r, mass, p, Vec3::ZERO, false);
+                grid.insert(p, next as u32);
+                solid_m3 += sphere_volume_m3(r);
+                placed = true;
+                break;
+            }
+        }
+        if !placed {
+            return Err(PackError::Stuck {
+                placed: next,
+                requested,
+                next,
+                attempts: config.pack.max_attempts_per_particle,
+            });
+        }
+    }
+    Ok(PackOutcome {
+        particles,
+        region,
+        rng: RngState { seed: config.seed, stream: PACK_STREAM, word_pos: rng.get_word_pos() },
+        solid_fraction: solid_m3 / region.volume_m3(),
+    })
+}
+
+/// Packs a configuration and writes the `pack` checkpoint to `output`.
+pub fn pack_to_file(config: &Config, output: &Path, force: bool) -> anyhow::Result<PackOutcome> {
+    super::refuse_overwrite(output, force)?;
+    let outcome = pack(config)?;
+    let mut measurements = BTreeMap::new();
+    measurements.insert("requested_count".to_string(), outcome.particles.len() as f64);
+    measurements.insert("region_solid_fraction".to_string(), outcome.solid_fraction);
+    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+        measurements.insert(format!("region_{axis}_min_m"), outcome.region.min_m.axis(k));
+        measurements.insert(format!("region_{axis}_max_m"), outcome.region.max_m.axis(k));
+    }
+    let ckpt = Checkpoint {
+        stage: "pack".into(),
+        status: Status::Final,
+        config_yaml: crate::config::to_yaml(config),
+        state: State { particles: outcome.particles.clone(), step: 0, time_s: 0.0, dt_s: 0.0 },
+        contacts: ContactState::default(),
+        walls: box_walls(config),
+        rng: Some(outcome.rng),
+        provenance: Provenance {
+            program_version: super::PROGRAM_VERSION.to_string(),
+            seed: config.seed,
+            command_line: super::command_line(),
+            ..Default::default()
+        },
+        measurements,
+    };
+    super::create_parent_dir(output)?;
+    checkpoint::write(output, &ckpt, force).with_context(|| format!("writing {}", output.display()))?;
+    Ok(outcome)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn small_config() -> Config {
+        let mut c = Config::default();
+        c.r#box.x_m = 0.05;
+        c.r#box.y_m = 0.05;
+        c.r#box.z_m = 0.05;
+        c.soil.size = SizeDistribution::Monosize { radius_m: 0.002 };
+        c.pack.amount = PackAmount::Count(300);
+        c
+    }
+
+    #[test]
+    fn same_seed_same_packing_and_no_overlaps() {
+        let a = pack(&small_config()).unwrap();
+        let b = pack(&small_config()).unwrap();
+        assert_eq!(a.particles, b.particles);
+        let p = &a.particles;
+        for i in 0..p.len() {
+            for j in i + 1..p.len() {
+                assert!((p.position_m[i] - p.position_m[j]).norm() >= p.radius_m[i] + p.radius_m[j]);
+            }
+        }
+        let mut other = small_config();
+        other.seed = 43;
+        assert_ne!(pack(&other).unwrap().particles.position_m, a.particles.position_m);
+    }
+
+    #[test]
+    fn grains_lie_wholly_inside_the_region() {
+        let out = pack(&small_config()).unwrap();
+        for (p, r) in out.particles.position_m.iter().zip(&out.particles.radius_m) {
+            for k in 0..3 {
+                assert!(p.axis(k) - r >= out.region.min_m.axis(k) && p.axis(k) + r <= out.region.max_m.axis(k));
+            }
+        }
+    }
+
+    #[test]
+    fn porosity_amount_follows_ball_distribute_semantics() {
+        let mut c = small_config();
+        c.pack.amount = PackAmount::Porosity(0.8);
+        let region = pack_region(&c);
+        let expected = (0.2 * 0.05f64.powi(3) / sphere_volume_m3(0.002)).round() as usize;
+        assert_eq!(requested_count(&c, &region), expected);
+    }
+
+    #[test]
+    fn overfull_request_is_refused_with_the_count() {
+        let mut c = small_config();
+        c.pack.amount = PackAmount::Porosity(0.5);
+        assert!(matches!(pack(&c), Err(PackError::AboveJamming { .. })));
+        c.pack.amount = PackAmount::Porosity(0.64);
+        c.pack.max_attempts_per_particle = 20;
+        match pack(&c) {
+            Err(PackError::Stuck { placed, requested, .. }) => assert!(placed < requested),
+            other => panic!("expected Stuck, got {other:?}"),
+        }
+    }
+}

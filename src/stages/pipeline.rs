@@ -1,0 +1,145 @@
+//! `run`: a whole pipeline file, stage after stage, restartable.
+//!
+//! Owns the file names of a pipeline's outputs (`DIR/pack.h5`, `DIR/settle.h5`, …)
+//! and the rule for skipping a stage: its output exists, was made from the same
+//! configuration sections the stage depends on, and from the current parent file
+//! (checksum). A stage whose output exists but differs is an error unless `--force`;
+//! a settle interrupted after a periodic checkpoint is resumed.
+
+use super::pack::pack_to_file;
+use super::settle::{periodic_path, settle, SettleEnd, SettleOptions};
+use crate::checkpoint::{self, Status};
+use crate::config::{self, Config, StageName};
+use anyhow::{bail, Context};
+use std::path::{Path, PathBuf};
+
+/// What `run` did with one stage.
+#[derive(Clone, Debug)]
+pub enum StageRun {
+    /// The stage ran and wrote its output.
+    Ran {
+        /// Stage.
+        stage: StageName,
+        /// Output file.
+        output: PathBuf,
+        /// One-paragraph summary.
+        summary: String,
+    },
+    /// The output was up to date.
+    UpToDate {
+        /// Stage.
+        stage: StageName,
+        /// Output file.
+        output: PathBuf,
+    },
+    /// The stage paused (wall-time limit) and can be continued by running again.
+    Paused {
+        /// Stage.
+        stage: StageName,
+        /// Periodic checkpoint.
+        periodic: PathBuf,
+    },
+}
+
+/// The parts of a configuration a stage's result depends on, as YAML.
+fn fingerprint(config: &Config, stage: StageName) -> String {
+    let mut c = config.clone();
+    // Keys that never change a result.
+    c.output = Default::default();
+    if stage == StageName::Pack {
+        let defaults = Config::default();
+        c.water = defaults.water;
+        c.gravity_m_s2 = defaults.gravity_m_s2;
+        c.bubble = defaults.bubble;
+        c.contacts = defaults.contacts;
+        c.numerics = defaults.numerics;
+        c.settle = defaults.settle;
+    }
+    config::to_yaml(&c)
+}
+
+/// Output file of a stage in a pipeline directory.
+pub fn stage_output(dir: &Path, stage: StageName) -> PathBuf {
+    dir.join(match stage {
+        StageName::Pack => "pack.h5",
+        StageName::Settle => "settle.h5",
+    })
+}
+
+/// Whether `output` is an up-to-date result of `stage` for `config` and `parent`.
+fn up_to_date(output: &Path, stage: StageName, config: &Config, parent: Option<&Path>) -> anyhow::Result<bool> {
+    if !output.exists() {
+        return Ok(false);
+    }
+    let existing = checkpoint::read(output).with_context(|| format!("reading {}", output.display()))?;
+    let stored = config::load_str(&existing.config_yaml, &output.display().to_string(), &[])?;
+    if existing.status != Status::Final || fingerprint(&stored, stage) != fingerprint(config, stage) {
+        return Ok(false);
+    }
+    match parent {
+        None => Ok(true),
+        Some(parent) => Ok(existing.provenance.parent_sha256.as_deref() == Some(&checkpoint::file_sha256(parent)?)),
+    }
+}
+
+/// Runs the stages of `config.output.stages` into `dir`.
+pub fn run_pipeline(config: &Config, dir: &Path, force: bool) -> anyhow::Result<Vec<StageRun>> {
+    let mut runs = Vec::new();
+    let mut parent: Option<PathBuf> = None;
+    for &stage in &config.output.stages {
+        let output = stage_output(dir, stage);
+        if up_to_date(&output, stage, config, parent.as_deref())? {
+            runs.push(StageRun::UpToDate { stage, output: output.clone() });
+            parent = Some(output);
+            continue;
+        }
+        // Later stages are made again too: their parent changes.
+        let redo = force || !output.exists();
+        if !redo {
+            bail!(
+                "{} exists but was made from another configuration or parent; pass --force to make it again",
+                output.display()
+            );
+        }
+        match stage {
+            StageName::Pack => {
+                let outcome = pack_to_file(config, &output, true)?;
+                let summary = format!(
+                    "packed {} grains by random sequential addition (region solid fraction {:.3})",
+                    outcome.particles.len(),
+                    outcome.solid_fraction
+                );
+                runs.push(StageRun::Ran { stage, output: output.clone(), summary });
+            }
+            StageName::Settle => {
+                let Some(input) = parent.clone() else { bail!("settle needs a pack stage before it in output.stages") };
+                let periodic = periodic_path(&output);
+                let resume = periodic.exists()
+                    && checkpoint::read(&periodic).is_ok_and(|c| {
+                        config::load_str(&c.config_yaml, "periodic", &[])
+                            .is_ok_and(|stored| fingerprint(&stored, stage) == fingerprint(config, stage))
+                    });
+                let options = SettleOptions {
+                    input: if resume { periodic.clone() } else { input },
+                    resume,
+                    config: Some(config.clone()),
+                    output: output.clone(),
+                    force: true,
+                    stop_at_step: None,
+                    wall_time_limit: None,
+                };
+                match settle(&options)? {
+                    SettleEnd::Finished(report) => {
+                        runs.push(StageRun::Ran { stage, output: output.clone(), summary: super::settle::describe(&report) })
+                    }
+                    SettleEnd::Paused { periodic, .. } => {
+                        runs.push(StageRun::Paused { stage, periodic });
+                        return Ok(runs);
+                    }
+                }
+            }
+        }
+        parent = Some(output);
+    }
+    Ok(runs)
+}

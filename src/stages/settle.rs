@@ -1,0 +1,279 @@
+//! The `settle` stage: gravity switched on, the grains settle in water until the
+//! mechanical ratio falls below the limit (MODEL.md §4), then the sample is
+//! measured (porosity, bed height, coordination).
+//!
+//! Owns the stop rule, periodic checkpoints and resume. Resume is exact: a run split
+//! by `--resume` ends in the same particle state, bit for bit, as one run.
+
+use super::{child_provenance, create_parent_dir, refuse_overwrite};
+use crate::checkpoint::{self, Checkpoint, Status};
+use crate::config::{self, Config, TimeStepConfig};
+use crate::engine::{critical_time_step_s, Engine, ForceBalance, PhaseTimers, State};
+use crate::math::Vec3;
+use crate::measure;
+use crate::particles::ParticleKind;
+use crate::scene::Scene;
+use crate::stages::pack::Aabb;
+use anyhow::{bail, Context};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// What to settle and where to write it.
+#[derive(Clone, Debug)]
+pub struct SettleOptions {
+    /// A `pack` checkpoint (or any final checkpoint) to settle, or with `resume`
+    /// a periodic `settle` checkpoint to continue.
+    pub input: PathBuf,
+    /// Continue the periodic checkpoint `input` with its own configuration.
+    pub resume: bool,
+    /// Configuration (ignored on resume, where the checkpoint's own is used).
+    pub config: Option<Config>,
+    /// The final result.
+    pub output: PathBuf,
+    /// Overwrite an existing result.
+    pub force: bool,
+    /// Stop (pausing, with a periodic checkpoint) at this step: for tests and for
+    /// splitting a run by hand.
+    pub stop_at_step: Option<u64>,
+    /// Pause with a periodic checkpoint when this much wall time has passed
+    /// (cluster jobs with a wall-time limit).
+    pub wall_time_limit: Option<Duration>,
+}
+
+/// How a settle run ended.
+#[derive(Clone, Debug)]
+pub enum SettleEnd {
+    /// The result was written.
+    Finished(SettleReport),
+    /// Paused; continue with `settle --resume PERIODIC`.
+    Paused {
+        /// Step reached.
+        step: u64,
+        /// The periodic checkpoint written.
+        periodic: PathBuf,
+    },
+}
+
+/// The outcome of a finished settle run.
+#[derive(Clone, Debug)]
+pub struct SettleReport {
+    /// The result file.
+    pub output: PathBuf,
+    /// Whether the ratio limit was reached (else the maximum time was).
+    pub converged: bool,
+    /// Last measured mechanical ratio.
+    pub ratio: f64,
+    /// Steps taken in total.
+    pub steps: u64,
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// Time step, s.
+    pub dt_s: f64,
+    /// Measurements stored in the checkpoint.
+    pub measurements: BTreeMap<String, f64>,
+    /// Wall time of this invocation.
+    pub wall_time: Duration,
+    /// Time per phase of this invocation.
+    pub timers: PhaseTimers,
+    /// Moving particles.
+    pub particles: usize,
+    /// Steps of this invocation.
+    pub steps_this_run: u64,
+}
+
+/// Path of the periodic checkpoint written beside `output`.
+pub fn periodic_path(output: &Path) -> PathBuf {
+    let stem = output.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    output.with_file_name(format!("{stem}.periodic.h5"))
+}
+
+/// The time step of a configuration for these particles, or an error naming the key.
+pub fn choose_time_step_s(config: &Config, state: &State, scene: &Scene) -> anyhow::Result<f64> {
+    let Some(critical) = critical_time_step_s(&state.particles, scene) else {
+        bail!("nothing moves: every particle is fixed");
+    };
+    match config.numerics.time_step {
+        TimeStepConfig::Auto { safety } => Ok(safety * critical),
+        TimeStepConfig::Fixed { dt_s } if dt_s > critical => Err(config::key_error(
+            "configuration",
+            None,
+            "numerics.time_step.dt_s",
+            &format!("{dt_s:e} s is above the stable limit sqrt(m_c/k_n) = {critical:.3e} s of this scene"),
+        )
+        .into()),
+        TimeStepConfig::Fixed { dt_s } => Ok(dt_s),
+    }
+}
+
+/// The inner faces of the walls of the default box (for the sampling box).
+fn box_interior(config: &Config) -> Aabb {
+    let b = &config.r#box;
+    Aabb { min_m: Vec3::new(-b.x_m / 2.0, -b.y_m / 2.0, 0.0), max_m: Vec3::new(b.x_m / 2.0, b.y_m / 2.0, b.z_m) }
+}
+
+/// Porosity, bed height, coordination number and the sampling box, by name.
+pub fn measure_sample(engine: &Engine, config: &Config) -> BTreeMap<String, f64> {
+    let p = &engine.state.particles;
+    let interior = box_interior(config);
+    let mut m = BTreeMap::new();
+    let Some(bed) = measure::bed_height_m(p, &interior) else { return m };
+    m.insert("bed_height_m".into(), bed);
+    let r_max = p.radius_m.iter().cloned().fold(0.0, f64::max);
+    if let Some(s) = measure::sampling_box(&interior, bed, config.settle.sampling_margin_radii * r_max) {
+        m.insert("porosity".into(), measure::porosity_in(p, &s));
+        m.insert("coordination_number".into(), measure::coordination_number(p, &engine.contact_counts(), &s));
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            m.insert(format!("sampling_box_{axis}_min_m"), s.min_m.axis(k));
+            m.insert(format!("sampling_box_{axis}_max_m"), s.max_m.axis(k));
+        }
+    }
+    m
+}
+
+/// Runs `settle`.
+pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
+    refuse_overwrite(&options.output, options.force)?;
+    let input = checkpoint::read(&options.input).with_context(|| format!("reading {}", options.input.display()))?;
+    let (config, state, history, provenance) = if options.resume {
+        if input.stage != "settle" || input.status != Status::Periodic {
+            bail!("{} is not a periodic settle checkpoint (stage {}), so it cannot be resumed", options.input.display(), input.stage);
+        }
+        let config = config::load_str(&input.config_yaml, &options.input.display().to_string(), &[])?;
+        (config, input.state.clone(), input.contacts.clone(), input.provenance.clone())
+    } else {
+        let config = match &options.config {
+            Some(c) => c.clone(),
+            None => config::load_str(&input.config_yaml, &options.input.display().to_string(), &[])?,
+        };
+        let mut state = input.state.clone();
+        state.step = 0;
+        state.time_s = 0.0;
+        let provenance = child_provenance(config.seed, &options.input, &input)?;
+        (config, state, input.contacts.clone(), provenance)
+    };
+    if state.particles.count_of(ParticleKind::Soil) == 0 {
+        bail!("{} holds no soil grains to settle", options.input.display());
+    }
+    let r_min = state.particles.radius_m.iter().cloned().fold(f64::MAX, f64::min);
+    let scene = Scene::from_config(&config, config.settle.local_damping, r_min);
+    let mut state = state;
+    if !options.resume {
+        state.dt_s = choose_time_step_s(&config, &state, &scene)?;
+    }
+    let config_yaml = config::to_yaml(&config);
+    let walls = scene.walls.clone();
+    let mut engine = Engine::new(scene, state, history);
+    create_parent_dir(&options.output)?;
+    let periodic = periodic_path(&options.output);
+
+    let dt = engine.state.dt_s;
+    let s = &config.settle;
+    let max_steps = (s.max_time_s / dt).ceil() as u64;
+    let min_steps = (s.min_time_s / dt).ceil() as u64;
+    let checkpoint_every = ((s.checkpoint_interval_s / dt).ceil() as u64).max(1);
+    let snapshot = |engine: &Engine, status: Status, measurements: BTreeMap<String, f64>| Checkpoint {
+        stage: "settle".into(),
+        status,
+        config_yaml: config_yaml.clone(),
+        state: engine.state.clone(),
+        contacts: engine.contact_state(),
+        walls: walls.clone(),
+        rng: None,
+        provenance: provenance.clone(),
+        measurements,
+    };
+
+    let bar = ProgressBar::new(max_steps).with_style(
+        ProgressStyle::with_template("settle {bar:30} {percent:>3}% of max time  {per_sec}  ETA {eta}  {msg}")
+            .expect("static template"),
+    );
+    bar.set_position(engine.state.step);
+    let started = Instant::now();
+    let first_step = engine.state.step;
+    let mut balance = ForceBalance::default();
+    let mut converged = false;
+    while engine.state.step < max_steps {
+        let measure = (engine.state.step + 1) % s.ratio_interval_steps == 0;
+        let step_result = engine.step(measure);
+        let measured = match step_result {
+            Ok(b) => b,
+            Err(instability) => {
+                bar.abandon();
+                let last_good = if periodic.exists() { periodic.clone() } else { options.input.clone() };
+                bail!("{instability}\nnothing was written for this state; the last good checkpoint is {}", last_good.display());
+            }
+        };
+        let step = engine.state.step;
+        if let Some(b) = measured {
+            balance = b;
+            bar.set_message(format!("ratio {:.2e}", b.ratio()));
+            if step >= min_steps && b.ratio() < s.ratio_limit {
+                converged = true;
+                break;
+            }
+        }
+        if step % 256 == 0 {
+            bar.set_position(step);
+        }
+        let pause = options.stop_at_step == Some(step)
+            || options.wall_time_limit.is_some_and(|limit| started.elapsed() >= limit);
+        if step % checkpoint_every == 0 || pause {
+            checkpoint::write(&periodic, &snapshot(&engine, Status::Periodic, BTreeMap::new()), true)
+                .with_context(|| format!("writing {}", periodic.display()))?;
+        }
+        if pause {
+            bar.abandon();
+            return Ok(SettleEnd::Paused { step, periodic });
+        }
+    }
+    bar.finish_and_clear();
+
+    let mut measurements = measure_sample(&engine, &config);
+    measurements.insert("mechanical_ratio".into(), balance.ratio());
+    measurements.insert("converged".into(), if converged { 1.0 } else { 0.0 });
+    measurements.insert("ratio_limit".into(), s.ratio_limit);
+    checkpoint::write(&options.output, &snapshot(&engine, Status::Final, measurements.clone()), options.force)
+        .with_context(|| format!("writing {}", options.output.display()))?;
+    if periodic.exists() {
+        std::fs::remove_file(&periodic).with_context(|| format!("removing {}", periodic.display()))?;
+    }
+    Ok(SettleEnd::Finished(SettleReport {
+        output: options.output.clone(),
+        converged,
+        ratio: balance.ratio(),
+        steps: engine.state.step,
+        time_s: engine.state.time_s,
+        dt_s: dt,
+        measurements,
+        wall_time: started.elapsed(),
+        timers: engine.timers,
+        particles: engine.state.particles.moving_count(),
+        steps_this_run: engine.state.step - first_step,
+    }))
+}
+
+/// The one-paragraph summary of a finished settle run.
+pub fn describe(r: &SettleReport) -> String {
+    let m = |k: &str| r.measurements.get(k).copied();
+    let porosity = match m("porosity") {
+        Some(p) => format!("measured porosity {p:.4} (sampling box away from walls and surface)"),
+        None => "porosity not measured: the bed is too shallow for the sampling margin".to_string(),
+    };
+    format!(
+        "{} {} grains in {} steps of {:.3e} s ({:.4} s simulated, {:.1} s wall): mechanical ratio {:.2e} ({}); \
+         {porosity}; bed height {:.4} m; coordination number {:.2}. Result: {}",
+        if r.converged { "settled" } else { "did NOT settle" },
+        r.particles,
+        r.steps,
+        r.dt_s,
+        r.time_s,
+        r.wall_time.as_secs_f64(),
+        r.ratio,
+        if r.converged { "below the limit" } else { "maximum time reached first" },
+        m("bed_height_m").unwrap_or(f64::NAN),
+        m("coordination_number").unwrap_or(f64::NAN),
+        r.output.display()
+    )
+}
