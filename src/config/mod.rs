@@ -1,12 +1,21 @@
-//! Configuration: the YAML schema (`schema`), loading with `--set` overrides and
-//! strict validation. The engine never sees these types; stages turn them into a
-//! `Scene`.
+//! Configuration: the YAML schema (`schema`), loading with `--set` overrides
+//! (`load`) and strict validation (`validate`). Errors are one line naming the
+//! file and line (or the `--set` argument), the key and what is allowed. The
+//! engine never sees these types; stages turn a validated `Config` into a `Scene`.
 
+mod load;
 mod schema;
+mod validate;
 
+pub use load::{
+    key_error, load, load_str, load_with_source, to_yaml, ConfigError, ConfigSource, ErrorOrigin,
+    TAG_KEYS,
+};
 pub use schema::*;
+pub use validate::validate;
 
-/// Parses a configuration from YAML text (no overrides, no validation yet).
+/// Parses a configuration from YAML text without overrides or validation. Prefer
+/// [`load_str`], which validates and reports lines.
 pub fn from_yaml_str(text: &str) -> anyhow::Result<Config> {
     Ok(serde_saphyr::from_str(text)?)
 }

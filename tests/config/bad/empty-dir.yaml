@@ -1,0 +1,3 @@
+# error: empty-dir.yaml:3: output.dir = "": must be a non-empty directory path
+output:
+  dir: ""

@@ -1,0 +1,3 @@
+# error: empty-stages.yaml:3: output.stages = []: must list at least one stage
+output:
+  stages: []

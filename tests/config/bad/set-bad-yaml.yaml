@@ -1,0 +1,3 @@
+# set: output.stages=[pack
+# error: --set output.stages=[pack: value `[pack` is not a YAML value
+seed: 1

@@ -1,0 +1,2 @@
+# error: version.yaml:2: version = 2: must be 1
+version: 2

@@ -1,0 +1,3 @@
+# error: yaml-syntax.yaml:3:
+soil:
+  size: [kind: monosize

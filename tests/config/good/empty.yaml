@@ -1,0 +1,1 @@
+# An empty configuration: every key takes its default (MODEL.md values).
