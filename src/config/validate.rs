@@ -61,6 +61,7 @@ pub(crate) fn check(c: &Config) -> Check {
     check_numerics(&c.numerics)?;
     check_pack(&c.pack, &c.r#box, &c.soil.size)?;
     check_settle(&c.settle)?;
+    check_sparge(&c.sparge, &c.r#box)?;
     check_output(&c.output)
 }
 
@@ -305,6 +306,89 @@ fn check_settle(s: &SettleConfig) -> Check {
     )
 }
 
+fn check_sparge(s: &SpargeConfig, b: &BoxConfig) -> Check {
+    let [sx, sy, sz] = s.nozzle_size_m;
+    let [cx, cy] = s.nozzle_center_xy_m;
+    let size_text = format!("[{}, {}, {}]", num(sx), num(sy), num(sz));
+    if !(sx > 0.0 && sy > 0.0 && sz > 0.0 && sx.is_finite() && sy.is_finite() && sz.is_finite()) {
+        return fail(
+            "sparge.nozzle_size_m",
+            size_text,
+            "each edge must be > 0 (m)",
+        );
+    }
+    if sz > b.z_m {
+        return fail(
+            "sparge.nozzle_size_m",
+            size_text,
+            format!("height must be <= box.z_m = {} (m)", num(b.z_m)),
+        );
+    }
+    // The nozzle sits on the floor: it must lie inside the box in x and y.
+    let inside =
+        |c: f64, size: f64, width: f64| c.is_finite() && c.abs() + size / 2.0 <= width / 2.0;
+    if !(inside(cx, sx, b.x_m) && inside(cy, sy, b.y_m)) {
+        return fail(
+            "sparge.nozzle_center_xy_m",
+            format!("[{}, {}]", num(cx), num(cy)),
+            format!(
+                "the nozzle must lie inside the box: |x| <= {} and |y| <= {} (m, half the box width less half the nozzle)",
+                num((b.x_m - sx) / 2.0),
+                num((b.y_m - sy) / 2.0)
+            ),
+        );
+    }
+    positive("sparge.injection_interval_s", s.injection_interval_s, "s")?;
+    non_negative(
+        "sparge.injection_velocity_m_s",
+        s.injection_velocity_m_s,
+        "m/s, upward",
+    )?;
+    non_negative(
+        "sparge.max_injection_overlap_fraction",
+        s.max_injection_overlap_fraction,
+        "dimensionless, a fraction of the bubble radius",
+    )?;
+    if s.injection_attempts == 0 {
+        return fail(
+            "sparge.injection_attempts",
+            "0".into(),
+            "must be > 0 (attempts)",
+        );
+    }
+    damping("sparge.local_damping", s.local_damping)?;
+    positive("sparge.max_time_s", s.max_time_s, "s")?;
+    if s.max_vented == Some(0) {
+        return fail(
+            "sparge.max_vented",
+            "0".into(),
+            "must be > 0 (bubbles), or null for no limit",
+        );
+    }
+    for (key, v, unit) in [
+        (
+            "sparge.trajectory_every_bubble",
+            s.trajectory_every_bubble,
+            "bubbles",
+        ),
+        (
+            "sparge.trajectory_every_steps",
+            s.trajectory_every_steps,
+            "steps",
+        ),
+        (
+            "sparge.counters_every_steps",
+            s.counters_every_steps,
+            "steps",
+        ),
+    ] {
+        if v == 0 {
+            return fail(key, "0".into(), format!("must be > 0 ({unit})"));
+        }
+    }
+    positive("sparge.checkpoint_interval_s", s.checkpoint_interval_s, "s")
+}
+
 fn check_output(o: &OutputConfig) -> Check {
     if o.dir.trim().is_empty() {
         return fail(
@@ -433,6 +517,14 @@ mod tests {
         let mut c = Config::default();
         c.settle.min_time_s = 20.0;
         assert_eq!(key_of(&c), "settle.min_time_s");
+
+        let mut c = Config::default();
+        c.sparge.nozzle_center_xy_m = [0.296, 0.0];
+        assert_eq!(key_of(&c), "sparge.nozzle_center_xy_m");
+
+        let mut c = Config::default();
+        c.sparge.max_vented = Some(0);
+        assert_eq!(key_of(&c), "sparge.max_vented");
 
         let mut c = Config::default();
         c.output.stages.clear();
