@@ -1,13 +1,100 @@
-//! `sparge-pipe analyze` (being written).
+//! `sparge-pipe analyze RESULT.h5 [MORE.h5 ...] -o DIR`: measures sparge results
+//! (aeration angle, radius of influence, time behaviour) and writes tables, HDF5 and
+//! figures; with several results, also the sweep table and plots. Definitions in
+//! `docs/ANALYZE.md`.
+
+use anyhow::{bail, Result};
+use sparge_pipe::analyze::{self, sweep, AnalyzeOptions, SpargeResult};
+use std::collections::BTreeSet;
+use std::path::PathBuf;
 
 /// Arguments of `analyze`.
 #[derive(Debug, clap::Args)]
 pub struct AnalyzeArgs {
-    /// Input file(s).
-    pub files: Vec<std::path::PathBuf>,
+    /// Sparge result file(s); several make a sweep.
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// Output directory (one subdirectory per file for a sweep).
+    #[arg(short, long)]
+    pub out: PathBuf,
+    /// Share of passages the lateral extent contains (aeration angle).
+    #[arg(long, default_value_t = 0.9)]
+    pub share: f64,
+    /// Start of the statistics window, s (default: where the exit rate levels off).
+    #[arg(long)]
+    pub steady_from_s: Option<f64>,
+    /// Dotted config key swept across the files, e.g. pack.amount.porosity.
+    #[arg(long)]
+    pub sweep_key: Option<String>,
+    /// Number of horizontal planes for the aeration angle.
+    #[arg(long, default_value_t = 40)]
+    pub planes: usize,
+    /// Beam–cone transition height above the nozzle, m (default: fitted).
+    #[arg(long)]
+    pub beam_height_m: Option<f64>,
+    /// Bootstrap replicates for the uncertainty of α.
+    #[arg(long, default_value_t = 200)]
+    pub bootstrap: usize,
+    /// Seed of the bootstrap.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Time bins over the run for the exit rate and the steady-state test.
+    #[arg(long, default_value_t = 20)]
+    pub rate_bins: usize,
+    /// Exit bin width along x, m.
+    #[arg(long, default_value_t = 0.004)]
+    pub bin_width_m: f64,
+    /// Do not write SVG copies of the figures.
+    #[arg(long)]
+    pub no_svg: bool,
 }
 
 /// Runs `analyze`.
-pub fn run(_args: AnalyzeArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`analyze` is not implemented yet")
+pub fn run(args: AnalyzeArgs) -> Result<()> {
+    if !(args.share > 0.0 && args.share < 1.0) {
+        bail!("--share must lie strictly between 0 and 1 (got {})", args.share);
+    }
+    if !(args.bin_width_m.is_finite() && args.bin_width_m > 0.0) {
+        bail!("--bin-width-m must be positive (got {})", args.bin_width_m);
+    }
+    let mut opt = AnalyzeOptions { svg: !args.no_svg, ..Default::default() };
+    opt.angle.share = args.share;
+    opt.angle.planes = args.planes.max(1);
+    opt.angle.beam_height_m = args.beam_height_m;
+    opt.angle.bootstrap = args.bootstrap;
+    opt.angle.seed = args.seed;
+    opt.time.steady_from_s = args.steady_from_s;
+    opt.time.rate_bins = args.rate_bins.max(4);
+    opt.roi.bin_width_m = args.bin_width_m;
+
+    if args.files.len() == 1 {
+        let a = analyze::analyze_file(&args.files[0], &args.out, &opt)?;
+        print!("{}", analyze::output::terminal_summary(&a));
+        println!("outputs in {}", args.out.display());
+        return Ok(());
+    }
+    let mut used = BTreeSet::new();
+    let mut entries = Vec::new();
+    for (i, path) in args.files.iter().enumerate() {
+        let r = SpargeResult::open(path)?;
+        let param = match &args.sweep_key {
+            Some(k) => sweep::sweep_value(&r, k)?,
+            None => i as f64,
+        };
+        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("result").to_string();
+        let name = if used.insert(stem.clone()) { stem } else { format!("{stem}-{i}") };
+        used.insert(name.clone());
+        let a = analyze::analyze(&r, &opt);
+        analyze::write_outputs(&a, &args.out.join(&name), &opt)?;
+        print!("{}", analyze::output::terminal_summary(&a));
+        entries.push(sweep::SweepEntry { param, analysis: a });
+    }
+    if args.sweep_key.is_some() {
+        entries.sort_by(|a, b| a.param.total_cmp(&b.param));
+    }
+    sweep::write_sweep(&entries, args.sweep_key.as_deref(), &args.out, opt.svg)?;
+    println!();
+    print!("{}", sweep::terminal_table(&entries, args.sweep_key.as_deref()));
+    println!("outputs in {}", args.out.display());
+    Ok(())
 }
