@@ -50,6 +50,9 @@ pub struct Config {
     /// The `settle` stage.
     #[serde(default)]
     pub settle: SettleConfig,
+    /// The `sparge` stage.
+    #[serde(default)]
+    pub sparge: SpargeConfig,
     /// Where results go and which stages `run` executes.
     #[serde(default)]
     pub output: OutputConfig,
@@ -69,6 +72,7 @@ impl Default for Config {
             numerics: NumericsConfig::default(),
             pack: PackConfig::default(),
             settle: SettleConfig::default(),
+            sparge: SpargeConfig::default(),
             output: OutputConfig::default(),
         }
     }
@@ -434,4 +438,71 @@ pub enum StageName {
     Pack,
     /// Gravity settling to equilibrium.
     Settle,
+}
+
+/// How the nozzle box meets a settled bed that covers the floor (MODEL.md §5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NozzleMode {
+    /// Soil grains intersecting the nozzle box are removed when sparging starts
+    /// (the settled file is left untouched; the count is reported).
+    RemoveSoil,
+    /// The soil is kept; bubbles are injected only where they meet no grain.
+    FreeSpaceOnly,
+}
+
+/// The `sparge` stage (MODEL.md §5).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SpargeConfig {
+    /// Nozzle box edge lengths (x, y, z), m. Default 0.01 each.
+    pub nozzle_size_m: [f64; 3],
+    /// Nozzle centre in x and y, m; its bottom sits on the floor. Default (0, 0).
+    pub nozzle_center_xy_m: [f64; 2],
+    /// How the nozzle meets the soil. Default `remove_soil`.
+    pub nozzle_mode: NozzleMode,
+    /// Time between two injections, s. Default 5.0e-6.
+    pub injection_interval_s: f64,
+    /// Initial upward velocity of a new bubble, m/s. Default 1.0.
+    pub injection_velocity_m_s: f64,
+    /// Largest overlap of a new bubble with any body, as a fraction of its radius;
+    /// a crowded nozzle waits instead of ejecting bubbles (MODEL.md §7). Default 0.25.
+    pub max_injection_overlap_fraction: f64,
+    /// Random positions tried per due injection before it waits for room. Default 20.
+    pub injection_attempts: u32,
+    /// Cundall local damping of the bubbles, in [0, 1). Default 0 (none).
+    pub local_damping: f64,
+    /// Stop at this simulated time, s. Default 0.5.
+    pub max_time_s: f64,
+    /// Stop when this many bubbles have vented. Default: no limit.
+    pub max_vented: Option<u64>,
+    /// Track the trajectory of every k-th injected bubble. Default 10.
+    pub trajectory_every_bubble: u64,
+    /// Record tracked bubbles every m steps. Default 50.
+    pub trajectory_every_steps: u64,
+    /// Record the injected/vented/in-box counters every this many steps. Default 100.
+    pub counters_every_steps: u64,
+    /// Simulated time between checkpoints (each with a bubble snapshot), s. Default 0.05.
+    pub checkpoint_interval_s: f64,
+}
+
+impl Default for SpargeConfig {
+    fn default() -> Self {
+        SpargeConfig {
+            nozzle_size_m: [0.01, 0.01, 0.01],
+            nozzle_center_xy_m: [0.0, 0.0],
+            nozzle_mode: NozzleMode::RemoveSoil,
+            injection_interval_s: 5.0e-6,
+            injection_velocity_m_s: 1.0,
+            max_injection_overlap_fraction: 0.25,
+            injection_attempts: 20,
+            local_damping: 0.0,
+            max_time_s: 0.5,
+            max_vented: None,
+            trajectory_every_bubble: 10,
+            trajectory_every_steps: 50,
+            counters_every_steps: 100,
+            checkpoint_interval_s: 0.05,
+        }
+    }
 }

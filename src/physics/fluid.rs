@@ -117,8 +117,13 @@ pub fn velocity_after_linear_drag_m_s(
     if x == 0.0 {
         return velocity_m_s + force_n * (dt_s / mass_kg);
     }
-    let decay = (-x).exp();
-    let phi = -(-x).exp_m1() / x;
+    // Below 1e-4 the series is exact to double precision and far cheaper than exp
+    // (soil grains in water have x ~ 1e-7).
+    let (decay, phi) = if x < 1e-4 {
+        (1.0 - x * (1.0 - x * (0.5 - x / 6.0)), 1.0 - x * (0.5 - x * (1.0 / 6.0 - x / 24.0)))
+    } else {
+        ((-x).exp(), -(-x).exp_m1() / x)
+    };
     velocity_m_s * decay + force_n * (dt_s / mass_kg * phi)
 }
 

@@ -21,12 +21,14 @@ pub fn command_line() -> String {
     std::env::args().collect::<Vec<_>>().join(" ")
 }
 
-/// Provenance of a checkpoint made from `parent` (read from `parent_path`).
-pub fn child_provenance(seed: u64, parent_path: &Path, parent: &Checkpoint) -> anyhow::Result<Provenance> {
+/// Provenance of the checkpoint `output` made from `parent` (read from
+/// `parent_path`). The parent path is recorded relative to the output's directory,
+/// so a study folder can be moved whole.
+pub fn child_provenance(seed: u64, output: &Path, parent_path: &Path, parent: &Checkpoint) -> anyhow::Result<Provenance> {
     Ok(Provenance {
         program_version: PROGRAM_VERSION.to_string(),
         seed,
-        parent_path: Some(parent_path.display().to_string()),
+        parent_path: Some(relative_to_dir_of(output, parent_path).display().to_string()),
         parent_sha256: Some(
             checkpoint::file_sha256(parent_path).with_context(|| format!("checksumming {}", parent_path.display()))?,
         ),
@@ -49,4 +51,36 @@ pub fn create_parent_dir(path: &Path) -> anyhow::Result<()> {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
     Ok(())
+}
+
+/// `target` as seen from the directory of `file` (absolute if no relative path exists).
+pub fn relative_to_dir_of(file: &Path, target: &Path) -> std::path::PathBuf {
+    let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    let base = absolute(file);
+    let base = base.parent().unwrap_or(Path::new("/"));
+    let target = absolute(target);
+    let (b, t): (Vec<_>, Vec<_>) = (base.components().collect(), target.components().collect());
+    let common = b.iter().zip(&t).take_while(|(x, y)| x == y).count();
+    if common == 0 {
+        return target;
+    }
+    let mut rel = std::path::PathBuf::new();
+    for _ in common..b.len() {
+        rel.push("..");
+    }
+    for c in &t[common..] {
+        rel.push(c);
+    }
+    rel
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parent_paths_are_recorded_relative_to_the_child() {
+        assert_eq!(relative_to_dir_of(Path::new("/a/b/settle.h5"), Path::new("/a/b/pack.h5")), Path::new("pack.h5"));
+        assert_eq!(relative_to_dir_of(Path::new("/a/c/sparge.h5"), Path::new("/a/b/settle.h5")), Path::new("../b/settle.h5"));
+    }
 }

@@ -150,7 +150,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         let mut state = input.state.clone();
         state.step = 0;
         state.time_s = 0.0;
-        let provenance = child_provenance(config.seed, &options.input, &input)?;
+        let provenance = child_provenance(config.seed, &options.output, &options.input, &input)?;
         (config, state, input.contacts.clone(), provenance)
     };
     if state.particles.count_of(ParticleKind::Soil) == 0 {
