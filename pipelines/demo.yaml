@@ -32,7 +32,7 @@ pack:
   # the box. About 14 % of the region is solid: RSA places them quickly.
   region:
     z_min_m: 0.0
-    z_max_m: 0.4
+    z_max_m: 0.2
 
 numerics:
   time_step:
@@ -42,6 +42,11 @@ numerics:
 settle:
   ratio_limit: 1.0e-5
   max_time_s: 2.0
+  # Settle with low friction first (denser, as a sand poured in water), then with
+  # the contact table's μ = 0.4, μ_r = 0.3; without this the bed settles near 0.49.
+  preparation:
+    friction: 0.1
+    rolling_friction: 0.0
 
 output:
   dir: out/demo

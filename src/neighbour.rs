@@ -153,6 +153,50 @@ impl NeighbourList {
             .any(|((p, r), &fixed)| !fixed && (*p - *r).norm_sq() > half_skin_sq)
     }
 
+    /// Adds the candidates of the particle just appended (the last index) without a
+    /// rebuild. Moving partners are taken within R_i + R_j + 2·skin of their current
+    /// positions: each side can still drift skin/2 from its reference before the
+    /// next rebuild and a moving partner up to a whole skin from now, so no future
+    /// contact is missed. Returns false (nothing done) when the lists are stale.
+    pub fn append_last(&mut self, particles: &Particles, walls: &[Wall], skin_m: f64) -> bool {
+        let p = particles;
+        let n = p.len();
+        if self.builds == 0 || self.reference_positions_m.len() + 1 != n || skin_m != self.skin_m {
+            return false;
+        }
+        let j = n - 1;
+        let (pj, rj) = (p.position_m[j], p.radius_m[j]);
+        let start = self.pairs.len();
+        if !p.fixed[j] {
+            let r_fixed = self.fixed.iter().map(|&i| p.radius_m[i as usize]).fold(0.0, f64::max);
+            self.static_grid.for_each_near(pj, rj + r_fixed + skin_m, |i| {
+                let reach = rj + p.radius_m[i as usize] + skin_m;
+                if (p.position_m[i as usize] - pj).norm_sq() < reach * reach {
+                    self.pairs.push((i, j as u32));
+                }
+            });
+        }
+        for &i in &self.moving {
+            let reach = rj + p.radius_m[i as usize] + 2.0 * skin_m;
+            if (p.position_m[i as usize] - pj).norm_sq() < reach * reach {
+                self.pairs.push((i, j as u32));
+            }
+        }
+        self.pairs[start..].sort_unstable();
+        if p.fixed[j] {
+            self.fixed.push(j as u32);
+        } else {
+            self.moving.push(j as u32);
+            for (w, wall) in walls.iter().enumerate() {
+                if wall.signed_distance_m(pj) < rj + skin_m {
+                    self.wall_pairs.push((j as u32, w as u16));
+                }
+            }
+        }
+        self.reference_positions_m.push(pj);
+        true
+    }
+
     /// Forgets the lists (not the static grid) so the next check rebuilds them.
     pub fn invalidate(&mut self) {
         self.builds = 0;
@@ -275,6 +319,21 @@ mod tests {
         list.rebuild(&p, &[], 0.002);
         assert_eq!(list.pairs, brute(&p, 0.002));
         assert!(!list.needs_rebuild(&p));
+    }
+
+    #[test]
+    fn appending_a_particle_lists_every_pair_a_rebuild_would() {
+        let mut p = scene(1300, |id| id < 300, |id, _| if id < 300 { 0.01 } else { 0.001 });
+        let mut list = NeighbourList::default();
+        list.rebuild(&p, &[], 0.0004);
+        p.push(1300, ParticleKind::Bubble, 0.001, 1.0, Vec3::new(0.15, 0.05, 0.1), Vec3::ZERO, false);
+        assert!(list.append_last(&p, &[], 0.0004));
+        let exact = brute(&p, 0.0004);
+        let appended: Vec<_> = list.pairs.iter().filter(|&&(_, j)| j == 1300).copied().collect();
+        for pair in exact.iter().filter(|&&(_, j)| j == 1300) {
+            assert!(appended.contains(pair), "missing {pair:?}");
+        }
+        assert!(list.pairs.windows(2).all(|w| (w[0].1, w[0].0) < (w[1].1, w[1].0)), "order stays (j, i)");
     }
 
     #[test]

@@ -79,6 +79,9 @@ mod write;
 pub use read::read;
 pub use summary::summary;
 pub use write::{write, write_with};
+/// Dataset and attribute writers for the stages' extra groups (same conventions:
+/// chunked and compressed when large, a `units` attribute).
+pub(crate) use write::{dataset, scalar_attr, str_attr, vec3_dataset};
 
 use std::path::{Path, PathBuf};
 

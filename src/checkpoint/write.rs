@@ -248,18 +248,18 @@ pub(super) fn check_contact_keys(
     Ok(())
 }
 
-fn str_attr(loc: &Location, name: &str, value: &str) -> hdf5::Result<()> {
+pub(crate) fn str_attr(loc: &Location, name: &str, value: &str) -> hdf5::Result<()> {
     let v: VarLenUnicode =
         value.parse().map_err(|e| hdf5::Error::from(format!("attribute {name}: {e}")))?;
     loc.new_attr::<VarLenUnicode>().shape(()).create(name)?.write_scalar(&v)
 }
 
-fn scalar_attr<T: H5Type>(loc: &Location, name: &str, value: T) -> hdf5::Result<()> {
+pub(crate) fn scalar_attr<T: H5Type>(loc: &Location, name: &str, value: T) -> hdf5::Result<()> {
     loc.new_attr::<T>().shape(()).create(name)?.write_scalar(&value)
 }
 
 /// A dataset, chunked and compressed when large, with a `units` attribute if given.
-fn dataset<'d, T: H5Type, D: Dimension>(
+pub(crate) fn dataset<'d, T: H5Type, D: Dimension>(
     group: &Group,
     name: &str,
     data: ArrayView<'d, T, D>,
@@ -286,7 +286,7 @@ fn vec3_array(values: impl ExactSizeIterator<Item = Vec3>) -> hdf5::Result<Array
     Ok(Array2::from_shape_vec((n, 3), flat)?)
 }
 
-fn vec3_dataset(
+pub(crate) fn vec3_dataset(
     group: &Group,
     name: &str,
     values: impl ExactSizeIterator<Item = Vec3>,

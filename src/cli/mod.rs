@@ -5,6 +5,7 @@ mod inspect;
 mod pack;
 mod run;
 mod settle;
+mod sparge;
 
 use clap::{Parser, Subcommand};
 
@@ -25,6 +26,8 @@ enum Command {
     Pack(pack::PackArgs),
     /// Settle a packed sample under gravity in water to equilibrium.
     Settle(settle::SettleArgs),
+    /// Inject bubbles into a settled sample and follow them to the surface.
+    Sparge(sparge::SpargeArgs),
     /// Run every stage of a pipeline file (skipping those up to date).
     Run(run::RunArgs),
     /// Summarise a checkpoint: stage, counts, time, measurements, provenance chain.
@@ -41,6 +44,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Pack(args) => pack::run(args),
         Command::Settle(args) => settle::run(args),
+        Command::Sparge(args) => sparge::run(args),
         Command::Run(args) => run::run(args),
         Command::Inspect(args) => inspect::run(args),
         Command::Analyze(args) => analyze::run(args),
@@ -63,6 +67,20 @@ impl ConfigArgs {
     pub fn is_given(&self) -> bool {
         self.config.is_some() || !self.overrides.is_empty()
     }
+    /// The configuration for a stage reading `input`: the file if given, else the
+    /// configuration stored in `input`; `--set` applies on top of either. `None`
+    /// when neither a file nor an override was given (the stage uses the input's).
+    pub fn load_over(&self, input: &std::path::Path) -> anyhow::Result<Option<sparge_pipe::config::Config>> {
+        if self.config.is_some() {
+            return Ok(Some(self.load()?));
+        }
+        if self.overrides.is_empty() {
+            return Ok(None);
+        }
+        let stored = sparge_pipe::checkpoint::read(input)?;
+        Ok(Some(sparge_pipe::config::load_str(&stored.config_yaml, &input.display().to_string(), &self.overrides)?))
+    }
+
     /// The validated configuration (defaults when no file is given).
     pub fn load(&self) -> anyhow::Result<sparge_pipe::config::Config> {
         Ok(match &self.config {

@@ -40,7 +40,7 @@ pub fn run(args: SettleArgs) -> anyhow::Result<()> {
     if resume && args.config.is_given() {
         bail!("--resume continues with the checkpoint's own configuration; drop --config/--set");
     }
-    let config = if args.config.is_given() { Some(args.config.load()?) } else { None };
+    let config = if resume { None } else { args.config.load_over(&input)? };
     let output = match args.output {
         Some(o) => o,
         None => match &config {

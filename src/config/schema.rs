@@ -400,6 +400,23 @@ pub struct SettleConfig {
     /// Distance from the walls and below the bed surface excluded from the porosity
     /// sampling box, in units of the largest soil radius. Default 4.
     pub sampling_margin_radii: f64,
+    /// Preparation friction: soil–soil and soil–wall friction used while the grains
+    /// settle, to control the density (lower friction packs denser). When set, the
+    /// sample first settles with it, then the contact table's values are restored
+    /// and it settles again to the ratio limit. Default: none (the table's values
+    /// throughout; with MODEL.md's μ = 0.4, μ_r = 0.3 a bed settles near porosity 0.49).
+    pub preparation: Option<PreparationFriction>,
+}
+
+/// Friction coefficients used while preparing (settling) a sample.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PreparationFriction {
+    /// Coulomb friction μ while settling.
+    pub friction: f64,
+    /// Rolling resistance μ_r while settling. Default 0.
+    #[serde(default)]
+    pub rolling_friction: f64,
 }
 impl Default for SettleConfig {
     fn default() -> Self {
@@ -411,6 +428,7 @@ impl Default for SettleConfig {
             ratio_interval_steps: 100,
             checkpoint_interval_s: 0.5,
             sampling_margin_radii: 4.0,
+            preparation: None,
         }
     }
 }

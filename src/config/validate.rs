@@ -299,6 +299,10 @@ fn check_settle(s: &SettleConfig) -> Check {
         );
     }
     positive("settle.checkpoint_interval_s", s.checkpoint_interval_s, "s")?;
+    if let Some(p) = &s.preparation {
+        non_negative("settle.preparation.friction", p.friction, "dimensionless")?;
+        non_negative("settle.preparation.rolling_friction", p.rolling_friction, "dimensionless")?;
+    }
     non_negative(
         "settle.sampling_margin_radii",
         s.sampling_margin_radii,

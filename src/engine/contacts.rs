@@ -102,49 +102,26 @@ impl ContactSlots {
 
     /// New slots for the rebuilt neighbour lists, carrying the history by key.
     pub fn rebuild(&mut self, list: &NeighbourList, particles: &Particles, scene: &Scene) {
-        let p = particles;
-        let mass_if_moving = |k: usize| if p.fixed[k] { None } else { Some(p.mass_kg[k]) };
         std::mem::swap(&mut self.pairs, &mut self.spare_pairs);
         self.pairs.clear();
-        self.pairs.extend(list.pairs.iter().map(|&(i, j)| {
-            let (iu, ju) = (i as usize, j as usize);
-            let kind = ContactKind::between(p.kind[iu], Some(p.kind[ju]));
-            // A fixed body acts as infinitely heavy: contact mass is the moving one's.
-            let (mi, mj) = match (mass_if_moving(iu), mass_if_moving(ju)) {
-                (Some(mi), mj) => (mi, mj),
-                (None, Some(mj)) => (mj, None),
-                (None, None) => unreachable!("fixed–fixed pairs are never listed"),
-            };
-            Slot {
-                i,
-                j,
-                key: [p.id[ju], p.id[iu]],
-                coefficients: ContactCoefficients::new(
-                    scene.contacts.get(kind),
-                    p.radius_m[iu],
-                    Some(p.radius_m[ju]),
-                    mi,
-                    mj,
-                ),
-                ..Default::default()
-            }
-        }));
+        self.pairs.extend(list.pairs.iter().map(|&(i, j)| pair_slot(i, j, particles, scene)));
         carry_history(&self.spare_pairs, &mut self.pairs);
-
         std::mem::swap(&mut self.walls, &mut self.spare_walls);
         self.walls.clear();
-        self.walls.extend(list.wall_pairs.iter().map(|&(i, w)| {
-            let iu = i as usize;
-            let kind = ContactKind::between(p.kind[iu], None);
-            Slot {
-                i,
-                j: w as u32,
-                key: (p.id[iu], w),
-                coefficients: ContactCoefficients::new(scene.contacts.get(kind), p.radius_m[iu], None, p.mass_kg[iu], None),
-                ..Default::default()
-            }
-        }));
+        self.walls.extend(list.wall_pairs.iter().map(|&(i, w)| wall_slot(i, w, particles, scene)));
         carry_history(&self.spare_walls, &mut self.walls);
+    }
+
+    /// Slots for the candidates appended to `list` after `pairs_from` / `walls_from`
+    /// (a new particle: no history yet).
+    pub fn append(&mut self, list: &NeighbourList, pairs_from: usize, walls_from: usize, particles: &Particles, scene: &Scene) {
+        let p = particles;
+        for &(i, j) in &list.pairs[pairs_from..] {
+            self.pairs.push(pair_slot(i, j, p, scene));
+        }
+        for &(i, w) in &list.wall_pairs[walls_from..] {
+            self.walls.push(wall_slot(i, w, p, scene));
+        }
     }
 
     /// Evaluates the contact law on every slot, in parallel.
@@ -242,6 +219,39 @@ impl ContactSlots {
             counts[s.j as usize] += 1;
         }
         counts
+    }
+}
+
+/// A fresh slot for the pair (i, j), i < j.
+fn pair_slot(i: u32, j: u32, p: &Particles, scene: &Scene) -> Slot<[u64; 2]> {
+    let (iu, ju) = (i as usize, j as usize);
+    let kind = ContactKind::between(p.kind[iu], Some(p.kind[ju]));
+    let mass_if_moving = |k: usize| if p.fixed[k] { None } else { Some(p.mass_kg[k]) };
+    // A fixed body acts as infinitely heavy: the contact mass is the moving one's.
+    let (mi, mj) = match (mass_if_moving(iu), mass_if_moving(ju)) {
+        (Some(mi), mj) => (mi, mj),
+        (None, Some(mj)) => (mj, None),
+        (None, None) => unreachable!("fixed–fixed pairs are never listed"),
+    };
+    Slot {
+        i,
+        j,
+        key: [p.id[ju], p.id[iu]],
+        coefficients: ContactCoefficients::new(scene.contacts.get(kind), p.radius_m[iu], Some(p.radius_m[ju]), mi, mj),
+        ..Default::default()
+    }
+}
+
+/// A fresh slot for particle i against wall w.
+fn wall_slot(i: u32, w: u16, p: &Particles, scene: &Scene) -> Slot<(u64, u16)> {
+    let iu = i as usize;
+    let kind = ContactKind::between(p.kind[iu], None);
+    Slot {
+        i,
+        j: w as u32,
+        key: (p.id[iu], w),
+        coefficients: ContactCoefficients::new(scene.contacts.get(kind), p.radius_m[iu], None, p.mass_kg[iu], None),
+        ..Default::default()
     }
 }
 

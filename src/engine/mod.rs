@@ -153,8 +153,28 @@ impl Engine {
         self.neighbours.builds
     }
 
-    /// Replaces the particle set (after injection or removal); contact history of
-    /// surviving pairs is kept by id.
+    /// Appends a particle (its id above every other) and lists its candidate
+    /// contacts without a full rebuild of the neighbour lists.
+    #[allow(clippy::too_many_arguments)] // one argument per stored field
+    pub fn push_particle(
+        &mut self,
+        id: u64,
+        kind: crate::particles::ParticleKind,
+        radius_m: f64,
+        mass_kg: f64,
+        position_m: crate::math::Vec3,
+        velocity_m_s: crate::math::Vec3,
+        fixed: bool,
+    ) {
+        self.state.particles.push(id, kind, radius_m, mass_kg, position_m, velocity_m_s, fixed);
+        let (pairs_from, walls_from) = (self.neighbours.pairs.len(), self.neighbours.wall_pairs.len());
+        if self.neighbours.append_last(&self.state.particles, &self.scene.walls, self.scene.skin_m) {
+            self.slots.append(&self.neighbours, pairs_from, walls_from, &self.state.particles, &self.scene);
+        }
+    }
+
+    /// Tells the engine the particle set was changed in place (removal, or a change
+    /// of parameters); contact history of surviving pairs is kept by id.
     pub fn particles_changed(&mut self) {
         let history = self.slots.export();
         self.slots = ContactSlots::from_history(history);

@@ -8,6 +8,7 @@
 pub mod pack;
 pub mod pipeline;
 pub mod settle;
+pub mod sparge;
 
 use crate::checkpoint::{self, Checkpoint, Provenance};
 use anyhow::{bail, Context};

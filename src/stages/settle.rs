@@ -12,7 +12,7 @@ use crate::engine::{critical_time_step_s, Engine, ForceBalance, PhaseTimers, Sta
 use crate::math::Vec3;
 use crate::measure;
 use crate::particles::ParticleKind;
-use crate::scene::Scene;
+use crate::scene::{ContactKind, Scene};
 use crate::stages::pack::Aabb;
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -107,6 +107,30 @@ pub fn choose_time_step_s(config: &Config, state: &State, scene: &Scene) -> anyh
     }
 }
 
+/// Measurement key of the settling phase in periodic checkpoints (0 preparation, 1 final).
+pub const PHASE_KEY: &str = "settle_phase";
+
+/// Settling with the preparation friction, then with the contact table's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Phase {
+    Preparation = 0,
+    Final = 1,
+}
+
+/// The settling scene of a phase: in preparation, soil–soil and soil–wall contacts
+/// take the preparation friction.
+fn scene_for(config: &Config, phase: Phase, smallest_radius_m: f64) -> Scene {
+    let mut scene = Scene::from_config(config, config.settle.local_damping, smallest_radius_m);
+    if let (Phase::Preparation, Some(prep)) = (phase, &config.settle.preparation) {
+        for kind in [ContactKind::SoilSoil, ContactKind::SoilWall] {
+            let m = &mut scene.contacts.0[kind.index()];
+            m.friction = prep.friction;
+            m.rolling_friction = prep.rolling_friction;
+        }
+    }
+    scene
+}
+
 /// The inner faces of the walls of the default box (for the sampling box).
 fn box_interior(config: &Config) -> Aabb {
     let b = &config.r#box;
@@ -157,7 +181,14 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         bail!("{} holds no soil grains to settle", options.input.display());
     }
     let r_min = state.particles.radius_m.iter().cloned().fold(f64::MAX, f64::min);
-    let scene = Scene::from_config(&config, config.settle.local_damping, r_min);
+    let mut phase = if options.resume {
+        input.measurements.get(PHASE_KEY).map_or(Phase::Final, |&p| if p == 0.0 { Phase::Preparation } else { Phase::Final })
+    } else if config.settle.preparation.is_some() {
+        Phase::Preparation
+    } else {
+        Phase::Final
+    };
+    let scene = scene_for(&config, phase, r_min);
     let mut state = state;
     if !options.resume {
         state.dt_s = choose_time_step_s(&config, &state, &scene)?;
@@ -210,8 +241,14 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
             balance = b;
             bar.set_message(format!("ratio {:.2e}", b.ratio()));
             if step >= min_steps && b.ratio() < s.ratio_limit {
-                converged = true;
-                break;
+                if phase == Phase::Final {
+                    converged = true;
+                    break;
+                }
+                // Prepared: restore the table's friction and settle again.
+                phase = Phase::Final;
+                engine.scene = scene_for(&config, phase, r_min);
+                engine.particles_changed();
             }
         }
         if step % 256 == 0 {
@@ -220,7 +257,8 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         let pause = options.stop_at_step == Some(step)
             || options.wall_time_limit.is_some_and(|limit| started.elapsed() >= limit);
         if step % checkpoint_every == 0 || pause {
-            checkpoint::write(&periodic, &snapshot(&engine, Status::Periodic, BTreeMap::new()), true)
+            let phase_code = BTreeMap::from([(PHASE_KEY.to_string(), phase as u8 as f64)]);
+            checkpoint::write(&periodic, &snapshot(&engine, Status::Periodic, phase_code), true)
                 .with_context(|| format!("writing {}", periodic.display()))?;
         }
         if pause {

@@ -1,0 +1,479 @@
+//! The `sparge` stage: bubbles injected at the nozzle rise through the fixed soil
+//! skeleton and vent at the water surface (MODEL.md §5).
+//!
+//! Owns the injection policy, venting, what is recorded (module `record`) and the
+//! stage's checkpoints. The soil is fixed: never integrated, its pairs never
+//! searched, its grid built once (see `neighbour`). The settled input is only read.
+//!
+//! Injection policy (MODEL.md §7): one injection is due every interval from t = 0;
+//! a due bubble is placed at a random position inside the nozzle box where it
+//! overlaps no body by more than `max_injection_overlap_fraction` of its radius,
+//! trying `injection_attempts` positions per step; while the nozzle is full, one due
+//! injection waits and further ones are dropped, so the rate falls instead of
+//! bursting later. Requested, injected and dropped are all reported.
+
+pub mod record;
+
+use super::{child_provenance, create_parent_dir, refuse_overwrite};
+use crate::checkpoint::{self, Checkpoint, RngState, Status};
+use crate::config::{self, Config, NozzleMode, SizeDistribution};
+use crate::engine::{ContactState, Engine, PhaseTimers, State};
+use crate::math::Vec3;
+use crate::particles::{ParticleKind, Particles};
+use crate::physics::fluid::sphere_volume_m3;
+use crate::scene::{Scene, Wall};
+use crate::stages::pack::Aabb;
+use crate::stages::settle::choose_time_step_s;
+use anyhow::{bail, Context};
+use indicatif::{ProgressBar, ProgressStyle};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use record::{Counts, Exit, Record, Snapshot, TrackPoint};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// Random stream used by `sparge` (pack uses stream 0).
+pub const SPARGE_STREAM: u64 = 1;
+
+/// What to sparge and where to write it.
+#[derive(Clone, Debug)]
+pub struct SpargeOptions {
+    /// A settled checkpoint, or with `resume` a periodic sparge checkpoint.
+    pub input: PathBuf,
+    /// Continue the periodic checkpoint `input` with its own configuration.
+    pub resume: bool,
+    /// Configuration (default: the input's; ignored on resume).
+    pub config: Option<Config>,
+    /// The result file.
+    pub output: PathBuf,
+    /// Overwrite an existing result.
+    pub force: bool,
+    /// Pause at this step with a periodic checkpoint.
+    pub stop_at_step: Option<u64>,
+    /// Pause after this much wall time with a periodic checkpoint.
+    pub wall_time_limit: Option<Duration>,
+}
+
+/// How a sparge run ended.
+#[derive(Clone, Debug)]
+pub enum SpargeEnd {
+    /// The result was written.
+    Finished(SpargeReport),
+    /// Paused; continue with `sparge --resume PERIODIC`.
+    Paused {
+        /// Step reached.
+        step: u64,
+        /// The periodic checkpoint.
+        periodic: PathBuf,
+    },
+}
+
+/// Outcome of a finished run.
+#[derive(Clone, Debug)]
+pub struct SpargeReport {
+    /// The result file.
+    pub output: PathBuf,
+    /// Final counters.
+    pub counts: Counts,
+    /// Injections due.
+    pub requested: u64,
+    /// Injections dropped while the nozzle was full.
+    pub dropped: u64,
+    /// Soil grains removed from the nozzle box.
+    pub removed_soil: u64,
+    /// Nozzle mode used.
+    pub nozzle_mode: NozzleMode,
+    /// Steps in total.
+    pub steps: u64,
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// Time step, s.
+    pub dt_s: f64,
+    /// Wall time of this invocation.
+    pub wall_time: Duration,
+    /// Per-phase time of this invocation (output = recording and checkpoints).
+    pub timers: PhaseTimers,
+    /// Time spent recording and writing checkpoints.
+    pub output_time: Duration,
+    /// Bubble-steps of this invocation (bubbles in the box summed over steps).
+    pub bubble_steps: u64,
+}
+
+/// Path of the periodic checkpoint beside `output`.
+pub fn periodic_path(output: &Path) -> PathBuf {
+    super::settle::periodic_path(output)
+}
+
+/// The nozzle box (MODEL.md §5): bottom on the floor, centred at (x, y).
+pub fn nozzle_box(config: &Config) -> Aabb {
+    let s = &config.sparge;
+    let [sx, sy, sz] = s.nozzle_size_m;
+    let [cx, cy] = s.nozzle_center_xy_m;
+    Aabb { min_m: Vec3::new(cx - sx / 2.0, cy - sy / 2.0, 0.0), max_m: Vec3::new(cx + sx / 2.0, cy + sy / 2.0, sz) }
+}
+
+/// Distance from a point to a box (0 inside), m.
+fn distance_to_box_m(p: Vec3, b: &Aabb) -> f64 {
+    let d = |k: usize| (b.min_m.axis(k) - p.axis(k)).max(0.0).max(p.axis(k) - b.max_m.axis(k));
+    Vec3::new(d(0), d(1), d(2)).norm()
+}
+
+fn nozzle_mode_name(mode: NozzleMode) -> &'static str {
+    match mode {
+        NozzleMode::RemoveSoil => "remove_soil",
+        NozzleMode::FreeSpaceOnly => "free_space_only",
+    }
+}
+
+/// The fixed soil skeleton of a settled sample, with the nozzle cavity cut out
+/// when the mode says so. Returns the particles and the number removed.
+fn soil_skeleton(settled: &Particles, config: &Config) -> (Particles, u64) {
+    let mut p = settled.clone();
+    for i in 0..p.len() {
+        p.fixed[i] = true;
+        p.velocity_m_s[i] = Vec3::ZERO;
+        p.angular_velocity_rad_s[i] = Vec3::ZERO;
+    }
+    if config.sparge.nozzle_mode != NozzleMode::RemoveSoil {
+        return (p, 0);
+    }
+    let nozzle = nozzle_box(config);
+    let keep: Vec<bool> =
+        (0..p.len()).map(|i| distance_to_box_m(p.position_m[i], &nozzle) >= p.radius_m[i]).collect();
+    let removed = keep.iter().filter(|k| !**k).count() as u64;
+    p.retain_mask(&keep);
+    (p, removed)
+}
+
+fn draw_radius(size: &SizeDistribution, rng: &mut ChaCha8Rng) -> f64 {
+    match *size {
+        SizeDistribution::Monosize { radius_m } => radius_m,
+        SizeDistribution::Uniform { min_radius_m, max_radius_m } => {
+            min_radius_m + (max_radius_m - min_radius_m) * rng.random::<f64>()
+        }
+    }
+}
+
+/// Largest overlap of a sphere at `c` with any listed particle or wall, m.
+fn largest_overlap_m(c: Vec3, r: f64, p: &Particles, near: &[usize], walls: &[Wall]) -> f64 {
+    let mut worst: f64 = 0.0;
+    for &i in near {
+        worst = worst.max(r + p.radius_m[i] - (p.position_m[i] - c).norm());
+    }
+    for w in walls {
+        worst = worst.max(r - w.signed_distance_m(c));
+    }
+    worst
+}
+
+/// Everything of the run that is not the engine: config, record, generator.
+struct Run {
+    config: Config,
+    record: Record,
+    rng: ChaCha8Rng,
+    nozzle: Aabb,
+    surface_z_m: f64,
+    interior: Aabb,
+}
+
+impl Run {
+    fn counts(&self, engine: &Engine) -> Counts {
+        let in_box = engine.state.particles.count_of(ParticleKind::Bubble) as u64;
+        Counts { injected: self.record.injection.injection_time_s.len() as u64 + self.record.exits.len() as u64 + self.record.lost, vented: self.record.exits.len() as u64, in_box, lost: self.record.lost }
+    }
+
+    /// Schedules due injections and tries to place the waiting one.
+    fn inject(&mut self, engine: &mut Engine) {
+        let s = &self.config.sparge;
+        let t = engine.state.time_s;
+        let inj = &mut self.record.injection;
+        // Injection k is due at k × interval; count those due by now.
+        let due = (t / s.injection_interval_s).floor() as u64 + 1;
+        while inj.requested < due {
+            inj.requested += 1;
+            if inj.pending == 0 { inj.pending = 1 } else { inj.dropped += 1 }
+        }
+        if inj.pending == 0 {
+            return;
+        }
+        let r = draw_radius(&self.config.bubble.size, &mut self.rng);
+        let p = &engine.state.particles;
+        let (lo, hi) = (self.nozzle.min_m + Vec3::new(r, r, r), self.nozzle.max_m - Vec3::new(r, r, r));
+        let near: Vec<usize> = (0..p.len())
+            .filter(|&i| distance_to_box_m(p.position_m[i], &self.nozzle) < p.radius_m[i] + r)
+            .collect();
+        let cap = s.max_injection_overlap_fraction * r;
+        for _ in 0..s.injection_attempts {
+            let u = Vec3::new(self.rng.random(), self.rng.random(), self.rng.random());
+            let axis = |k: usize| {
+                let (a, b) = (lo.axis(k), hi.axis(k));
+                if b > a { a + (b - a) * u.axis(k) } else { 0.5 * (self.nozzle.min_m.axis(k) + self.nozzle.max_m.axis(k)) }
+            };
+            let c = Vec3::new(axis(0), axis(1), axis(2));
+            if largest_overlap_m(c, r, p, &near, &engine.scene.walls) <= cap {
+                let id = p.next_id().max(inj.first_bubble_id);
+                let mass = self.config.bubble.density_kg_m3 * sphere_volume_m3(r);
+                let v0 = Vec3::new(0.0, 0.0, s.injection_velocity_m_s);
+                engine.push_particle(id, ParticleKind::Bubble, r, mass, c, v0, false);
+                inj.injection_time_s.push((id, t));
+                inj.pending = 0;
+                return;
+            }
+        }
+    }
+
+    /// Removes the bubbles that reached the surface (recording their exits) and any
+    /// that left the box otherwise (counted as lost).
+    fn vent(&mut self, engine: &mut Engine) {
+        let p = &engine.state.particles;
+        let t = engine.state.time_s;
+        let leaving = |i: usize| {
+            p.kind[i] == ParticleKind::Bubble
+                && (p.position_m[i].z + p.radius_m[i] >= self.surface_z_m || distance_to_box_m(p.position_m[i], &self.interior) > 0.0)
+        };
+        if !(0..p.len()).any(leaving) {
+            return;
+        }
+        let keep: Vec<bool> = (0..p.len()).map(|i| !leaving(i)).collect();
+        let every = self.config.sparge.trajectory_every_bubble;
+        let first = self.record.injection.first_bubble_id;
+        for i in (0..p.len()).filter(|&i| !keep[i]) {
+            let id = p.id[i];
+            let k = self.record.injection.injection_time_s.binary_search_by_key(&id, |b| b.0).expect("every bubble has an injection time");
+            let (_, injected_at) = self.record.injection.injection_time_s.remove(k);
+            let pos = p.position_m[i];
+            if pos.z + p.radius_m[i] >= self.surface_z_m {
+                self.record.exits.push(Exit { id, x_m: pos.x, y_m: pos.y, time_s: t, injection_time_s: injected_at });
+                if (id - first) % every == 0 {
+                    self.record.track.push(TrackPoint { id, time_s: t, position_m: pos });
+                }
+            } else {
+                self.record.lost += 1;
+            }
+        }
+        engine.state.particles.retain_mask(&keep);
+        engine.particles_changed();
+    }
+
+    fn track(&mut self, engine: &Engine) {
+        let p = &engine.state.particles;
+        let (every, first) = (self.config.sparge.trajectory_every_bubble, self.record.injection.first_bubble_id);
+        for i in 0..p.len() {
+            if p.kind[i] == ParticleKind::Bubble && (p.id[i] - first) % every == 0 {
+                self.record.track.push(TrackPoint { id: p.id[i], time_s: engine.state.time_s, position_m: p.position_m[i] });
+            }
+        }
+    }
+
+    fn snapshot(&mut self, engine: &Engine) {
+        let p = &engine.state.particles;
+        let b: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == ParticleKind::Bubble).collect();
+        self.record.snapshots.push(Snapshot {
+            time_s: engine.state.time_s,
+            id: b.iter().map(|&i| p.id[i]).collect(),
+            radius_m: b.iter().map(|&i| p.radius_m[i]).collect(),
+            position_m: b.iter().map(|&i| p.position_m[i]).collect(),
+            velocity_m_s: b.iter().map(|&i| p.velocity_m_s[i]).collect(),
+        });
+    }
+}
+
+/// The time step for the soil skeleton and the bubbles of `config` (probing the
+/// lightest and the largest bubble, since none is in the box yet).
+fn sparge_time_step_s(config: &Config, soil: &Particles, scene: &Scene) -> anyhow::Result<f64> {
+    let mut probe = soil.clone();
+    let id = probe.next_id();
+    let size = &config.bubble.size;
+    for (k, r) in [size.min_radius_m(), size.max_radius_m()].into_iter().enumerate() {
+        let mass = config.bubble.density_kg_m3 * sphere_volume_m3(r);
+        probe.push(id + k as u64, ParticleKind::Bubble, r, mass, Vec3::new(0.0, 0.0, -1.0), Vec3::ZERO, false);
+    }
+    let state = State { particles: probe, ..Default::default() };
+    choose_time_step_s(config, &state, scene)
+}
+
+/// Runs `sparge`.
+pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
+    refuse_overwrite(&options.output, options.force)?;
+    let input = checkpoint::read(&options.input).with_context(|| format!("reading {}", options.input.display()))?;
+    let source = options.input.display().to_string();
+    let (config, state, contacts, record, rng_state, provenance) = if options.resume {
+        if input.stage != "sparge" || input.status != Status::Periodic {
+            bail!("{source} is not a periodic sparge checkpoint (stage {}), so it cannot be resumed", input.stage);
+        }
+        let config = config::load_str(&input.config_yaml, &source, &[])?;
+        let file = hdf5::File::open(&options.input).with_context(|| format!("opening {source}"))?;
+        let record = record::read_record(&file).with_context(|| format!("reading the sparge record of {source}"))?;
+        let rng = input.rng.with_context(|| format!("{source} has no generator state"))?;
+        (config, input.state.clone(), input.contacts.clone(), record, rng, input.provenance.clone())
+    } else {
+        if input.stage != "settle" || input.status != Status::Final {
+            bail!("{source} is not a settled sample (stage {}, {}): sparge starts from the result of settle", input.stage, input.status.as_str());
+        }
+        let config = match &options.config {
+            Some(c) => c.clone(),
+            None => config::load_str(&input.config_yaml, &source, &[])?,
+        };
+        let (soil, removed) = soil_skeleton(&input.state.particles, &config);
+        let mut record = Record::default();
+        record.injection.first_bubble_id = soil.next_id();
+        record.injection.removed_soil = removed;
+        let state = State { particles: soil, step: 0, time_s: 0.0, dt_s: 0.0 };
+        let rng = RngState { seed: config.seed, stream: SPARGE_STREAM, word_pos: 0 };
+        let provenance = child_provenance(config.seed, &options.output, &options.input, &input)?;
+        (config, state, ContactState::default(), record, rng, provenance)
+    };
+    let size = &config.bubble.size;
+    let r_min = size.min_radius_m().min(config.soil.size.min_radius_m());
+    let scene = Scene::from_config(&config, config.sparge.local_damping, r_min);
+    let mut state = state;
+    if !options.resume {
+        state.dt_s = sparge_time_step_s(&config, &state.particles, &scene)?;
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(rng_state.seed);
+    rng.set_stream(rng_state.stream);
+    rng.set_word_pos(rng_state.word_pos);
+    let walls = scene.walls.clone();
+    let b = &config.r#box;
+    let mut run = Run {
+        nozzle: nozzle_box(&config),
+        surface_z_m: scene.water.surface_z_m,
+        interior: Aabb { min_m: Vec3::new(-b.x_m / 2.0, -b.y_m / 2.0, 0.0), max_m: Vec3::new(b.x_m / 2.0, b.y_m / 2.0, b.z_m) },
+        config,
+        record,
+        rng,
+    };
+    let mut engine = Engine::new(scene, state, contacts);
+    create_parent_dir(&options.output)?;
+    let periodic = periodic_path(&options.output);
+    let config_yaml = config::to_yaml(&run.config);
+    let nozzle_center = Vec3::new(run.config.sparge.nozzle_center_xy_m[0], run.config.sparge.nozzle_center_xy_m[1], run.config.sparge.nozzle_size_m[2] / 2.0);
+    let nozzle_size = Vec3::from_array(run.config.sparge.nozzle_size_m);
+    let mode = nozzle_mode_name(run.config.sparge.nozzle_mode);
+    let write = |path: &Path, engine: &Engine, run: &Run, status: Status, force: bool| -> anyhow::Result<()> {
+        let counts = run.counts(engine);
+        let i = &run.record.injection;
+        let measurements = BTreeMap::from([
+            ("requested".to_string(), i.requested as f64),
+            ("injected".to_string(), counts.injected as f64),
+            ("dropped".to_string(), i.dropped as f64),
+            ("vented".to_string(), counts.vented as f64),
+            ("in_box".to_string(), counts.in_box as f64),
+            ("lost".to_string(), counts.lost as f64),
+            ("removed_soil".to_string(), i.removed_soil as f64),
+        ]);
+        let ckpt = Checkpoint {
+            stage: "sparge".into(),
+            status,
+            config_yaml: config_yaml.clone(),
+            state: engine.state.clone(),
+            contacts: engine.contact_state(),
+            walls: walls.clone(),
+            rng: Some(RngState { seed: run.config.seed, stream: SPARGE_STREAM, word_pos: run.rng.get_word_pos() }),
+            provenance: provenance.clone(),
+            measurements,
+        };
+        checkpoint::write_with(path, &ckpt, force, |file| {
+            record::write_record(file, &run.record, nozzle_center, nozzle_size, mode)
+        })
+        .with_context(|| format!("writing {}", path.display()))
+    };
+    if !options.resume {
+        // A last good checkpoint exists from the first step on.
+        write(&periodic, &engine, &run, Status::Periodic, true)?;
+    }
+
+    let s = run.config.sparge.clone();
+    let dt = engine.state.dt_s;
+    let max_steps = (s.max_time_s / dt).ceil() as u64;
+    let checkpoint_every = ((s.checkpoint_interval_s / dt).ceil() as u64).max(1);
+    let bar = ProgressBar::new(max_steps).with_style(
+        ProgressStyle::with_template("sparge {bar:30} {percent:>3}%  {per_sec}  ETA {eta}  {msg}").expect("static template"),
+    );
+    bar.set_position(engine.state.step);
+    let started = Instant::now();
+    let mut output_time = Duration::ZERO;
+    let mut bubble_steps = 0u64;
+    while engine.state.step < max_steps && s.max_vented.is_none_or(|n| (run.record.exits.len() as u64) < n) {
+        run.inject(&mut engine);
+        bubble_steps += engine.state.particles.moving_count() as u64;
+        if let Err(instability) = engine.step(false) {
+            bar.abandon();
+            bail!("{instability}\nnothing was written for this state; the last good checkpoint is {}", periodic.display());
+        }
+        run.vent(&mut engine);
+        let t_out = Instant::now();
+        let step = engine.state.step;
+        if step % s.trajectory_every_steps == 0 {
+            run.track(&engine);
+        }
+        if step % s.counters_every_steps == 0 {
+            let c = run.counts(&engine);
+            run.record.counters.push((engine.state.time_s, c));
+            bar.set_message(format!("injected {} vented {} in box {}", c.injected, c.vented, c.in_box));
+        }
+        if step % 256 == 0 {
+            bar.set_position(step);
+        }
+        let pause = options.stop_at_step == Some(step) || options.wall_time_limit.is_some_and(|l| started.elapsed() >= l);
+        if step % checkpoint_every == 0 || pause {
+            run.snapshot(&engine);
+            write(&periodic, &engine, &run, Status::Periodic, true)?;
+        }
+        output_time += t_out.elapsed();
+        if pause {
+            bar.abandon();
+            return Ok(SpargeEnd::Paused { step, periodic });
+        }
+    }
+    bar.finish_and_clear();
+    let t_out = Instant::now();
+    let c = run.counts(&engine);
+    run.record.counters.push((engine.state.time_s, c));
+    run.snapshot(&engine);
+    write(&options.output, &engine, &run, Status::Final, options.force)?;
+    if periodic.exists() {
+        std::fs::remove_file(&periodic).with_context(|| format!("removing {}", periodic.display()))?;
+    }
+    output_time += t_out.elapsed();
+    Ok(SpargeEnd::Finished(SpargeReport {
+        output: options.output.clone(),
+        counts: c,
+        requested: run.record.injection.requested,
+        dropped: run.record.injection.dropped,
+        removed_soil: run.record.injection.removed_soil,
+        nozzle_mode: run.config.sparge.nozzle_mode,
+        steps: engine.state.step,
+        time_s: engine.state.time_s,
+        dt_s: dt,
+        wall_time: started.elapsed(),
+        timers: engine.timers,
+        output_time,
+        bubble_steps,
+    }))
+}
+
+/// The one-paragraph summary of a finished run.
+pub fn describe(r: &SpargeReport) -> String {
+    let c = &r.counts;
+    format!(
+        "sparged {:.4} s in {} steps of {:.3e} s ({:.1} s wall, {:.3e} bubble-steps/s): requested {} bubbles, \
+         injected {} ({} dropped while the nozzle was full), vented {}, in the box {}, lost {}; nozzle mode {} \
+         ({} soil grains removed from the nozzle box). Result: {}",
+        r.time_s,
+        r.steps,
+        r.dt_s,
+        r.wall_time.as_secs_f64(),
+        r.bubble_steps as f64 / r.wall_time.as_secs_f64().max(1e-9),
+        r.requested,
+        c.injected,
+        r.dropped,
+        c.vented,
+        c.in_box,
+        c.lost,
+        nozzle_mode_name(r.nozzle_mode),
+        r.removed_soil,
+        r.output.display()
+    )
+}

@@ -1,0 +1,221 @@
+//! What a sparge run records besides the particle state: exits, sampled
+//! trajectories, counters, bubble snapshots and the injection bookkeeping, and
+//! their HDF5 groups (the layout `analyze` reads; documented in docs/ANALYZE.md §1
+//! and docs/CHECKPOINT.md).
+
+use crate::checkpoint::{dataset, scalar_attr, str_attr, vec3_dataset};
+use crate::math::Vec3;
+use hdf5::{File, Group};
+use ndarray::{Array1, Array2};
+
+/// One vented bubble.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Exit {
+    /// Bubble id.
+    pub id: u64,
+    /// Exit position, m.
+    pub x_m: f64,
+    /// Exit position, m.
+    pub y_m: f64,
+    /// Exit time, s.
+    pub time_s: f64,
+    /// Injection time, s.
+    pub injection_time_s: f64,
+}
+
+/// A sampled position of a tracked bubble.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackPoint {
+    /// Bubble id.
+    pub id: u64,
+    /// Time, s.
+    pub time_s: f64,
+    /// Position, m.
+    pub position_m: Vec3,
+}
+
+/// Counters at one time: injected = vented + lost + in the box, always.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Counts {
+    /// Bubbles injected so far.
+    pub injected: u64,
+    /// Bubbles vented at the water surface so far.
+    pub vented: u64,
+    /// Bubbles in the box now.
+    pub in_box: u64,
+    /// Bubbles that left the box other than through the surface (should stay 0).
+    pub lost: u64,
+}
+
+/// The bubbles at one checkpoint, for ParaView and h5py.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Snapshot {
+    /// Time, s.
+    pub time_s: f64,
+    /// Ids.
+    pub id: Vec<u64>,
+    /// Radii, m.
+    pub radius_m: Vec<f64>,
+    /// Positions, m.
+    pub position_m: Vec<Vec3>,
+    /// Velocities, m/s.
+    pub velocity_m_s: Vec<Vec3>,
+}
+
+/// Injection bookkeeping (persistent: a resumed run continues the same schedule).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Injection {
+    /// Injections due so far (one every interval from t = 0).
+    pub requested: u64,
+    /// Due injections waiting for room in the nozzle (at most 1: a full nozzle
+    /// lowers the rate rather than bursting later).
+    pub pending: u64,
+    /// Due injections dropped because one was already waiting.
+    pub dropped: u64,
+    /// Id of the first bubble (bubble ids follow the soil's).
+    pub first_bubble_id: u64,
+    /// Injection time of each bubble in the box, by id (sorted by id).
+    pub injection_time_s: Vec<(u64, f64)>,
+    /// Soil grains removed from the nozzle box at the start.
+    pub removed_soil: u64,
+}
+
+/// Everything recorded during a run.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Record {
+    /// Vented bubbles, in order of exit.
+    pub exits: Vec<Exit>,
+    /// Sampled trajectories.
+    pub track: Vec<TrackPoint>,
+    /// Counter history: (time, counts).
+    pub counters: Vec<(f64, Counts)>,
+    /// Bubble snapshots at checkpoints.
+    pub snapshots: Vec<Snapshot>,
+    /// Injection bookkeeping.
+    pub injection: Injection,
+    /// Bubbles lost through a wall (a bug or an instability if ever non-zero).
+    pub lost: u64,
+}
+
+/// Group names.
+const EXITS: &str = "exits";
+const TRAJECTORIES: &str = "trajectories";
+const COUNTERS: &str = "counters";
+const SNAPSHOTS: &str = "snapshots";
+const INJECTION: &str = "injection";
+
+fn f64_column(g: &Group, name: &str, v: impl Iterator<Item = f64>, units: &str) -> hdf5::Result<()> {
+    dataset(g, name, Array1::from_iter(v).view(), Some(units))
+}
+
+fn u64_column(g: &Group, name: &str, v: impl Iterator<Item = u64>) -> hdf5::Result<()> {
+    dataset(g, name, Array1::from_iter(v).view(), None)
+}
+
+/// Writes the record's groups and the nozzle attributes into a checkpoint file.
+pub fn write_record(file: &File, r: &Record, nozzle_center_m: Vec3, nozzle_size_m: Vec3, mode: &str) -> hdf5::Result<()> {
+    let root: &Group = file;
+    root.new_attr::<f64>().shape(3).create("nozzle_center_m")?.write(&nozzle_center_m.to_array())?;
+    root.new_attr::<f64>().shape(3).create("nozzle_size_m")?.write(&nozzle_size_m.to_array())?;
+    str_attr(root, "nozzle_mode", mode)?;
+
+    let g = file.create_group(EXITS)?;
+    u64_column(&g, "id", r.exits.iter().map(|e| e.id))?;
+    f64_column(&g, "x_m", r.exits.iter().map(|e| e.x_m), "m")?;
+    f64_column(&g, "y_m", r.exits.iter().map(|e| e.y_m), "m")?;
+    f64_column(&g, "time_s", r.exits.iter().map(|e| e.time_s), "s")?;
+    f64_column(&g, "injection_time_s", r.exits.iter().map(|e| e.injection_time_s), "s")?;
+
+    let g = file.create_group(TRAJECTORIES)?;
+    u64_column(&g, "id", r.track.iter().map(|t| t.id))?;
+    f64_column(&g, "time_s", r.track.iter().map(|t| t.time_s), "s")?;
+    vec3_dataset(&g, "position_m", r.track.iter().map(|t| t.position_m), "m")?;
+
+    let g = file.create_group(COUNTERS)?;
+    f64_column(&g, "time_s", r.counters.iter().map(|c| c.0), "s")?;
+    u64_column(&g, "injected", r.counters.iter().map(|c| c.1.injected))?;
+    u64_column(&g, "vented", r.counters.iter().map(|c| c.1.vented))?;
+    u64_column(&g, "in_box", r.counters.iter().map(|c| c.1.in_box))?;
+    u64_column(&g, "lost", r.counters.iter().map(|c| c.1.lost))?;
+
+    let g = file.create_group(SNAPSHOTS)?;
+    for (k, s) in r.snapshots.iter().enumerate() {
+        let sg = g.create_group(&format!("{k:04}"))?;
+        scalar_attr(&sg, "time_s", s.time_s)?;
+        u64_column(&sg, "id", s.id.iter().copied())?;
+        dataset(&sg, "kind", Array1::from_elem(s.id.len(), 1u8).view(), None)?;
+        f64_column(&sg, "radius_m", s.radius_m.iter().copied(), "m")?;
+        vec3_dataset(&sg, "position_m", s.position_m.iter().copied(), "m")?;
+        vec3_dataset(&sg, "velocity_m_s", s.velocity_m_s.iter().copied(), "m/s")?;
+    }
+
+    let g = file.create_group(INJECTION)?;
+    let i = &r.injection;
+    scalar_attr(&g, "requested", i.requested)?;
+    scalar_attr(&g, "pending", i.pending)?;
+    scalar_attr(&g, "dropped", i.dropped)?;
+    scalar_attr(&g, "first_bubble_id", i.first_bubble_id)?;
+    scalar_attr(&g, "removed_soil", i.removed_soil)?;
+    scalar_attr(&g, "lost", r.lost)?;
+    u64_column(&g, "bubble_id", i.injection_time_s.iter().map(|b| b.0))?;
+    f64_column(&g, "bubble_injection_time_s", i.injection_time_s.iter().map(|b| b.1), "s")?;
+    Ok(())
+}
+
+fn read_f64(g: &Group, name: &str) -> hdf5::Result<Vec<f64>> {
+    Ok(g.dataset(name)?.read_1d::<f64>()?.to_vec())
+}
+
+fn read_u64(g: &Group, name: &str) -> hdf5::Result<Vec<u64>> {
+    Ok(g.dataset(name)?.read_1d::<u64>()?.to_vec())
+}
+
+fn read_vec3(g: &Group, name: &str) -> hdf5::Result<Vec<Vec3>> {
+    let a: Array2<f64> = g.dataset(name)?.read_2d()?;
+    Ok(a.rows().into_iter().map(|r| Vec3::new(r[0], r[1], r[2])).collect())
+}
+
+/// Reads the record of a sparge checkpoint (to resume it).
+pub fn read_record(file: &File) -> hdf5::Result<Record> {
+    let g = file.group(EXITS)?;
+    let (id, x, y, t, ti) = (read_u64(&g, "id")?, read_f64(&g, "x_m")?, read_f64(&g, "y_m")?, read_f64(&g, "time_s")?, read_f64(&g, "injection_time_s")?);
+    let exits = (0..id.len())
+        .map(|k| Exit { id: id[k], x_m: x[k], y_m: y[k], time_s: t[k], injection_time_s: ti[k] })
+        .collect();
+    let g = file.group(TRAJECTORIES)?;
+    let (id, t, p) = (read_u64(&g, "id")?, read_f64(&g, "time_s")?, read_vec3(&g, "position_m")?);
+    let track = (0..id.len()).map(|k| TrackPoint { id: id[k], time_s: t[k], position_m: p[k] }).collect();
+    let g = file.group(COUNTERS)?;
+    let (t, inj, ven, inb, lost) =
+        (read_f64(&g, "time_s")?, read_u64(&g, "injected")?, read_u64(&g, "vented")?, read_u64(&g, "in_box")?, read_u64(&g, "lost")?);
+    let counters = (0..t.len())
+        .map(|k| (t[k], Counts { injected: inj[k], vented: ven[k], in_box: inb[k], lost: lost[k] }))
+        .collect();
+    let g = file.group(SNAPSHOTS)?;
+    let mut names = g.member_names()?;
+    names.sort();
+    let mut snapshots = Vec::new();
+    for name in names {
+        let sg = g.group(&name)?;
+        snapshots.push(Snapshot {
+            time_s: sg.attr("time_s")?.read_scalar()?,
+            id: read_u64(&sg, "id")?,
+            radius_m: read_f64(&sg, "radius_m")?,
+            position_m: read_vec3(&sg, "position_m")?,
+            velocity_m_s: read_vec3(&sg, "velocity_m_s")?,
+        });
+    }
+    let g = file.group(INJECTION)?;
+    let ids = read_u64(&g, "bubble_id")?;
+    let times = read_f64(&g, "bubble_injection_time_s")?;
+    let injection = Injection {
+        requested: g.attr("requested")?.read_scalar()?,
+        pending: g.attr("pending")?.read_scalar()?,
+        dropped: g.attr("dropped")?.read_scalar()?,
+        first_bubble_id: g.attr("first_bubble_id")?.read_scalar()?,
+        removed_soil: g.attr("removed_soil")?.read_scalar()?,
+        injection_time_s: ids.into_iter().zip(times).collect(),
+    };
+    let lost = g.attr("lost")?.read_scalar()?;
+    Ok(Record { exits, track, counters, snapshots, injection, lost })
+}
