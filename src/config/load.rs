@@ -260,7 +260,10 @@ impl ConfigSource {
                 .iter()
                 .map(|a| Override::parse(a))
                 .collect::<Result<Vec<_>, _>>()?;
-            config = apply_overrides(tree, &overrides)?;
+            // Overrides apply to the resolved configuration, so that a key the file
+            // leaves to its default (a whole section, even) can be set alone.
+            let resolved = parse_tree(&to_yaml(&config)).map_err(|e| self.file_error(&e, None))?;
+            config = apply_overrides(resolved, &overrides)?;
         }
         validate::check(&config).map_err(|v| self.violation_error(v))?;
         Ok(config)
