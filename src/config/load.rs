@@ -826,7 +826,7 @@ numerics:
         .unwrap();
         assert_eq!(c.soil.size, SizeDistribution::Monosize { radius_m: 0.01 });
         assert_eq!(c.pack.amount, PackAmount::Count(5000));
-        assert_eq!(c.numerics.time_step, TimeStepConfig::Fixed { dt_s: 1e-5 });
+        assert_eq!(c.numerics.time_step, TimeStepConfig::Fixed { dt_s: 1e-5, unchecked: false });
     }
 
     #[test]
@@ -1011,6 +1011,7 @@ numerics:
         c.contacts.bubble_wall.friction = 5e-324; // smallest subnormal
         c.numerics.time_step = TimeStepConfig::Fixed {
             dt_s: std::f64::consts::PI * 1e-6,
+            unchecked: false,
         };
         c.pack.amount = PackAmount::Porosity(1.0 / 7.0);
         c.pack.region.z_max_m = Some(1.6);

@@ -289,7 +289,8 @@ pub enum TimeStepConfig {
     /// the lightest particle and the stiffest contact.
     Auto {
         /// Safety factor, in (0, 1]. Default 0.05: a collision then takes about 60
-        /// steps and restitution is within 1 % (BENCHMARKS.md); 0.2 is ±2 %.
+        /// steps and restitution is within 1 % for β = 0.1 (BENCHMARKS.md); at 0.2
+        /// the error reaches 2.6 %.
         #[serde(default = "default_safety")]
         safety: f64,
     },
@@ -297,6 +298,10 @@ pub enum TimeStepConfig {
     Fixed {
         /// Time step, s.
         dt_s: f64,
+        /// Skip the stable-limit check (for stability studies: a run that goes
+        /// unstable stops with a message). Default false.
+        #[serde(default)]
+        unchecked: bool,
     },
 }
 fn default_safety() -> f64 {

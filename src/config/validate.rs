@@ -146,7 +146,7 @@ fn check_numerics(n: &NumericsConfig) -> Check {
                 );
             }
         }
-        TimeStepConfig::Fixed { dt_s } => positive("numerics.time_step.dt_s", dt_s, "s")?,
+        TimeStepConfig::Fixed { dt_s, .. } => positive("numerics.time_step.dt_s", dt_s, "s")?,
     }
     positive(
         "numerics.skin_fraction",

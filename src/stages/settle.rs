@@ -96,14 +96,14 @@ pub fn choose_time_step_s(config: &Config, state: &State, scene: &Scene) -> anyh
     };
     match config.numerics.time_step {
         TimeStepConfig::Auto { safety } => Ok(safety * critical),
-        TimeStepConfig::Fixed { dt_s } if dt_s > critical => Err(config::key_error(
+        TimeStepConfig::Fixed { dt_s, unchecked: false } if dt_s > critical => Err(config::key_error(
             "configuration",
             None,
             "numerics.time_step.dt_s",
             &format!("{dt_s:e} s is above the stable limit sqrt(m_c/k_n) = {critical:.3e} s of this scene"),
         )
         .into()),
-        TimeStepConfig::Fixed { dt_s } => Ok(dt_s),
+        TimeStepConfig::Fixed { dt_s, .. } => Ok(dt_s),
     }
 }
 
