@@ -1,5 +1,6 @@
 # Installs what cargo does not bring, when it is missing: the HDF5 C library
-# (Debian/Ubuntu libhdf5-dev) and, for the h5py check, Python's h5py.
+# (Debian/Ubuntu libhdf5-dev), for the h5py check Python's h5py, and for the
+# cross-check against an established DEM code LIGGGHTS (Debian's liggghts).
 # Sourced by scripts/demo and scripts/test. On other systems install HDF5 yourself
 # and set HDF5_DIR (or `module load hdf5`), see README.md.
 
@@ -26,4 +27,17 @@ ensure_h5py() {
     echo "installing h5py for the h5py check ..." >&2
     python3 -m pip install -q h5py numpy 2>/dev/null \
         || python3 -m pip install -q --break-system-packages h5py numpy
+}
+
+ensure_liggghts() {
+    if [ -n "${LIGGGHTS:-}" ] || command -v liggghts >/dev/null; then
+        return 0
+    fi
+    if command -v apt-get >/dev/null; then
+        echo "installing LIGGGHTS (liggghts) for the cross-check of tests/liggghts_compare.rs ..." >&2
+        as_root apt-get update -qq && as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq liggghts >/dev/null
+    else
+        echo "LIGGGHTS not found: install it (binary liggghts, or set LIGGGHTS), or set SPARGE_SKIP_LIGGGHTS=1" >&2
+        return 1
+    fi
 }
