@@ -1,38 +1,38 @@
-# The small default pipeline of `scripts/demo`: pack then settle 2,500 monosize
-# soil grains of 5 mm radius in a narrowed box (0.2 x 0.12 x 0.8 m), in water.
+# The small default pipeline of `scripts/demo`: the whole job on a small scene.
+# pack 900 monosize grains of 4 mm radius in a narrow box (0.15 x 0.05 x 0.2 m),
+# settle them in water, sparge 1 mm bubbles from the nozzle for 0.08 s, analyze.
 #
 # Run:   scripts/demo                      (release build, output in out/demo)
 #   or:  sparge-pipe run --config pipelines/demo.yaml
-#        sparge-pipe run --config pipelines/demo.yaml --set pack.amount.count=1000
+#        sparge-pipe run --config pipelines/demo.yaml --set sparge.max_time_s=0.2
 #
-# Sized to settle in about a minute on 2 cores: the grains start in the lower half
-# of the box (a short fall), the time step uses safety 0.2 (restitution within
-# about 2 %, see numerics below) and settling stops at 2 s of simulated time at the
-# latest. The bed is then about 9 cm deep. Everything not written here takes the
-# MODEL.md defaults (see src/config/schema.rs; `sparge-pipe inspect` on an output
-# file shows the fully resolved configuration).
+# Sized for a couple of minutes on 2 cores: the grains start low (a short fall),
+# the time step uses safety 0.2 (restitution within about 2.6 %, BENCHMARKS.md),
+# the water surface sits 3 cm above the bed so bubbles vent soon. Everything not
+# written here takes the MODEL.md defaults (src/config/schema.rs; `sparge-pipe
+# inspect` on an output file shows the fully resolved configuration).
 version: 1
 seed: 42
 
 box:
-  x_m: 0.2
-  y_m: 0.12
-  z_m: 0.8
+  x_m: 0.15
+  y_m: 0.05
+  z_m: 0.2
+
+water:
+  surface_z_m: 0.08
 
 soil:
   density_kg_m3: 1650
   size:
     kind: monosize
-    radius_m: 0.005
+    radius_m: 0.004
 
 pack:
   amount:
-    count: 2500
-  # Centres drawn so that each grain lies inside this region; x and y default to
-  # the box. About 14 % of the region is solid: RSA places them quickly.
+    count: 900
   region:
-    z_min_m: 0.0
-    z_max_m: 0.2
+    z_max_m: 0.13
 
 numerics:
   time_step:
@@ -41,13 +41,17 @@ numerics:
 
 settle:
   ratio_limit: 1.0e-5
-  max_time_s: 2.0
+  max_time_s: 3.0
   # Settle with low friction first (denser, as a sand poured in water), then with
-  # the contact table's μ = 0.4, μ_r = 0.3; without this the bed settles near 0.49.
+  # the contact table's mu = 0.4, mu_r = 0.3; without this the bed settles near 0.49.
   preparation:
     friction: 0.1
     rolling_friction: 0.0
 
+sparge:
+  max_time_s: 0.08
+  checkpoint_interval_s: 0.02
+
 output:
   dir: out/demo
-  stages: [pack, settle]
+  stages: [pack, settle, sparge, analyze]

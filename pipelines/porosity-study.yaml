@@ -9,8 +9,8 @@
 #
 # The porosity is measured in the settled sample (sampling box away from walls and
 # bed surface), never taken from the requested value. The pack region reaches above
-# the box top (z_max_m 1.6) so that random sequential addition has room to place
-# every grain (about 18 % of the region is solid); soil sees no top wall and falls
+# the box top (z_max_m 1.2) so that random sequential addition has room to place
+# every grain (about 24 % of the region is solid); soil sees no top wall and falls
 # into the box when gravity starts.
 version: 1
 seed: 42
@@ -31,14 +31,15 @@ pack:
     count: 5035
   region:
     z_min_m: 0.0
-    z_max_m: 1.6
+    z_max_m: 1.2
 
 numerics:
-  # dt = 0.2 sqrt(m_c / k_n), about 1.3e-5 s for these grains (restitution within
-  # about 2 %); use the default 0.05 for the reference run.
+  # dt = 0.2 sqrt(m / k_n) (the issue's benchmark setting) = 0.283 sqrt(m_c / k_n)
+  # for two equal grains, about 1.9e-5 s here (restitution error a few %, see
+  # BENCHMARKS.md); use the default 0.05 for a reference run.
   time_step:
     mode: auto
-    safety: 0.2
+    safety: 0.283
 
 settle:
   ratio_limit: 1.0e-5

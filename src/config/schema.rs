@@ -461,6 +461,10 @@ pub enum StageName {
     Pack,
     /// Gravity settling to equilibrium.
     Settle,
+    /// Bubble injection through the fixed soil.
+    Sparge,
+    /// Aeration angle, radius of influence, figures.
+    Analyze,
 }
 
 /// How the nozzle box meets a settled bed that covers the floor (MODEL.md §5).
@@ -474,6 +478,16 @@ pub enum NozzleMode {
     FreeSpaceOnly,
 }
 
+/// Whether the soil moves during `sparge`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SoilMotion {
+    /// Not integrated; its pairs never searched (MODEL.md §5).
+    Fixed,
+    /// Integrated like the bubbles.
+    Mobile,
+}
+
 /// The `sparge` stage (MODEL.md §5).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -484,6 +498,10 @@ pub struct SpargeConfig {
     pub nozzle_center_xy_m: [f64; 2],
     /// How the nozzle meets the soil. Default `remove_soil`.
     pub nozzle_mode: NozzleMode,
+    /// Whether the soil is fixed (MODEL.md §5, default) or integrated like any
+    /// particle (`mobile`: soil–soil pairs searched and computed; offered to measure
+    /// what fixing saves, BENCHMARKS.md, and to look at bed disturbance).
+    pub soil: SoilMotion,
     /// Time between two injections, s. Default 5.0e-6.
     pub injection_interval_s: f64,
     /// Initial upward velocity of a new bubble, m/s. Default 1.0.
@@ -515,6 +533,7 @@ impl Default for SpargeConfig {
             nozzle_size_m: [0.01, 0.01, 0.01],
             nozzle_center_xy_m: [0.0, 0.0],
             nozzle_mode: NozzleMode::RemoveSoil,
+            soil: SoilMotion::Fixed,
             injection_interval_s: 5.0e-6,
             injection_velocity_m_s: 1.0,
             max_injection_overlap_fraction: 0.25,

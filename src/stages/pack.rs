@@ -245,6 +245,7 @@ pub fn pack_to_file(config: &Config, output: &Path, force: bool) -> anyhow::Resu
     };
     super::create_parent_dir(output)?;
     checkpoint::write(output, &ckpt, force).with_context(|| format!("writing {}", output.display()))?;
+    crate::xdmf::write_xdmf_sidecar(output)?;
     Ok(outcome)
 }
 

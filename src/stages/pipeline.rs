@@ -8,6 +8,7 @@
 
 use super::pack::pack_to_file;
 use super::settle::{periodic_path, settle, SettleEnd, SettleOptions};
+use super::sparge;
 use crate::checkpoint::{self, Status};
 use crate::config::{self, Config, StageName};
 use anyhow::{bail, Context};
@@ -41,16 +42,22 @@ pub enum StageRun {
     },
 }
 
-/// The parts of a configuration a stage's result depends on, as YAML.
+/// The parts of a configuration a stage's result depends on, as YAML: the keys a
+/// stage does not read are reset to their defaults before comparing.
 fn fingerprint(config: &Config, stage: StageName) -> String {
     let mut c = config.clone();
-    // Keys that never change a result.
-    c.output = Default::default();
+    let defaults = Config::default();
+    c.output = defaults.output.clone();
+    if matches!(stage, StageName::Pack | StageName::Settle) {
+        c.bubble = defaults.bubble.clone();
+        c.sparge = defaults.sparge.clone();
+        c.contacts.soil_bubble = defaults.contacts.soil_bubble.clone();
+        c.contacts.bubble_bubble = defaults.contacts.bubble_bubble.clone();
+        c.contacts.bubble_wall = defaults.contacts.bubble_wall.clone();
+    }
     if stage == StageName::Pack {
-        let defaults = Config::default();
         c.water = defaults.water;
         c.gravity_m_s2 = defaults.gravity_m_s2;
-        c.bubble = defaults.bubble;
         c.contacts = defaults.contacts;
         c.numerics = defaults.numerics;
         c.settle = defaults.settle;
@@ -63,6 +70,8 @@ pub fn stage_output(dir: &Path, stage: StageName) -> PathBuf {
     dir.join(match stage {
         StageName::Pack => "pack.h5",
         StageName::Settle => "settle.h5",
+        StageName::Sparge => "sparge.h5",
+        StageName::Analyze => "analysis",
     })
 }
 
@@ -82,12 +91,29 @@ fn up_to_date(output: &Path, stage: StageName, config: &Config, parent: Option<&
     }
 }
 
+/// Whether a periodic checkpoint exists that was made with this configuration.
+fn resumable(periodic: &Path, config: &Config, stage: StageName) -> bool {
+    periodic.exists()
+        && checkpoint::read(periodic).is_ok_and(|c| {
+            config::load_str(&c.config_yaml, "periodic", &[])
+                .is_ok_and(|stored| fingerprint(&stored, stage) == fingerprint(config, stage))
+        })
+}
+
 /// Runs the stages of `config.output.stages` into `dir`.
 pub fn run_pipeline(config: &Config, dir: &Path, force: bool) -> anyhow::Result<Vec<StageRun>> {
     let mut runs = Vec::new();
     let mut parent: Option<PathBuf> = None;
     for &stage in &config.output.stages {
         let output = stage_output(dir, stage);
+        if stage == StageName::Analyze {
+            // Cheap and derived only from its input: always made again.
+            let Some(input) = parent.clone() else { bail!("analyze needs a sparge stage before it in output.stages") };
+            let analysis = crate::analyze::analyze_file(&input, &output, &crate::analyze::AnalyzeOptions::default())?;
+            let summary = crate::analyze::output::terminal_summary(&analysis);
+            runs.push(StageRun::Ran { stage, output: output.clone(), summary });
+            continue;
+        }
         if up_to_date(&output, stage, config, parent.as_deref())? {
             runs.push(StageRun::UpToDate { stage, output: output.clone() });
             parent = Some(output);
@@ -111,14 +137,34 @@ pub fn run_pipeline(config: &Config, dir: &Path, force: bool) -> anyhow::Result<
                 );
                 runs.push(StageRun::Ran { stage, output: output.clone(), summary });
             }
+            StageName::Sparge => {
+                let Some(input) = parent.clone() else { bail!("sparge needs a settle stage before it in output.stages") };
+                let periodic = sparge::periodic_path(&output);
+                let resume = resumable(&periodic, config, stage);
+                let options = sparge::SpargeOptions {
+                    input: if resume { periodic.clone() } else { input },
+                    resume,
+                    config: Some(config.clone()),
+                    output: output.clone(),
+                    force: true,
+                    stop_at_step: None,
+                    wall_time_limit: None,
+                };
+                match sparge::sparge(&options)? {
+                    sparge::SpargeEnd::Finished(report) => {
+                        runs.push(StageRun::Ran { stage, output: output.clone(), summary: sparge::describe(&report) })
+                    }
+                    sparge::SpargeEnd::Paused { periodic, .. } => {
+                        runs.push(StageRun::Paused { stage, periodic });
+                        return Ok(runs);
+                    }
+                }
+            }
+            StageName::Analyze => unreachable!("handled above"),
             StageName::Settle => {
                 let Some(input) = parent.clone() else { bail!("settle needs a pack stage before it in output.stages") };
                 let periodic = periodic_path(&output);
-                let resume = periodic.exists()
-                    && checkpoint::read(&periodic).is_ok_and(|c| {
-                        config::load_str(&c.config_yaml, "periodic", &[])
-                            .is_ok_and(|stored| fingerprint(&stored, stage) == fingerprint(config, stage))
-                    });
+                let resume = resumable(&periodic, config, stage);
                 let options = SettleOptions {
                     input: if resume { periodic.clone() } else { input },
                     resume,

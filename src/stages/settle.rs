@@ -274,6 +274,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     measurements.insert("ratio_limit".into(), s.ratio_limit);
     checkpoint::write(&options.output, &snapshot(&engine, Status::Final, measurements.clone()), options.force)
         .with_context(|| format!("writing {}", options.output.display()))?;
+    crate::xdmf::write_xdmf_sidecar(&options.output)?;
     if periodic.exists() {
         std::fs::remove_file(&periodic).with_context(|| format!("removing {}", periodic.display()))?;
     }

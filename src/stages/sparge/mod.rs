@@ -16,7 +16,7 @@ pub mod record;
 
 use super::{child_provenance, create_parent_dir, refuse_overwrite};
 use crate::checkpoint::{self, Checkpoint, RngState, Status};
-use crate::config::{self, Config, NozzleMode, SizeDistribution};
+use crate::config::{self, Config, NozzleMode, SizeDistribution, SoilMotion};
 use crate::engine::{ContactState, Engine, PhaseTimers, State};
 use crate::math::Vec3;
 use crate::particles::{ParticleKind, Particles};
@@ -131,7 +131,7 @@ fn nozzle_mode_name(mode: NozzleMode) -> &'static str {
 fn soil_skeleton(settled: &Particles, config: &Config) -> (Particles, u64) {
     let mut p = settled.clone();
     for i in 0..p.len() {
-        p.fixed[i] = true;
+        p.fixed[i] = config.sparge.soil == SoilMotion::Fixed;
         p.velocity_m_s[i] = Vec3::ZERO;
         p.angular_velocity_rad_s[i] = Vec3::ZERO;
     }
@@ -397,7 +397,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     let mut bubble_steps = 0u64;
     while engine.state.step < max_steps && s.max_vented.is_none_or(|n| (run.record.exits.len() as u64) < n) {
         run.inject(&mut engine);
-        bubble_steps += engine.state.particles.moving_count() as u64;
+        bubble_steps += engine.state.particles.count_of(ParticleKind::Bubble) as u64;
         if let Err(instability) = engine.step(false) {
             bar.abandon();
             bail!("{instability}\nnothing was written for this state; the last good checkpoint is {}", periodic.display());
@@ -433,6 +433,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     run.record.counters.push((engine.state.time_s, c));
     run.snapshot(&engine);
     write(&options.output, &engine, &run, Status::Final, options.force)?;
+    crate::xdmf::write_xdmf_sidecar(&options.output)?;
     if periodic.exists() {
         std::fs::remove_file(&periodic).with_context(|| format!("removing {}", periodic.display()))?;
     }
