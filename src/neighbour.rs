@@ -150,6 +150,7 @@ impl NeighbourList {
             .par_iter()
             .zip(self.reference_positions_m.par_iter())
             .zip(particles.fixed.par_iter())
+            .with_min_len(crate::engine::MIN_CHUNK)
             .any(|((p, r), &fixed)| !fixed && (*p - *r).norm_sq() > half_skin_sq)
     }
 

@@ -38,10 +38,15 @@ enum Command {
 
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
-    if let Some(n) = cli.threads {
-        rayon::ThreadPoolBuilder::new().num_threads(n).build_global()?;
-    }
-    match cli.command {
+    // The whole command runs inside the pool: the engine's parallel loops then
+    // start on a worker thread instead of waking the pool from outside at every
+    // call, which dominated the cost of a step for small scenes.
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(cli.threads.unwrap_or(0)).build()?;
+    pool.install(|| dispatch(cli.command))
+}
+
+fn dispatch(command: Command) -> anyhow::Result<()> {
+    match command {
         Command::Pack(args) => pack::run(args),
         Command::Settle(args) => settle::run(args),
         Command::Sparge(args) => sparge::run(args),

@@ -9,6 +9,7 @@ use crate::physics::contact_law::{
 };
 use crate::scene::{ContactKind, Scene};
 use rayon::prelude::*;
+use super::MIN_CHUNK;
 
 /// Contact history of the touching contacts, keyed by particle ids: the
 /// checkpointed part of the contacts. Pairs are sorted by (id_j, id_i), wall
@@ -127,7 +128,7 @@ impl ContactSlots {
     /// Evaluates the contact law on every slot, in parallel.
     pub fn compute(&mut self, particles: &Particles, scene: &Scene, dt_s: f64) {
         let p = particles;
-        self.pairs.par_iter_mut().for_each(|s| {
+        self.pairs.par_iter_mut().with_min_len(MIN_CHUNK).for_each(|s| {
             let (i, j) = (s.i as usize, s.j as usize);
             let d = p.position_m[j] - p.position_m[i];
             let dist = d.norm();
@@ -154,7 +155,7 @@ impl ContactSlots {
             s.torque_on_j_n_m = arm_j.cross(-out.tangential_force_on_i_n) - out.rolling_moment_on_i_n_m;
         });
         let walls = &scene.walls;
-        self.walls.par_iter_mut().for_each(|s| {
+        self.walls.par_iter_mut().with_min_len(MIN_CHUNK).for_each(|s| {
             let i = s.i as usize;
             let wall = &walls[s.j as usize];
             let gap = wall.signed_distance_m(p.position_m[i]);

@@ -14,6 +14,7 @@ use crate::physics::fluid::{
 };
 use crate::scene::Scene;
 use rayon::prelude::*;
+use super::MIN_CHUNK;
 
 /// Per-step buffers, reused.
 #[derive(Debug, Default)]
@@ -70,6 +71,7 @@ pub fn advance(state: &mut State, scene: &Scene, work: &mut Workspace, measure: 
         work.applied_n.par_iter_mut(),
     )
         .into_par_iter()
+        .with_min_len(MIN_CHUNK)
         .enumerate()
         .for_each(|(i, (x, v, w, unbalanced, applied))| {
             if p.fixed[i] {
@@ -113,7 +115,7 @@ pub fn check_stability(state: &State, scene: &Scene) -> Result<(), Instability> 
             && (!(p.position_m[i].is_finite() && p.velocity_m_s[i].is_finite() && p.angular_velocity_rad_s[i].is_finite())
                 || p.velocity_m_s[i].norm() * dt > limit * p.radius_m[i])
     };
-    let Some(i) = (0..p.len()).into_par_iter().find_first(|&i| bad(i)) else {
+    let Some(i) = (0..p.len()).into_par_iter().with_min_len(MIN_CHUNK).find_first(|&i| bad(i)) else {
         return Ok(());
     };
     let what = if !p.position_m[i].is_finite() || !p.velocity_m_s[i].is_finite() || !p.angular_velocity_rad_s[i].is_finite() {

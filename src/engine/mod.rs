@@ -23,6 +23,11 @@ use contacts::ContactSlots;
 use crate::neighbour::NeighbourList;
 use std::time::{Duration, Instant};
 
+/// Smallest number of items a parallel loop hands to one task: below this the
+/// cost of sharing work exceeds the work (a contact or a particle update takes
+/// tens of nanoseconds).
+pub const MIN_CHUNK: usize = 1024;
+
 /// The persistent state of a run: what a checkpoint must hold to continue exactly.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct State {
