@@ -12,7 +12,8 @@ pub struct RunArgs {
     /// Output directory (default: output.dir of the pipeline).
     #[arg(short, long)]
     output_dir: Option<PathBuf>,
-    /// Make every stage again even if its output exists.
+    /// Replace outputs that exist but are out of date (made from another
+    /// configuration or parent); stages whose output is up to date are still skipped.
     #[arg(long)]
     force: bool,
 }
