@@ -1,5 +1,5 @@
 # The small default pipeline of `scripts/demo`: the whole job on a small scene.
-# pack 900 monosize grains of 4 mm radius in a narrow box (0.15 x 0.05 x 0.2 m),
+# pack 700 monosize grains of 6 mm radius in a narrow box (0.2 x 0.06 x 0.25 m),
 # settle them in water, sparge 1 mm bubbles from the nozzle for 0.08 s, analyze.
 #
 # Run:   scripts/demo                      (release build, output in out/demo)
@@ -7,7 +7,9 @@
 #        sparge-pipe run --config pipelines/demo.yaml --set sparge.max_time_s=0.2
 #
 # Sized for a couple of minutes on 2 cores: the grains start low (a short fall),
-# the time step uses safety 0.2 (restitution within about 2.6 %, BENCHMARKS.md),
+# their contacts are ten times softer than MODEL.md's (E* = 5 MPa: overlaps stay
+# below 0.1 % of a radius, the time step is 3 times longer), the time step uses
+# safety 0.2 (restitution within about 2.6 %, BENCHMARKS.md),
 # the water surface sits 3 cm above the bed so bubbles vent soon. Everything not
 # written here takes the MODEL.md defaults (src/config/schema.rs; `sparge-pipe
 # inspect` on an output file shows the fully resolved configuration).
@@ -15,24 +17,30 @@ version: 1
 seed: 42
 
 box:
-  x_m: 0.15
-  y_m: 0.05
-  z_m: 0.2
+  x_m: 0.2
+  y_m: 0.06
+  z_m: 0.25
 
 water:
-  surface_z_m: 0.08
+  surface_z_m: 0.12
 
 soil:
   density_kg_m3: 1650
   size:
     kind: monosize
-    radius_m: 0.004
+    radius_m: 0.006
+
+contacts:
+  soil_soil:
+    effective_modulus_pa: 5.0e6
+  soil_wall:
+    effective_modulus_pa: 5.0e6
 
 pack:
   amount:
-    count: 900
+    count: 700
   region:
-    z_max_m: 0.13
+    z_max_m: 0.22
 
 numerics:
   time_step:
@@ -42,11 +50,13 @@ numerics:
 settle:
   ratio_limit: 1.0e-5
   max_time_s: 3.0
-  # Settle with low friction first (denser, as a sand poured in water), then with
-  # the contact table's mu = 0.4, mu_r = 0.3; without this the bed settles near 0.49.
+  # Settle with low sliding friction first (denser, as a sand poured in water),
+  # then with the contact table's mu = 0.4, mu_r = 0.3; without this the bed
+  # settles near porosity 0.49. Rolling resistance is kept: it stops grains
+  # rocking on the surface, which otherwise delays equilibrium by seconds.
   preparation:
     friction: 0.1
-    rolling_friction: 0.0
+    rolling_friction: 0.3
 
 sparge:
   max_time_s: 0.08

@@ -407,8 +407,8 @@ pub struct SettleConfig {
     pub sampling_margin_radii: f64,
     /// Preparation friction: soil–soil and soil–wall friction used while the grains
     /// settle, to control the density (lower friction packs denser). When set, the
-    /// sample first settles with it, then the contact table's values are restored
-    /// and it settles again to the ratio limit. Default: none (the table's values
+    /// sample first settles with it (to `preparation.ratio_limit`), then the
+    /// contact table's values are restored and it settles to `ratio_limit`. Default: none (the table's values
     /// throughout; with MODEL.md's μ = 0.4, μ_r = 0.3 a bed settles near porosity 0.49).
     pub preparation: Option<PreparationFriction>,
 }
@@ -422,6 +422,16 @@ pub struct PreparationFriction {
     /// Rolling resistance μ_r while settling. Default 0.
     #[serde(default)]
     pub rolling_friction: f64,
+    /// The preparation ends when the mechanical ratio falls below this; the
+    /// table's friction then holds the grains where they are while the sample
+    /// settles to `settle.ratio_limit`. Default 1e-3 (a low-friction bed creeps
+    /// for seconds before reaching 1e-5, without getting denser).
+    #[serde(default = "default_preparation_ratio")]
+    pub ratio_limit: f64,
+}
+
+fn default_preparation_ratio() -> f64 {
+    1e-3
 }
 impl Default for SettleConfig {
     fn default() -> Self {

@@ -302,6 +302,7 @@ fn check_settle(s: &SettleConfig) -> Check {
     if let Some(p) = &s.preparation {
         non_negative("settle.preparation.friction", p.friction, "dimensionless")?;
         non_negative("settle.preparation.rolling_friction", p.rolling_friction, "dimensionless")?;
+        positive("settle.preparation.ratio_limit", p.ratio_limit, "dimensionless")?;
     }
     non_negative(
         "settle.sampling_margin_radii",

@@ -110,6 +110,9 @@ pub fn choose_time_step_s(config: &Config, state: &State, scene: &Scene) -> anyh
 /// Measurement key of the settling phase in periodic checkpoints (0 preparation, 1 final).
 pub const PHASE_KEY: &str = "settle_phase";
 
+/// Measurement key of the time the preparation phase ended, s.
+pub const PREPARATION_END_KEY: &str = "preparation_end_time_s";
+
 /// Settling with the preparation friction, then with the contact table's.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Phase {
@@ -188,6 +191,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     } else {
         Phase::Final
     };
+    let mut preparation_end_s = if options.resume { input.measurements.get(PREPARATION_END_KEY).copied() } else { None };
     let scene = scene_for(&config, phase, r_min);
     let mut state = state;
     if !options.resume {
@@ -240,13 +244,18 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         if let Some(b) = measured {
             balance = b;
             bar.set_message(format!("ratio {:.2e}", b.ratio()));
-            if step >= min_steps && b.ratio() < s.ratio_limit {
+            let limit = match (&s.preparation, phase) {
+                (Some(prep), Phase::Preparation) => prep.ratio_limit,
+                _ => s.ratio_limit,
+            };
+            if step >= min_steps && b.ratio() < limit {
                 if phase == Phase::Final {
                     converged = true;
                     break;
                 }
                 // Prepared: restore the table's friction and settle again.
                 phase = Phase::Final;
+                preparation_end_s = Some(engine.state.time_s);
                 engine.scene = scene_for(&config, phase, r_min);
                 engine.particles_changed();
             }
@@ -257,7 +266,10 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         let pause = options.stop_at_step == Some(step)
             || options.wall_time_limit.is_some_and(|limit| started.elapsed() >= limit);
         if step % checkpoint_every == 0 || pause {
-            let phase_code = BTreeMap::from([(PHASE_KEY.to_string(), phase as u8 as f64)]);
+            let mut phase_code = BTreeMap::from([(PHASE_KEY.to_string(), phase as u8 as f64)]);
+            if let Some(t) = preparation_end_s {
+                phase_code.insert(PREPARATION_END_KEY.to_string(), t);
+            }
             checkpoint::write(&periodic, &snapshot(&engine, Status::Periodic, phase_code), true)
                 .with_context(|| format!("writing {}", periodic.display()))?;
         }
@@ -272,6 +284,13 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     measurements.insert("mechanical_ratio".into(), balance.ratio());
     measurements.insert("converged".into(), if converged { 1.0 } else { 0.0 });
     measurements.insert("ratio_limit".into(), s.ratio_limit);
+    if let Some(prep) = &s.preparation {
+        measurements.insert("preparation_friction".into(), prep.friction);
+        measurements.insert("preparation_rolling_friction".into(), prep.rolling_friction);
+        if let Some(t) = preparation_end_s {
+            measurements.insert(PREPARATION_END_KEY.into(), t);
+        }
+    }
     checkpoint::write(&options.output, &snapshot(&engine, Status::Final, measurements.clone()), options.force)
         .with_context(|| format!("writing {}", options.output.display()))?;
     crate::xdmf::write_xdmf_sidecar(&options.output)?;
@@ -296,13 +315,18 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
 /// The one-paragraph summary of a finished settle run.
 pub fn describe(r: &SettleReport) -> String {
     let m = |k: &str| r.measurements.get(k).copied();
+    let prepared = match (m("preparation_friction"), m(PREPARATION_END_KEY)) {
+        (Some(mu), Some(t)) => format!(" (prepared with friction {mu} until {t:.3} s)"),
+        (Some(mu), None) => format!(" (still in the preparation phase, friction {mu})"),
+        _ => String::new(),
+    };
     let porosity = match m("porosity") {
         Some(p) => format!("measured porosity {p:.4} (sampling box away from walls and surface)"),
         None => "porosity not measured: the bed is too shallow for the sampling margin".to_string(),
     };
     format!(
-        "{} {} grains in {} steps of {:.3e} s ({:.4} s simulated, {:.1} s wall): mechanical ratio {:.2e} ({}); \
-         {porosity}; bed height {:.4} m; coordination number {:.2}. Result: {}",
+        "{} {} grains{prepared} in {} steps of {:.3e} s ({:.4} s simulated, {:.1} s wall): mechanical ratio \
+         {:.2e} ({}); {porosity}; bed height {:.4} m; coordination number {:.2}. Result: {}",
         if r.converged { "settled" } else { "did NOT settle" },
         r.particles,
         r.steps,
