@@ -418,7 +418,11 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         }
         let pause = options.stop_at_step == Some(step) || options.wall_time_limit.is_some_and(|l| started.elapsed() >= l);
         if step % checkpoint_every == 0 || pause {
-            run.snapshot(&engine);
+            // Snapshots at the checkpoint interval only: a pause must not add one,
+            // or a split run's result would differ from an uninterrupted one.
+            if step % checkpoint_every == 0 {
+                run.snapshot(&engine);
+            }
             write(&periodic, &engine, &run, Status::Periodic, true)?;
         }
         output_time += t_out.elapsed();
@@ -430,8 +434,15 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     bar.finish_and_clear();
     let t_out = Instant::now();
     let c = run.counts(&engine);
-    run.record.counters.push((engine.state.time_s, c));
-    run.snapshot(&engine);
+    // The last step may already have recorded its counters and snapshot: one row
+    // per time.
+    let now = engine.state.time_s;
+    if run.record.counters.last().is_none_or(|row| row.0 != now) {
+        run.record.counters.push((now, c));
+    }
+    if run.record.snapshots.last().is_none_or(|s| s.time_s != now) {
+        run.snapshot(&engine);
+    }
     write(&options.output, &engine, &run, Status::Final, options.force)?;
     crate::xdmf::write_xdmf_sidecar(&options.output)?;
     if periodic.exists() {

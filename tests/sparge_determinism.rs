@@ -1,0 +1,131 @@
+//! A small sparge run resumes bit for bit and gives the same bits for 1 and 2
+//! threads (issue 3; STYLE.md: rapier's snapshot round trip and thread-count
+//! determinism tests).
+//!
+//! Scene (`tests/sparge_support`, enlarged here): 200 soil grains of 5 mm
+//! diameter, a 2 × 2 × 1 cm nozzle (so that more than a thousand bubbles get in),
+//! one injection due every 1.5e-5 s, 0.02 s of sparging at the automatic step with
+//! safety 0.5 (≈ 1,330 injections due, ≈ 1,100 injected, a few dozen vented; more
+//! than 1,024 particles and many more contact pairs by the end, so the engine's
+//! parallel loops really split). The runs go through the binary, each in a fresh
+//! process: uninterrupted with `--threads 2`, the same split by `--stop-at-step`
+//! and `--resume`, and uninterrupted with `--threads 1`.
+//!
+//! Reference: the uninterrupted 2-thread run. Tolerance: none: the exits table, the
+//! trajectories, the counters, the injection bookkeeping, the final particles, the
+//! contact history and the generator state must be identical (compared through
+//! their `Debug` text, which prints every f64 so that it reads back to the same
+//! bits and tells −0 from +0).
+
+mod sparge_support;
+
+use sparge_pipe::config::{Config, TimeStepConfig};
+use sparge_support::*;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+fn determinism_config() -> Config {
+    let mut c = scene_config();
+    c.numerics.time_step = TimeStepConfig::Auto { safety: 0.5 };
+    c.sparge.nozzle_size_m = [0.02, 0.02, 0.01];
+    c.sparge.injection_interval_s = 1.5e-5;
+    c.sparge.max_time_s = 0.02;
+    c.sparge.checkpoint_interval_s = 0.004;
+    checked(c)
+}
+
+/// The settled input and the uninterrupted 2-thread run, shared by both tests.
+struct Reference {
+    dir: PathBuf,
+    settled: PathBuf,
+    result: SpargeFile,
+}
+
+fn reference() -> &'static Reference {
+    static R: OnceLock<Reference> = OnceLock::new();
+    R.get_or_init(|| {
+        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("sparge_determinism");
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let settled = make_settled(&dir, &determinism_config());
+        let out = dir.join("uninterrupted-2.h5");
+        let stdout = timed("uninterrupted, 2 threads", || {
+            run_binary(&["--threads", "2", "sparge", s(&settled), "-o", s(&out)])
+        });
+        println!("{}", stdout.trim());
+        let result = read_sparge(&out);
+        assert!(result.record.exits.len() >= 10, "the reference run must vent bubbles: {}", result.record.exits.len());
+        assert!(result.ckpt.measurements["injected"] >= 1000.0, "the reference run must inject a thousand bubbles");
+        Reference { dir, settled, result }
+    })
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Asserts that two results hold the same bits (see the module doc); `what` names
+/// the comparison.
+fn assert_same_bits(what: &str, a: &SpargeFile, b: &SpargeFile) {
+    let (ra, rb) = (&a.record, &b.record);
+    if ra.exits != rb.exits || format!("{:?}", ra.exits) != format!("{:?}", rb.exits) {
+        let k = ra.exits.iter().zip(&rb.exits).position(|(x, y)| format!("{x:?}") != format!("{y:?}"));
+        panic!(
+            "{what}: /exits differ ({} vs {} rows; first difference at row {k:?}: {:?} vs {:?})",
+            ra.exits.len(),
+            rb.exits.len(),
+            k.map(|k| ra.exits[k]),
+            k.map(|k| rb.exits[k])
+        );
+    }
+    let same = |name: &str, x: String, y: String| assert!(x == y, "{what}: {name} differ");
+    same("final particles", format!("{:?}", a.ckpt.state), format!("{:?}", b.ckpt.state));
+    same("contact history", format!("{:?}", a.ckpt.contacts), format!("{:?}", b.ckpt.contacts));
+    same("generator state", format!("{:?}", a.ckpt.rng), format!("{:?}", b.ckpt.rng));
+    same("/trajectories", format!("{:?}", ra.track), format!("{:?}", rb.track));
+    same("/counters", format!("{:?}", ra.counters), format!("{:?}", rb.counters));
+    same("/injection", format!("{:?}", ra.injection), format!("{:?}", rb.injection));
+    same("/snapshots", format!("{:?}", ra.snapshots), format!("{:?}", rb.snapshots));
+    same("measurements", format!("{:?}", a.ckpt.measurements), format!("{:?}", b.ckpt.measurements));
+}
+
+/// `sparge --stop-at-step N` (N = 60 % of the run, not a checkpoint step) then
+/// `sparge --resume PERIODIC` gives the same bits as the uninterrupted run,
+/// snapshots included.
+///
+/// Regression: the pause used to add a bubble snapshot of its own to the record,
+/// so the split run's `/snapshots` had one group more than the uninterrupted run's
+/// (everything else already matched).
+#[test]
+fn a_run_split_by_resume_gives_the_same_bits_as_one_run() {
+    let r = reference();
+    let steps = r.result.ckpt.state.step;
+    let n = steps * 3 / 5 + 7;
+    let out = r.dir.join("split.h5");
+    let paused = timed("first part", || {
+        run_binary(&["--threads", "2", "sparge", s(&r.settled), "-o", s(&out), "--stop-at-step", &n.to_string()])
+    });
+    assert!(paused.contains(&format!("paused at step {n}")), "{paused}");
+    assert!(!out.exists(), "a paused run writes no result");
+    let periodic = sparge_pipe::stages::sparge::periodic_path(&out);
+    let part = read_sparge(&periodic);
+    assert_eq!(part.ckpt.state.step, n);
+    assert!(!part.record.exits.is_empty() || n < steps, "sanity");
+    timed("resumed part", || run_binary(&["--threads", "2", "sparge", "--resume", s(&periodic), "-o", s(&out)]));
+    assert!(!periodic.exists(), "the periodic checkpoint is removed when the run finishes");
+    let split = read_sparge(&out);
+    println!("split at step {n} of {steps}; {} exits", split.record.exits.len());
+    assert_same_bits("split run vs uninterrupted", &r.result, &split);
+}
+
+/// `--threads 1` gives the same bits as `--threads 2`.
+#[test]
+fn one_and_two_threads_give_the_same_bits() {
+    let r = reference();
+    let out = r.dir.join("uninterrupted-1.h5");
+    timed("uninterrupted, 1 thread", || run_binary(&["--threads", "1", "sparge", s(&r.settled), "-o", s(&out)]));
+    let one = read_sparge(&out);
+    let p = &one.ckpt.state.particles;
+    println!("{} particles, {} contact pairs in the history at the end", p.len(), one.ckpt.contacts.pairs.len());
+    assert_same_bits("1 thread vs 2 threads", &r.result, &one);
+}
