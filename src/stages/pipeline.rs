@@ -100,9 +100,10 @@ fn resumable(periodic: &Path, config: &Config, stage: StageName) -> bool {
         })
 }
 
-/// Runs the stages of `config.output.stages` into `dir`.
-pub fn run_pipeline(config: &Config, dir: &Path, force: bool) -> anyhow::Result<Vec<StageRun>> {
-    let mut runs = Vec::new();
+/// Runs the stages of `config.output.stages` into `dir`, telling `report` about
+/// each stage as soon as it is done.
+pub fn run_pipeline(config: &Config, dir: &Path, force: bool, report: &mut dyn FnMut(&StageRun)) -> anyhow::Result<Vec<StageRun>> {
+    let mut runs = Reported { runs: Vec::new(), report };
     let mut parent: Option<PathBuf> = None;
     for &stage in &config.output.stages {
         let output = stage_output(dir, stage);
@@ -156,7 +157,7 @@ pub fn run_pipeline(config: &Config, dir: &Path, force: bool) -> anyhow::Result<
                     }
                     sparge::SpargeEnd::Paused { periodic, .. } => {
                         runs.push(StageRun::Paused { stage, periodic });
-                        return Ok(runs);
+                        return Ok(runs.runs);
                     }
                 }
             }
@@ -180,12 +181,25 @@ pub fn run_pipeline(config: &Config, dir: &Path, force: bool) -> anyhow::Result<
                     }
                     SettleEnd::Paused { periodic, .. } => {
                         runs.push(StageRun::Paused { stage, periodic });
-                        return Ok(runs);
+                        return Ok(runs.runs);
                     }
                 }
             }
         }
         parent = Some(output);
     }
-    Ok(runs)
+    Ok(runs.runs)
+}
+
+/// The stage runs so far, each reported when pushed.
+struct Reported<'a> {
+    runs: Vec<StageRun>,
+    report: &'a mut dyn FnMut(&StageRun),
+}
+
+impl Reported<'_> {
+    fn push(&mut self, run: StageRun) {
+        (self.report)(&run);
+        self.runs.push(run);
+    }
 }
