@@ -11,8 +11,49 @@ pub mod settle;
 pub mod sparge;
 
 use crate::checkpoint::{self, Checkpoint, Provenance};
+use crate::config::Config;
 use anyhow::{bail, Context};
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// What a dynamic stage (settle, sparge) reads and writes, and when it pauses.
+#[derive(Clone, Debug)]
+pub struct StageOptions {
+    /// The input checkpoint, or with `resume` the stage's own periodic checkpoint.
+    pub input: PathBuf,
+    /// Continue the periodic checkpoint `input` with its own configuration.
+    pub resume: bool,
+    /// Configuration (default: the input's; ignored on resume).
+    pub config: Option<Config>,
+    /// The result file.
+    pub output: PathBuf,
+    /// Overwrite an existing result.
+    pub force: bool,
+    /// Pause at this step with a periodic checkpoint (tests; splitting by hand).
+    pub stop_at_step: Option<u64>,
+    /// Pause after this much wall time with a periodic checkpoint (cluster jobs).
+    pub wall_time_limit: Option<Duration>,
+}
+
+/// How a dynamic stage ended.
+#[derive(Clone, Debug)]
+pub enum StageEnd<R> {
+    /// The result was written; the stage's report.
+    Finished(R),
+    /// Paused; continue with `--resume PERIODIC`.
+    Paused {
+        /// Step reached.
+        step: u64,
+        /// The periodic checkpoint written.
+        periodic: PathBuf,
+    },
+}
+
+/// Path of the periodic checkpoint written beside `output` (`NAME.periodic.h5`).
+pub fn periodic_path(output: &Path) -> PathBuf {
+    let stem = output.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    output.with_file_name(format!("{stem}.periodic.h5"))
+}
 
 /// The program version recorded in checkpoints.
 pub const PROGRAM_VERSION: &str = concat!("sparge-pipe ", env!("CARGO_PKG_VERSION"));

@@ -7,8 +7,7 @@
 //! a settle interrupted after a periodic checkpoint is resumed.
 
 use super::pack::pack_to_file;
-use super::settle::{periodic_path, settle, SettleEnd, SettleOptions};
-use super::sparge;
+use super::{periodic_path, settle, sparge, StageEnd, StageOptions};
 use crate::checkpoint::{self, Status};
 use crate::config::{self, Config, StageName};
 use anyhow::{bail, Context};
@@ -138,11 +137,13 @@ pub fn run_pipeline(config: &Config, dir: &Path, force: bool, report: &mut dyn F
                 );
                 runs.push(StageRun::Ran { stage, output: output.clone(), summary });
             }
-            StageName::Sparge => {
-                let Some(input) = parent.clone() else { bail!("sparge needs a settle stage before it in output.stages") };
-                let periodic = sparge::periodic_path(&output);
+            StageName::Settle | StageName::Sparge => {
+                let Some(input) = parent.clone() else {
+                    bail!("{stage:?} needs the stage that makes its input before it in output.stages")
+                };
+                let periodic = periodic_path(&output);
                 let resume = resumable(&periodic, config, stage);
-                let options = sparge::SpargeOptions {
+                let options = StageOptions {
                     input: if resume { periodic.clone() } else { input },
                     resume,
                     config: Some(config.clone()),
@@ -151,44 +152,32 @@ pub fn run_pipeline(config: &Config, dir: &Path, force: bool, report: &mut dyn F
                     stop_at_step: None,
                     wall_time_limit: None,
                 };
-                match sparge::sparge(&options)? {
-                    sparge::SpargeEnd::Finished(report) => {
-                        runs.push(StageRun::Ran { stage, output: output.clone(), summary: sparge::describe(&report) })
-                    }
-                    sparge::SpargeEnd::Paused { periodic, .. } => {
+                let end = if stage == StageName::Settle {
+                    summarise(settle::settle(&options)?, settle::describe)
+                } else {
+                    summarise(sparge::sparge(&options)?, sparge::describe)
+                };
+                match end {
+                    StageEnd::Finished(summary) => runs.push(StageRun::Ran { stage, output: output.clone(), summary }),
+                    StageEnd::Paused { periodic, .. } => {
                         runs.push(StageRun::Paused { stage, periodic });
                         return Ok(runs.runs);
                     }
                 }
             }
             StageName::Analyze => unreachable!("handled above"),
-            StageName::Settle => {
-                let Some(input) = parent.clone() else { bail!("settle needs a pack stage before it in output.stages") };
-                let periodic = periodic_path(&output);
-                let resume = resumable(&periodic, config, stage);
-                let options = SettleOptions {
-                    input: if resume { periodic.clone() } else { input },
-                    resume,
-                    config: Some(config.clone()),
-                    output: output.clone(),
-                    force: true,
-                    stop_at_step: None,
-                    wall_time_limit: None,
-                };
-                match settle(&options)? {
-                    SettleEnd::Finished(report) => {
-                        runs.push(StageRun::Ran { stage, output: output.clone(), summary: super::settle::describe(&report) })
-                    }
-                    SettleEnd::Paused { periodic, .. } => {
-                        runs.push(StageRun::Paused { stage, periodic });
-                        return Ok(runs.runs);
-                    }
-                }
-            }
         }
         parent = Some(output);
     }
     Ok(runs.runs)
+}
+
+/// A stage's end with its report turned into the one-paragraph summary.
+fn summarise<R>(end: StageEnd<R>, describe: fn(&R) -> String) -> StageEnd<String> {
+    match end {
+        StageEnd::Finished(report) => StageEnd::Finished(describe(&report)),
+        StageEnd::Paused { step, periodic } => StageEnd::Paused { step, periodic },
+    }
 }
 
 /// The stage runs so far, each reported when pushed.

@@ -5,7 +5,7 @@
 //! Owns the stop rule, periodic checkpoints and resume. Resume is exact: a run split
 //! by `--resume` ends in the same particle state, bit for bit, as one run.
 
-use super::{child_provenance, create_parent_dir, refuse_overwrite};
+use super::{child_provenance, create_parent_dir, periodic_path, refuse_overwrite, StageEnd, StageOptions};
 use crate::checkpoint::{self, Checkpoint, Status};
 use crate::config::{self, Config, TimeStepConfig};
 use crate::engine::{critical_time_step_s, Engine, ForceBalance, PhaseTimers, State};
@@ -17,44 +17,15 @@ use crate::stages::pack::Aabb;
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-/// What to settle and where to write it.
-#[derive(Clone, Debug)]
-pub struct SettleOptions {
-    /// A `pack` checkpoint (or any final checkpoint) to settle, or with `resume`
-    /// a periodic `settle` checkpoint to continue.
-    pub input: PathBuf,
-    /// Continue the periodic checkpoint `input` with its own configuration.
-    pub resume: bool,
-    /// Configuration (ignored on resume, where the checkpoint's own is used).
-    pub config: Option<Config>,
-    /// The final result.
-    pub output: PathBuf,
-    /// Overwrite an existing result.
-    pub force: bool,
-    /// Stop (pausing, with a periodic checkpoint) at this step: for tests and for
-    /// splitting a run by hand.
-    pub stop_at_step: Option<u64>,
-    /// Pause with a periodic checkpoint when this much wall time has passed
-    /// (cluster jobs with a wall-time limit).
-    pub wall_time_limit: Option<Duration>,
-}
+/// What to settle and where to write it: `input` is a `pack` checkpoint (or any
+/// final checkpoint), or with `resume` a periodic `settle` checkpoint.
+pub type SettleOptions = StageOptions;
 
 /// How a settle run ended.
-#[derive(Clone, Debug)]
-pub enum SettleEnd {
-    /// The result was written.
-    Finished(SettleReport),
-    /// Paused; continue with `settle --resume PERIODIC`.
-    Paused {
-        /// Step reached.
-        step: u64,
-        /// The periodic checkpoint written.
-        periodic: PathBuf,
-    },
-}
+pub type SettleEnd = StageEnd<SettleReport>;
 
 /// The outcome of a finished settle run.
 #[derive(Clone, Debug)]
@@ -81,12 +52,6 @@ pub struct SettleReport {
     pub particles: usize,
     /// Steps of this invocation.
     pub steps_this_run: u64,
-}
-
-/// Path of the periodic checkpoint written beside `output`.
-pub fn periodic_path(output: &Path) -> PathBuf {
-    let stem = output.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    output.with_file_name(format!("{stem}.periodic.h5"))
 }
 
 /// The time step of a configuration for these particles, or an error naming the key.

@@ -14,7 +14,8 @@
 
 pub mod record;
 
-use super::{child_provenance, create_parent_dir, refuse_overwrite};
+pub use super::periodic_path;
+use super::{child_provenance, create_parent_dir, refuse_overwrite, StageEnd, StageOptions};
 use crate::checkpoint::{self, Checkpoint, RngState, Status};
 use crate::config::{self, Config, NozzleMode, SizeDistribution, SoilMotion};
 use crate::engine::{ContactState, Engine, PhaseTimers, State};
@@ -36,38 +37,12 @@ use std::time::{Duration, Instant};
 /// Random stream used by `sparge` (pack uses stream 0).
 pub const SPARGE_STREAM: u64 = 1;
 
-/// What to sparge and where to write it.
-#[derive(Clone, Debug)]
-pub struct SpargeOptions {
-    /// A settled checkpoint, or with `resume` a periodic sparge checkpoint.
-    pub input: PathBuf,
-    /// Continue the periodic checkpoint `input` with its own configuration.
-    pub resume: bool,
-    /// Configuration (default: the input's; ignored on resume).
-    pub config: Option<Config>,
-    /// The result file.
-    pub output: PathBuf,
-    /// Overwrite an existing result.
-    pub force: bool,
-    /// Pause at this step with a periodic checkpoint.
-    pub stop_at_step: Option<u64>,
-    /// Pause after this much wall time with a periodic checkpoint.
-    pub wall_time_limit: Option<Duration>,
-}
+/// What to sparge and where to write it: `input` is a settled checkpoint (only
+/// read), or with `resume` a periodic sparge checkpoint.
+pub type SpargeOptions = StageOptions;
 
 /// How a sparge run ended.
-#[derive(Clone, Debug)]
-pub enum SpargeEnd {
-    /// The result was written.
-    Finished(SpargeReport),
-    /// Paused; continue with `sparge --resume PERIODIC`.
-    Paused {
-        /// Step reached.
-        step: u64,
-        /// The periodic checkpoint.
-        periodic: PathBuf,
-    },
-}
+pub type SpargeEnd = StageEnd<SpargeReport>;
 
 /// Outcome of a finished run.
 #[derive(Clone, Debug)]
@@ -98,11 +73,6 @@ pub struct SpargeReport {
     pub output_time: Duration,
     /// Bubble-steps of this invocation (bubbles in the box summed over steps).
     pub bubble_steps: u64,
-}
-
-/// Path of the periodic checkpoint beside `output`.
-pub fn periodic_path(output: &Path) -> PathBuf {
-    super::settle::periodic_path(output)
 }
 
 /// The nozzle box (MODEL.md §5): bottom on the floor, centred at (x, y).
