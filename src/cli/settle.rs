@@ -2,7 +2,7 @@
 
 use super::ConfigArgs;
 use anyhow::bail;
-use sparge_pipe::stages::settle::{describe, settle, SettleEnd, SettleOptions};
+use sparge_pipe::stages::settle::{describe, settle, SettleEnd, SettleOptions, SettleReport};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -28,6 +28,9 @@ pub struct SettleArgs {
     /// Pause after this many seconds of wall time, writing the periodic checkpoint.
     #[arg(long)]
     wall_time_limit_s: Option<f64>,
+    /// Also print the wall time per phase and the throughput (BENCHMARKS.md).
+    #[arg(long)]
+    report_timers: bool,
 }
 
 /// Runs `settle`.
@@ -57,11 +60,37 @@ pub fn run(args: SettleArgs) -> anyhow::Result<()> {
         stop_at_step: args.stop_at_step,
         wall_time_limit: args.wall_time_limit_s.map(Duration::from_secs_f64),
     };
+    let report_timers = args.report_timers;
     match settle(&options)? {
-        SettleEnd::Finished(report) => println!("{}", describe(&report)),
+        SettleEnd::Finished(report) => {
+            println!("{}", describe(&report));
+            if report_timers {
+                println!("{}", describe_timers(&report));
+            }
+        }
         SettleEnd::Paused { step, periodic } => {
             println!("paused at step {step}; continue with: sparge-pipe settle --resume {}", periodic.display())
         }
     }
     Ok(())
+}
+
+/// Wall time per phase of this invocation and the particle-steps per second.
+fn describe_timers(r: &SettleReport) -> String {
+    let wall = r.wall_time.as_secs_f64().max(1e-9);
+    let t = &r.timers;
+    let (n, c, i) = (t.neighbour.as_secs_f64(), t.contacts.as_secs_f64(), t.integration.as_secs_f64());
+    let other = (wall - n - c - i).max(0.0);
+    let pct = |x: f64| 100.0 * x / wall;
+    format!(
+        "timers: wall {wall:.2} s, {} steps of {} particles, {:.4e} particle-steps/s; neighbour {n:.2} s ({:.1} %), \
+         contacts {c:.2} s ({:.1} %), integration {i:.2} s ({:.1} %), other (measurements, checkpoints) {other:.2} s ({:.1} %)",
+        r.steps_this_run,
+        r.particles,
+        r.particles as f64 * r.steps_this_run as f64 / wall,
+        pct(n),
+        pct(c),
+        pct(i),
+        pct(other),
+    )
 }
