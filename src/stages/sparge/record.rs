@@ -1,7 +1,8 @@
 //! What a sparge run records besides the particle state: exits, sampled
 //! trajectories, counters, bubble snapshots and the injection bookkeeping, and
 //! their HDF5 groups (the layout `analyze` reads; documented in docs/ANALYZE.md §1
-//! and docs/CHECKPOINT.md).
+//! and docs/CHECKPOINT.md). The tables (exits, trajectories, counters) have an
+//! unlimited first dimension: chunked, compressed, appendable with h5py.
 
 use crate::checkpoint::{dataset, scalar_attr, str_attr, vec3_dataset};
 use crate::math::Vec3;
@@ -104,12 +105,44 @@ const COUNTERS: &str = "counters";
 const SNAPSHOTS: &str = "snapshots";
 const INJECTION: &str = "injection";
 
+/// Rows per chunk of the growing tables (exits, trajectories, counters).
+const TABLE_CHUNK_ROWS: usize = 4096;
+
+/// A table column with an unlimited first dimension (chunked, compressed), so h5py
+/// users can append to it; `width` 0 for a 1-D column, else the row width.
+fn growing_column<T: hdf5::H5Type + Copy>(g: &Group, name: &str, rows: usize, width: usize, flat: &[T], units: Option<&str>) -> hdf5::Result<()> {
+    let builder = g.new_dataset::<T>().chunk(if width == 0 { vec![TABLE_CHUNK_ROWS] } else { vec![TABLE_CHUNK_ROWS, width] });
+    let builder = if hdf5::filters::deflate_available() { builder.shuffle().deflate(4) } else { builder };
+    let ds = if width == 0 {
+        let ds = builder.shape(0..).create(name)?;
+        ds.resize(rows)?;
+        ds.write(&Array1::from_vec(flat.to_vec()))?;
+        ds
+    } else {
+        let ds = builder.shape((0.., width)).create(name)?;
+        ds.resize((rows, width))?;
+        ds.write(&Array2::from_shape_vec((rows, width), flat.to_vec())?)?;
+        ds
+    };
+    if let Some(units) = units {
+        str_attr(&ds, "units", units)?;
+    }
+    Ok(())
+}
+
 fn f64_column(g: &Group, name: &str, v: impl Iterator<Item = f64>, units: &str) -> hdf5::Result<()> {
-    dataset(g, name, Array1::from_iter(v).view(), Some(units))
+    let data: Vec<f64> = v.collect();
+    growing_column(g, name, data.len(), 0, &data, Some(units))
 }
 
 fn u64_column(g: &Group, name: &str, v: impl Iterator<Item = u64>) -> hdf5::Result<()> {
-    dataset(g, name, Array1::from_iter(v).view(), None)
+    let data: Vec<u64> = v.collect();
+    growing_column(g, name, data.len(), 0, &data, None)
+}
+
+fn vec3_column(g: &Group, name: &str, v: impl Iterator<Item = Vec3>, units: &str) -> hdf5::Result<()> {
+    let data: Vec<f64> = v.flat_map(|p| p.to_array()).collect();
+    growing_column(g, name, data.len() / 3, 3, &data, Some(units))
 }
 
 /// Writes the record's groups and the nozzle attributes into a checkpoint file.
@@ -129,7 +162,7 @@ pub fn write_record(file: &File, r: &Record, nozzle_center_m: Vec3, nozzle_size_
     let g = file.create_group(TRAJECTORIES)?;
     u64_column(&g, "id", r.track.iter().map(|t| t.id))?;
     f64_column(&g, "time_s", r.track.iter().map(|t| t.time_s), "s")?;
-    vec3_dataset(&g, "position_m", r.track.iter().map(|t| t.position_m), "m")?;
+    vec3_column(&g, "position_m", r.track.iter().map(|t| t.position_m), "m")?;
 
     let g = file.create_group(COUNTERS)?;
     f64_column(&g, "time_s", r.counters.iter().map(|c| c.0), "s")?;
@@ -142,9 +175,9 @@ pub fn write_record(file: &File, r: &Record, nozzle_center_m: Vec3, nozzle_size_
     for (k, s) in r.snapshots.iter().enumerate() {
         let sg = g.create_group(&format!("{k:04}"))?;
         scalar_attr(&sg, "time_s", s.time_s)?;
-        u64_column(&sg, "id", s.id.iter().copied())?;
+        dataset(&sg, "id", Array1::from_vec(s.id.clone()).view(), None)?;
         dataset(&sg, "kind", Array1::from_elem(s.id.len(), 1u8).view(), None)?;
-        f64_column(&sg, "radius_m", s.radius_m.iter().copied(), "m")?;
+        dataset(&sg, "radius_m", Array1::from_vec(s.radius_m.clone()).view(), Some("m"))?;
         vec3_dataset(&sg, "position_m", s.position_m.iter().copied(), "m")?;
         vec3_dataset(&sg, "velocity_m_s", s.velocity_m_s.iter().copied(), "m/s")?;
     }
