@@ -94,3 +94,69 @@ impl ConfigArgs {
         })
     }
 }
+
+/// What the dynamic stages (settle, sparge) share on the command line: where the
+/// configuration and the result come from and go, and when to pause.
+#[derive(Debug, clap::Args)]
+pub struct RunControl {
+    #[command(flatten)]
+    config: ConfigArgs,
+    /// Output file (default: OUTPUT_DIR/STAGE.h5 of the configuration).
+    #[arg(short, long)]
+    output: Option<std::path::PathBuf>,
+    /// Overwrite an existing output.
+    #[arg(long)]
+    force: bool,
+    /// Pause at this step, writing the periodic checkpoint (continue with --resume).
+    #[arg(long)]
+    stop_at_step: Option<u64>,
+    /// Pause after this many seconds of wall time, writing the periodic checkpoint.
+    #[arg(long)]
+    wall_time_limit_s: Option<f64>,
+    /// Also print the wall time per phase and the throughput (BENCHMARKS.md).
+    #[arg(long)]
+    pub report_timers: bool,
+}
+
+impl RunControl {
+    /// The stage options for `input` (or `--resume PERIODIC`); `what` names the
+    /// expected input in messages, `file_name` is the default output's name.
+    pub fn options(
+        self,
+        input: Option<std::path::PathBuf>,
+        resume: Option<std::path::PathBuf>,
+        what: &str,
+        file_name: &str,
+    ) -> anyhow::Result<sparge_pipe::stages::StageOptions> {
+        let (input, resume) = match (input, resume) {
+            (Some(i), None) => (i, false),
+            (None, Some(r)) => (r, true),
+            _ => anyhow::bail!("give the {what}, or --resume PERIODIC_CHECKPOINT"),
+        };
+        if resume && self.config.is_given() {
+            anyhow::bail!("--resume continues with the checkpoint's own configuration; drop --config/--set");
+        }
+        let config = if resume { None } else { self.config.load_over(&input)? };
+        let output = match self.output {
+            Some(o) => o,
+            None => match &config {
+                Some(c) => std::path::PathBuf::from(&c.output.dir).join(file_name),
+                None => input.with_file_name(file_name),
+            },
+        };
+        Ok(sparge_pipe::stages::StageOptions {
+            input,
+            resume,
+            config,
+            output,
+            force: self.force,
+            stop_at_step: self.stop_at_step,
+            wall_time_limit: self.wall_time_limit_s.map(std::time::Duration::from_secs_f64),
+        })
+    }
+}
+
+/// Tells the user how to continue a paused stage.
+pub fn print_paused(stage: &str, step: u64, periodic: &std::path::Path) {
+    println!("paused at step {step}; continue with: sparge-pipe {stage} --resume {}", periodic.display());
+}

@@ -1,66 +1,25 @@
 //! `sparge-pipe settle`: settle a packed sample under gravity in water.
 
-use super::ConfigArgs;
-use anyhow::bail;
-use sparge_pipe::stages::settle::{describe, settle, SettleEnd, SettleOptions, SettleReport};
+use super::{print_paused, RunControl};
+use sparge_pipe::stages::settle::{describe, settle, SettleEnd, SettleReport};
 use std::path::PathBuf;
-use std::time::Duration;
 
 /// Arguments of `settle`.
 #[derive(Debug, clap::Args)]
 pub struct SettleArgs {
     /// The packed sample (a `pack` checkpoint).
     input: Option<PathBuf>,
-    #[command(flatten)]
-    config: ConfigArgs,
     /// Continue this periodic settle checkpoint (with its own configuration).
     #[arg(long, conflicts_with = "input")]
     resume: Option<PathBuf>,
-    /// Output checkpoint (default: OUTPUT_DIR/settle.h5 of the configuration).
-    #[arg(short, long)]
-    output: Option<PathBuf>,
-    /// Overwrite an existing output.
-    #[arg(long)]
-    force: bool,
-    /// Pause at this step, writing the periodic checkpoint (continue with --resume).
-    #[arg(long)]
-    stop_at_step: Option<u64>,
-    /// Pause after this many seconds of wall time, writing the periodic checkpoint.
-    #[arg(long)]
-    wall_time_limit_s: Option<f64>,
-    /// Also print the wall time per phase and the throughput (BENCHMARKS.md).
-    #[arg(long)]
-    report_timers: bool,
+    #[command(flatten)]
+    control: RunControl,
 }
 
 /// Runs `settle`.
 pub fn run(args: SettleArgs) -> anyhow::Result<()> {
-    let (input, resume) = match (args.input, args.resume) {
-        (Some(i), None) => (i, false),
-        (None, Some(r)) => (r, true),
-        _ => bail!("give the packed sample to settle, or --resume PERIODIC_CHECKPOINT"),
-    };
-    if resume && args.config.is_given() {
-        bail!("--resume continues with the checkpoint's own configuration; drop --config/--set");
-    }
-    let config = if resume { None } else { args.config.load_over(&input)? };
-    let output = match args.output {
-        Some(o) => o,
-        None => match &config {
-            Some(c) => PathBuf::from(&c.output.dir).join("settle.h5"),
-            None => input.with_file_name("settle.h5"),
-        },
-    };
-    let options = SettleOptions {
-        input,
-        resume,
-        config,
-        output,
-        force: args.force,
-        stop_at_step: args.stop_at_step,
-        wall_time_limit: args.wall_time_limit_s.map(Duration::from_secs_f64),
-    };
-    let report_timers = args.report_timers;
+    let report_timers = args.control.report_timers;
+    let options = args.control.options(args.input, args.resume, "packed sample", "settle.h5")?;
     match settle(&options)? {
         SettleEnd::Finished(report) => {
             println!("{}", describe(&report));
@@ -68,9 +27,7 @@ pub fn run(args: SettleArgs) -> anyhow::Result<()> {
                 println!("{}", describe_timers(&report));
             }
         }
-        SettleEnd::Paused { step, periodic } => {
-            println!("paused at step {step}; continue with: sparge-pipe settle --resume {}", periodic.display())
-        }
+        SettleEnd::Paused { step, periodic } => print_paused("settle", step, &periodic),
     }
     Ok(())
 }

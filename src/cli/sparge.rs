@@ -1,66 +1,25 @@
 //! `sparge-pipe sparge`: inject bubbles into a settled sample.
 
-use super::ConfigArgs;
-use anyhow::bail;
-use sparge_pipe::stages::sparge::{describe, sparge, SpargeEnd, SpargeOptions, SpargeReport};
+use super::{print_paused, RunControl};
+use sparge_pipe::stages::sparge::{describe, sparge, SpargeEnd, SpargeReport};
 use std::path::PathBuf;
-use std::time::Duration;
 
 /// Arguments of `sparge`.
 #[derive(Debug, clap::Args)]
 pub struct SpargeArgs {
     /// The settled sample (a `settle` checkpoint; only read).
     input: Option<PathBuf>,
-    #[command(flatten)]
-    config: ConfigArgs,
     /// Continue this periodic sparge checkpoint (with its own configuration).
     #[arg(long, conflicts_with = "input")]
     resume: Option<PathBuf>,
-    /// Output result (default: OUTPUT_DIR/sparge.h5 of the configuration).
-    #[arg(short, long)]
-    output: Option<PathBuf>,
-    /// Overwrite an existing output.
-    #[arg(long)]
-    force: bool,
-    /// Pause at this step, writing the periodic checkpoint (continue with --resume).
-    #[arg(long)]
-    stop_at_step: Option<u64>,
-    /// Pause after this many seconds of wall time, writing the periodic checkpoint.
-    #[arg(long)]
-    wall_time_limit_s: Option<f64>,
-    /// Also print the wall time per phase and the throughput (BENCHMARKS.md).
-    #[arg(long)]
-    report_timers: bool,
+    #[command(flatten)]
+    control: RunControl,
 }
 
 /// Runs `sparge`.
 pub fn run(args: SpargeArgs) -> anyhow::Result<()> {
-    let (input, resume) = match (args.input, args.resume) {
-        (Some(i), None) => (i, false),
-        (None, Some(r)) => (r, true),
-        _ => bail!("give the settled sample to sparge, or --resume PERIODIC_CHECKPOINT"),
-    };
-    if resume && args.config.is_given() {
-        bail!("--resume continues with the checkpoint's own configuration; drop --config/--set");
-    }
-    let config = if resume { None } else { args.config.load_over(&input)? };
-    let output = match args.output {
-        Some(o) => o,
-        None => match &config {
-            Some(c) => PathBuf::from(&c.output.dir).join("sparge.h5"),
-            None => input.with_file_name("sparge.h5"),
-        },
-    };
-    let options = SpargeOptions {
-        input,
-        resume,
-        config,
-        output,
-        force: args.force,
-        stop_at_step: args.stop_at_step,
-        wall_time_limit: args.wall_time_limit_s.map(Duration::from_secs_f64),
-    };
-    let report_timers = args.report_timers;
+    let report_timers = args.control.report_timers;
+    let options = args.control.options(args.input, args.resume, "settled sample", "sparge.h5")?;
     match sparge(&options)? {
         SpargeEnd::Finished(report) => {
             println!("{}", describe(&report));
@@ -68,9 +27,7 @@ pub fn run(args: SpargeArgs) -> anyhow::Result<()> {
                 println!("{}", describe_timers(&report));
             }
         }
-        SpargeEnd::Paused { step, periodic } => {
-            println!("paused at step {step}; continue with: sparge-pipe sparge --resume {}", periodic.display())
-        }
+        SpargeEnd::Paused { step, periodic } => print_paused("sparge", step, &periodic),
     }
     Ok(())
 }
