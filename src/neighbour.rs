@@ -198,6 +198,37 @@ impl NeighbourList {
         true
     }
 
+    /// Drops the particles with `keep[i] == false` from the lists without a rebuild
+    /// (the order of what remains is unchanged, so the lists stay canonical).
+    /// `new_index[i]` is particle i's index after the removal. Returns false
+    /// (nothing done) when the lists are stale or a fixed particle would change
+    /// index (its static grid would then be stale).
+    pub fn remove(&mut self, keep: &[bool], new_index: &[u32]) -> bool {
+        if self.builds == 0 || self.reference_positions_m.len() != keep.len() {
+            return false;
+        }
+        let first_removed = keep.iter().position(|k| !k).unwrap_or(keep.len());
+        if self.fixed.iter().any(|&i| i as usize >= first_removed) {
+            return false;
+        }
+        let kept = |i: u32| keep[i as usize];
+        self.pairs.retain(|&(i, j)| kept(i) && kept(j));
+        for pair in &mut self.pairs {
+            *pair = (new_index[pair.0 as usize], new_index[pair.1 as usize]);
+        }
+        self.wall_pairs.retain(|&(i, _)| kept(i));
+        for pair in &mut self.wall_pairs {
+            pair.0 = new_index[pair.0 as usize];
+        }
+        self.moving.retain(|&i| kept(i));
+        for i in &mut self.moving {
+            *i = new_index[*i as usize];
+        }
+        let mut k = keep.iter();
+        self.reference_positions_m.retain(|_| *k.next().expect("one flag per particle"));
+        true
+    }
+
     /// Forgets the lists (not the static grid) so the next check rebuilds them.
     pub fn invalidate(&mut self) {
         self.builds = 0;
@@ -335,6 +366,23 @@ mod tests {
             assert!(appended.contains(pair), "missing {pair:?}");
         }
         assert!(list.pairs.windows(2).all(|w| (w[0].1, w[0].0) < (w[1].1, w[1].0)), "order stays (j, i)");
+    }
+
+    #[test]
+    fn removing_particles_leaves_the_lists_a_rebuild_would_make() {
+        let mut p = scene(1300, |id| id < 300, |id, _| if id < 300 { 0.01 } else { 0.001 });
+        let mut list = NeighbourList::default();
+        list.rebuild(&p, &[], 0.0004);
+        let keep: Vec<bool> = (0..p.len()).map(|i| i < 300 || i % 7 != 0).collect();
+        let mut next = 0;
+        let new_index: Vec<u32> = keep.iter().map(|&k| { let i = next; next += k as u32; i }).collect();
+        assert!(list.remove(&keep, &new_index));
+        p.retain_mask(&keep);
+        assert_eq!(list.pairs, brute(&p, 0.0004));
+        assert!(!list.needs_rebuild(&p));
+        // Removing a fixed particle would stale the static grid: refused.
+        let keep: Vec<bool> = (0..p.len()).map(|i| i != 5).collect();
+        assert!(!list.remove(&keep, &new_index[..p.len()]));
     }
 
     #[test]

@@ -125,6 +125,20 @@ impl ContactSlots {
         }
     }
 
+    /// Drops the slots of removed particles and renumbers the rest (see
+    /// `NeighbourList::remove`); history stays with its slot.
+    pub fn remove(&mut self, keep: &[bool], new_index: &[u32]) {
+        let kept = |i: u32| keep[i as usize];
+        self.pairs.retain(|s| kept(s.i) && kept(s.j));
+        for s in &mut self.pairs {
+            (s.i, s.j) = (new_index[s.i as usize], new_index[s.j as usize]);
+        }
+        self.walls.retain(|s| kept(s.i));
+        for s in &mut self.walls {
+            s.i = new_index[s.i as usize];
+        }
+    }
+
     /// Evaluates the contact law on every slot, in parallel.
     pub fn compute(&mut self, particles: &Particles, scene: &Scene, dt_s: f64) {
         let p = particles;

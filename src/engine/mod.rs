@@ -102,6 +102,8 @@ pub struct Engine {
     neighbours: NeighbourList,
     slots: ContactSlots,
     work: integrate::Workspace,
+    /// Index of each particle after a removal (workspace of `remove_particles`).
+    new_index: Vec<u32>,
     /// Time spent per phase so far.
     pub timers: PhaseTimers,
 }
@@ -115,6 +117,7 @@ impl Engine {
             neighbours: NeighbourList::default(),
             slots: ContactSlots::from_history(history),
             work: integrate::Workspace::default(),
+            new_index: Vec::new(),
             timers: PhaseTimers::default(),
         }
     }
@@ -175,6 +178,24 @@ impl Engine {
         let (pairs_from, walls_from) = (self.neighbours.pairs.len(), self.neighbours.wall_pairs.len());
         if self.neighbours.append_last(&self.state.particles, &self.scene.walls, self.scene.skin_m) {
             self.slots.append(&self.neighbours, pairs_from, walls_from, &self.state.particles, &self.scene);
+        }
+    }
+
+    /// Removes the particles with `keep[i] == false`, keeping the neighbour lists
+    /// and contact history of the others without a rebuild where possible.
+    pub fn remove_particles(&mut self, keep: &[bool]) {
+        let mut next = 0u32;
+        self.new_index.clear();
+        self.new_index.extend(keep.iter().map(|&k| {
+            let i = next;
+            next += k as u32;
+            i
+        }));
+        self.state.particles.retain_mask(keep);
+        if self.neighbours.remove(keep, &self.new_index) {
+            self.slots.remove(keep, &self.new_index);
+        } else {
+            self.particles_changed();
         }
     }
 

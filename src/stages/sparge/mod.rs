@@ -222,8 +222,7 @@ impl Run {
                 self.record.lost += 1;
             }
         }
-        engine.state.particles.retain_mask(&keep);
-        engine.particles_changed();
+        engine.remove_particles(&keep);
     }
 
     fn track(&mut self, engine: &Engine) {
