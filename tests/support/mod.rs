@@ -132,8 +132,13 @@ pub fn assert_same_particle_bits(a: &Particles, b: &Particles, what: &str) {
     }
 }
 
+/// The bits of one contact's shear force and rolling moment.
+type HistoryBits = [u64; 6];
+/// Pair and wall contact histories as bits, each sorted by key.
+type ContactBits = (Vec<([u64; 2], HistoryBits)>, Vec<((u64, u16), HistoryBits)>);
+
 /// Bits of a contact history, sorted by key (the row order carries no meaning).
-fn contact_bits(c: &ContactState) -> (Vec<([u64; 2], [u64; 6])>, Vec<((u64, u16), [u64; 6])>) {
+fn contact_bits(c: &ContactState) -> ContactBits {
     let h = |s: Vec3, m: Vec3| [s.x, s.y, s.z, m.x, m.y, m.z].map(f64::to_bits);
     let mut pairs: Vec<_> = c.pairs.iter().map(|(k, v)| (*k, h(v.shear_force_n, v.rolling_moment_n_m))).collect();
     let mut walls: Vec<_> = c.walls.iter().map(|(k, v)| (*k, h(v.shear_force_n, v.rolling_moment_n_m))).collect();
