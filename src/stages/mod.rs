@@ -87,6 +87,17 @@ pub fn refuse_overwrite(path: &Path, force: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Removes a periodic checkpoint superseded by the stage's result, with its
+/// ParaView sidecar.
+pub fn remove_periodic(periodic: &Path) -> anyhow::Result<()> {
+    for file in [periodic.to_path_buf(), periodic.with_extension("xdmf")] {
+        if file.exists() {
+            std::fs::remove_file(&file).with_context(|| format!("removing {}", file.display()))?;
+        }
+    }
+    Ok(())
+}
+
 /// Creates the parent directory of an output file.
 pub fn create_parent_dir(path: &Path) -> anyhow::Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {

@@ -5,7 +5,7 @@
 //! Owns the stop rule, periodic checkpoints and resume. Resume is exact: a run split
 //! by `--resume` ends in the same particle state, bit for bit, as one run.
 
-use super::{child_provenance, create_parent_dir, periodic_path, refuse_overwrite, StageEnd, StageOptions};
+use super::{child_provenance, create_parent_dir, periodic_path, refuse_overwrite, remove_periodic, StageEnd, StageOptions};
 use crate::checkpoint::{self, Checkpoint, Status};
 use crate::config::{self, Config, TimeStepConfig};
 use crate::engine::{critical_time_step_s, Engine, ForceBalance, PhaseTimers, State};
@@ -237,6 +237,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
             }
             checkpoint::write(&periodic, &snapshot(&engine, Status::Periodic, phase_code), true)
                 .with_context(|| format!("writing {}", periodic.display()))?;
+            crate::xdmf::write_xdmf_sidecar(&periodic)?;
         }
         if pause {
             bar.abandon();
@@ -259,9 +260,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     checkpoint::write(&options.output, &snapshot(&engine, Status::Final, measurements.clone()), options.force)
         .with_context(|| format!("writing {}", options.output.display()))?;
     crate::xdmf::write_xdmf_sidecar(&options.output)?;
-    if periodic.exists() {
-        std::fs::remove_file(&periodic).with_context(|| format!("removing {}", periodic.display()))?;
-    }
+    remove_periodic(&periodic)?;
     Ok(SettleEnd::Finished(SettleReport {
         output: options.output.clone(),
         converged,

@@ -15,7 +15,7 @@
 pub mod record;
 
 pub use super::periodic_path;
-use super::{child_provenance, create_parent_dir, refuse_overwrite, StageEnd, StageOptions};
+use super::{child_provenance, create_parent_dir, refuse_overwrite, remove_periodic, StageEnd, StageOptions};
 use crate::checkpoint::{self, Checkpoint, RngState, Status};
 use crate::config::{self, Config, NozzleMode, SizeDistribution, SoilMotion};
 use crate::engine::{ContactState, Engine, PhaseTimers, State};
@@ -346,7 +346,9 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         checkpoint::write_with(path, &ckpt, force, |file| {
             record::write_record(file, &run.record, nozzle_center, nozzle_size, mode)
         })
-        .with_context(|| format!("writing {}", path.display()))
+        .with_context(|| format!("writing {}", path.display()))?;
+        crate::xdmf::write_xdmf_sidecar(path)?;
+        Ok(())
     };
     if !options.resume {
         // A last good checkpoint exists from the first step on.
@@ -413,10 +415,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         run.snapshot(&engine);
     }
     write(&options.output, &engine, &run, Status::Final, options.force)?;
-    crate::xdmf::write_xdmf_sidecar(&options.output)?;
-    if periodic.exists() {
-        std::fs::remove_file(&periodic).with_context(|| format!("removing {}", periodic.display()))?;
-    }
+    remove_periodic(&periodic)?;
     output_time += t_out.elapsed();
     Ok(SpargeEnd::Finished(SpargeReport {
         output: options.output.clone(),
