@@ -104,8 +104,26 @@ pub fn tick(v: &f64) -> String {
     }
 }
 
-fn font(size: u32) -> TextStyle<'static> {
+/// The bundled font at a size.
+pub(crate) fn font(size: u32) -> TextStyle<'static> {
     (FONT_FAMILY, size).into_font().into()
+}
+
+/// The series legend of a chart, in the style every figure shares.
+pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    c: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    c.configure_series_labels()
+        .position(position)
+        .label_font(font(14))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
 }
 
 /// A non-empty range around finite values (for axes of degenerate data).
@@ -219,7 +237,7 @@ where
             .label("normal fit")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RED.stroke_width(2)));
     }
-    c.configure_series_labels().label_font(font(14)).background_style(WHITE.mix(0.85)).border_style(BLACK).draw()?;
+    draw_legend(&mut c, SeriesLabelPosition::MiddleRight)?;
     Ok(())
 }
 
@@ -322,7 +340,7 @@ where
         ))?
         .label("beam–cone transition")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.mix(0.5)));
-        c.configure_series_labels().label_font(font(14)).background_style(WHITE.mix(0.85)).border_style(BLACK).draw()?;
+        draw_legend(&mut c, SeriesLabelPosition::MiddleRight)?;
     }
     draw_colourbar(&right, max, "log10(1 + passages per cell)", true)?;
     Ok(())
@@ -376,12 +394,7 @@ where
             .label("hinge fit (beam, then cone)")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RED.stroke_width(2)));
     }
-    c.configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font(font(14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    draw_legend(&mut c, SeriesLabelPosition::UpperLeft)?;
     Ok(())
 }
 
@@ -467,11 +480,6 @@ where
             .label("injected")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.mix(0.6)));
     }
-    c.configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font(font(14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    draw_legend(&mut c, SeriesLabelPosition::UpperLeft)?;
     Ok(())
 }

@@ -7,7 +7,7 @@
 //! `sweep_width.png/svg`. Without a key, results are placed by their order.
 
 use super::output::{csv_field, fmt_num, summary_rows, Value};
-use super::plot::{figure, register_font, span, tick, write_png, DrawResult, FIGURE_SIZE, FONT_FAMILY};
+use super::plot::{draw_legend, figure, font, register_font, span, tick, write_png, DrawResult, FIGURE_SIZE};
 use super::{Analysis, SpargeResult};
 use anyhow::{anyhow, bail, Result};
 use plotters::coord::Shift;
@@ -114,10 +114,6 @@ pub fn terminal_table(entries: &[SweepEntry], key: Option<&str>) -> String {
     o
 }
 
-fn font(size: u32) -> TextStyle<'static> {
-    (FONT_FAMILY, size).into_font().into()
-}
-
 fn param_span(entries: &[SweepEntry]) -> std::ops::Range<f64> {
     let lo = entries.iter().map(|e| e.param).fold(f64::INFINITY, f64::min);
     let hi = entries.iter().map(|e| e.param).fold(f64::NEG_INFINITY, f64::max);
@@ -201,11 +197,6 @@ where
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
         c.draw_series(pts.into_iter().map(|p| Circle::new(p, 4, col.filled())))?;
     }
-    c.configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font(font(14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    draw_legend(&mut c, SeriesLabelPosition::UpperLeft)?;
     Ok(())
 }
