@@ -13,9 +13,3 @@ pub use load::{
 };
 pub use schema::*;
 pub use validate::validate;
-
-/// Parses a configuration from YAML text without overrides or validation. Prefer
-/// [`load_str`], which validates and reports lines.
-pub fn from_yaml_str(text: &str) -> anyhow::Result<Config> {
-    Ok(serde_saphyr::from_str(text)?)
-}
