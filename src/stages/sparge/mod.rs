@@ -149,6 +149,8 @@ struct Run {
 
 impl Run {
     fn counts(&self, engine: &Engine) -> Counts {
+        // Counted from the particles, not the ledger, so that the balance
+        // injected = vented + in_box + lost checks one against the other.
         let in_box = engine.state.particles.count_of(ParticleKind::Bubble) as u64;
         Counts { injected: self.record.injection.injection_time_s.len() as u64 + self.record.exits.len() as u64 + self.record.lost, vented: self.record.exits.len() as u64, in_box, lost: self.record.lost }
     }
@@ -368,7 +370,8 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     let mut bubble_steps = 0u64;
     while engine.state.step < max_steps && s.max_vented.is_none_or(|n| (run.record.exits.len() as u64) < n) {
         run.inject(&mut engine);
-        bubble_steps += engine.state.particles.count_of(ParticleKind::Bubble) as u64;
+        // The ledger holds one entry per bubble in the box: no scan of the particles.
+        bubble_steps += run.record.injection.injection_time_s.len() as u64;
         if let Err(instability) = engine.step(false) {
             bar.abandon();
             bail!("{instability}\nnothing was written for this state; the last good checkpoint is {}", periodic.display());
