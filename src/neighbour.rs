@@ -1,8 +1,12 @@
 //! Neighbour search: cell grids with a Verlet skin.
 //!
 //! Owns the candidate lists (particle pairs closer than R_i + R_j + skin, and
-//! particle–wall candidates) and the rule for rebuilding them (when a moving
-//! particle has moved more than half the skin since the last build).
+//! particle–wall candidates) and the rule for refreshing them: kept while the two
+//! largest displacements since each particle was listed sum to at most the skin;
+//! otherwise the few particles that moved more than a quarter of the skin are
+//! re-listed alone (bubbles kicked out of a crowded nozzle, at tens of m/s, would force a
+//! full rebuild every few steps), and only when there are many is everything
+//! rebuilt.
 //!
 //! Fixed particles cost nothing they need not: they sit in a static grid built
 //! once (again only if the fixed set changes), sized for the moving–fixed reach;
@@ -20,6 +24,26 @@ use rayon::prelude::*;
 
 /// Particles per parallel chunk when building lists.
 const CHUNK: usize = 256;
+
+/// Most particles re-listed alone: each is checked against every moving particle,
+/// so beyond a few dozen a full rebuild is cheaper.
+const RELIST_LIMIT: usize = 32;
+
+/// Particles that moved more than this fraction of the skin are re-listed. Those
+/// left may then drift a skin between them before the next re-listing (at half,
+/// two just below it would trigger one every step).
+const RELIST_FRACTION: f64 = 0.25;
+
+/// What `NeighbourList::refresh` did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Refresh {
+    /// The lists still hold every possible contact.
+    Kept,
+    /// The particles that moved more than a quarter of the skin were re-listed.
+    Relisted,
+    /// Everything was rebuilt.
+    Rebuilt,
+}
 
 /// A uniform grid over a subset of particles, filled by counting sort.
 #[derive(Debug, Default)]
@@ -114,6 +138,18 @@ impl CellGrid {
     }
 }
 
+/// `top` (largest first) with `x` taken in.
+#[inline]
+fn two_largest([a, b]: [f64; 2], x: f64) -> [f64; 2] {
+    if x > a {
+        [x, a]
+    } else if x > b {
+        [a, x]
+    } else {
+        [a, b]
+    }
+}
+
 /// Candidate contacts of one build, and what is needed to know when to rebuild.
 #[derive(Debug, Default)]
 pub struct NeighbourList {
@@ -131,34 +167,135 @@ pub struct NeighbourList {
     fixed: Vec<u32>,
     chunk_pairs: Vec<Vec<(u32, u32)>>,
     skin_m: f64,
+    /// Largest fixed radius at the last build, m.
+    fixed_radius_max_m: f64,
+    /// Workspace of a re-listing: the particles, a mark per particle, new pairs.
+    relisted: Vec<u32>,
+    relisted_mark: Vec<bool>,
+    new_pairs: Vec<(u32, u32)>,
+    merged_pairs: Vec<(u32, u32)>,
     /// How many times the lists were built.
     pub builds: u64,
+    /// How many times a few particles were re-listed instead.
+    pub relists: u64,
     /// How many times the static grid of fixed particles was built.
     pub static_builds: u64,
 }
 
 impl NeighbourList {
-    /// True when the lists are stale: never built, the particle count changed, or a
-    /// moving particle has moved more than half the skin since the last build.
-    pub fn needs_rebuild(&self, particles: &Particles) -> bool {
-        if self.reference_positions_m.len() != particles.len() || self.builds == 0 {
-            return true;
+    /// Brings the lists up to date for the current positions.
+    ///
+    /// Exact for every pair: a pair closes since it was listed by at most the two
+    /// displacements since then, so lists built with reach R_i + R_j + skin hold
+    /// while the two largest displacements sum to at most the skin (a pair with a
+    /// fixed body or a wall closes only by the moving one's). Past that, the
+    /// particles that moved more than a quarter of the skin are re-listed from
+    /// their current positions with reach R_i + R_j + 2·skin against moving
+    /// partners (a partner not re-listed drifted at most skin/4 before, and the two
+    /// drift at most a skin after), and their displacements restart from zero.
+    pub fn refresh(&mut self, particles: &Particles, walls: &[Wall], skin_m: f64) -> Refresh {
+        let p = particles;
+        if self.reference_positions_m.len() != p.len() || self.builds == 0 || skin_m != self.skin_m {
+            self.rebuild(p, walls, skin_m);
+            return Refresh::Rebuilt;
         }
-        let half_skin_sq = (0.5 * self.skin_m).powi(2);
-        particles
-            .position_m
-            .par_iter()
-            .zip(self.reference_positions_m.par_iter())
-            .zip(particles.fixed.par_iter())
-            .with_min_len(crate::engine::MIN_CHUNK)
-            .any(|((p, r), &fixed)| !fixed && (*p - *r).norm_sq() > half_skin_sq)
+        let start = p.fixed_prefix_len();
+        let displacement_sq =
+            |i: usize| if p.fixed[i] { 0.0 } else { (p.position_m[i] - self.reference_positions_m[i]).norm_sq() };
+        // Whole chunks without an early exit: cheaper than a per-item parallel search.
+        let chunk = crate::engine::MIN_CHUNK;
+        let chunks = (p.len() - start).div_ceil(chunk);
+        let [first_sq, second_sq] = (0..chunks)
+            .into_par_iter()
+            .map(|c| {
+                let lo = start + c * chunk;
+                (lo..(lo + chunk).min(p.len())).fold([0.0, 0.0], |top, i| two_largest(top, displacement_sq(i)))
+            })
+            .reduce(|| [0.0, 0.0], |a, b| two_largest(two_largest(a, b[0]), b[1]));
+        if first_sq.sqrt() + second_sq.sqrt() <= skin_m {
+            return Refresh::Kept;
+        }
+        let threshold_sq = (RELIST_FRACTION * skin_m).powi(2);
+        self.relisted.clear();
+        self.relisted.extend((start..p.len()).filter(|&i| displacement_sq(i) > threshold_sq).map(|i| i as u32));
+        if self.relisted.len() > RELIST_LIMIT {
+            self.rebuild(p, walls, skin_m);
+            return Refresh::Rebuilt;
+        }
+        self.relist(p, walls);
+        Refresh::Relisted
+    }
+
+    /// Re-lists the particles in `self.relisted` (moving, ascending): drops their
+    /// pairs and wall pairs, finds them anew, and merges them back in order.
+    fn relist(&mut self, p: &Particles, walls: &[Wall]) {
+        let skin = self.skin_m;
+        let mark = &mut self.relisted_mark;
+        mark.clear();
+        mark.resize(p.len(), false);
+        for &f in &self.relisted {
+            mark[f as usize] = true;
+        }
+        let new = &mut self.new_pairs;
+        new.clear();
+        for &f in &self.relisted {
+            let (pf, rf) = (p.position_m[f as usize], p.radius_m[f as usize]);
+            self.static_grid.for_each_near(pf, rf + self.fixed_radius_max_m + skin, |i| {
+                let reach = rf + p.radius_m[i as usize] + skin;
+                if (p.position_m[i as usize] - pf).norm_sq() < reach * reach {
+                    new.push((i.min(f), i.max(f)));
+                }
+            });
+        }
+        for &j in &self.moving {
+            let (pj, rj) = (p.position_m[j as usize], p.radius_m[j as usize]);
+            for &f in &self.relisted {
+                // A pair of two re-listed particles is found once, from its larger index.
+                if j == f || (mark[j as usize] && j < f) {
+                    continue;
+                }
+                let reach = rj + p.radius_m[f as usize] + 2.0 * skin;
+                if (p.position_m[f as usize] - pj).norm_sq() < reach * reach {
+                    new.push((j.min(f), j.max(f)));
+                }
+            }
+        }
+        new.sort_unstable_by_key(|&(i, j)| (j, i));
+        let kept = self.pairs.iter().copied().filter(|&(i, j)| !mark[i as usize] && !mark[j as usize]);
+        self.merged_pairs.clear();
+        let mut new_iter = new.iter().copied().peekable();
+        for pair in kept {
+            while let Some(n) = new_iter.next_if(|&(i, j)| (j, i) < (pair.1, pair.0)) {
+                self.merged_pairs.push(n);
+            }
+            self.merged_pairs.push(pair);
+        }
+        self.merged_pairs.extend(new_iter);
+        std::mem::swap(&mut self.pairs, &mut self.merged_pairs);
+
+        self.wall_pairs.retain(|&(i, _)| !mark[i as usize]);
+        for &f in &self.relisted {
+            let (pf, rf) = (p.position_m[f as usize], p.radius_m[f as usize]);
+            for (w, wall) in walls.iter().enumerate() {
+                if wall.signed_distance_m(pf) < rf + skin {
+                    self.wall_pairs.push((f, w as u16));
+                }
+            }
+        }
+        self.wall_pairs.sort_unstable();
+        for &f in &self.relisted {
+            self.reference_positions_m[f as usize] = p.position_m[f as usize];
+            mark[f as usize] = false;
+        }
+        self.relists += 1;
     }
 
     /// Adds the candidates of the particle just appended (the last index) without a
     /// rebuild. Moving partners are taken within R_i + R_j + 2·skin of their current
-    /// positions: each side can still drift skin/2 from its reference before the
-    /// next rebuild and a moving partner up to a whole skin from now, so no future
-    /// contact is missed. Returns false (nothing done) when the lists are stale.
+    /// positions: until the next rebuild the two displacements from the references
+    /// sum to at most a skin, and the partner may already be a skin from its
+    /// reference, so the pair closes by at most 2·skin from now and no future
+    /// contact is missed. Fixed partners: R_i + R_j + skin. Returns false (nothing done) when the lists are stale.
     pub fn append_last(&mut self, particles: &Particles, walls: &[Wall], skin_m: f64) -> bool {
         let p = particles;
         let n = p.len();
@@ -169,8 +306,7 @@ impl NeighbourList {
         let (pj, rj) = (p.position_m[j], p.radius_m[j]);
         let start = self.pairs.len();
         if !p.fixed[j] {
-            let r_fixed = self.fixed.iter().map(|&i| p.radius_m[i as usize]).fold(0.0, f64::max);
-            self.static_grid.for_each_near(pj, rj + r_fixed + skin_m, |i| {
+            self.static_grid.for_each_near(pj, rj + self.fixed_radius_max_m + skin_m, |i| {
                 let reach = rj + p.radius_m[i as usize] + skin_m;
                 if (p.position_m[i as usize] - pj).norm_sq() < reach * reach {
                     self.pairs.push((i, j as u32));
@@ -251,11 +387,16 @@ impl NeighbourList {
                 r_moving = r_moving.max(p.radius_m[i]);
             }
         }
+        self.fixed_radius_max_m = r_fixed;
         let static_same = self.static_builds > 0
             && self.static_ids.len() == self.fixed.len()
             && self.fixed.iter().zip(&self.static_ids).all(|(&i, &id)| p.id[i as usize] == id);
         if !static_same {
-            self.static_grid.build(&p.position_m, &self.fixed, r_moving.max(r_fixed) + r_fixed + skin_m);
+            // Cells as wide as the reach of a query, so that a query reads 3³ cells:
+            // a bubble among grains searches a cube of about 3 (R_grain + R_bubble),
+            // not of 6 R_grain. Without moving particles yet, size for equal radii.
+            let reach = if self.moving.is_empty() { 2.0 * r_fixed } else { r_moving + r_fixed };
+            self.static_grid.build(&p.position_m, &self.fixed, reach + skin_m);
             self.static_ids.clear();
             self.static_ids.extend(self.fixed.iter().map(|&i| p.id[i as usize]));
             self.static_builds += 1;
@@ -350,7 +491,7 @@ mod tests {
         let mut list = NeighbourList::default();
         list.rebuild(&p, &[], 0.002);
         assert_eq!(list.pairs, brute(&p, 0.002));
-        assert!(!list.needs_rebuild(&p));
+        assert_eq!(list.refresh(&p, &[], 0.002), Refresh::Kept);
     }
 
     #[test]
@@ -379,10 +520,74 @@ mod tests {
         assert!(list.remove(&keep, &new_index));
         p.retain_mask(&keep);
         assert_eq!(list.pairs, brute(&p, 0.0004));
-        assert!(!list.needs_rebuild(&p));
+        assert_eq!(list.refresh(&p, &[], 0.0004), Refresh::Kept);
         // Removing a fixed particle would stale the static grid: refused.
         let keep: Vec<bool> = (0..p.len()).map(|i| i != 5).collect();
         assert!(!list.remove(&keep, &new_index[..p.len()]));
+    }
+
+    #[test]
+    fn one_particle_may_drift_almost_a_skin_and_then_it_alone_is_relisted() {
+        let skin = 0.001;
+        let mut p = scene(200, |id| id < 50, |_, _| 0.004);
+        let mut list = NeighbourList::default();
+        list.rebuild(&p, &[], skin);
+        p.position_m[120].x += 0.9 * skin;
+        assert_eq!(list.refresh(&p, &[], skin), Refresh::Kept, "one particle 0.9 skin away: every pair is still covered");
+        p.position_m[130].y -= 0.2 * skin;
+        assert_eq!(list.refresh(&p, &[], skin), Refresh::Relisted, "0.9 + 0.2 skin: particle 120 is re-listed");
+        assert_eq!(list.relisted, [120]);
+        assert_eq!(list.refresh(&p, &[], skin), Refresh::Kept, "120 starts again from zero, 130 is 0.2 skin away");
+        for i in 50..200 {
+            p.position_m[i].z += 0.6 * skin;
+        }
+        assert_eq!(list.refresh(&p, &[], skin), Refresh::Rebuilt, "150 particles past a quarter of the skin: a full rebuild");
+        assert_eq!(list.pairs, brute(&p, skin));
+    }
+
+    #[test]
+    fn no_contact_is_missed_while_the_lists_are_not_rebuilt() {
+        // A dense cloud of moving 1 mm spheres among fixed grains; every 50th sphere
+        // flies straight at 0.3 skin per step, the others wander slowly.
+        let skin = 0.0004;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut p = Particles::default();
+        for id in 0..1300u64 {
+            let (fixed, r, side) = if id < 300 { (true, 0.003, 0.06) } else { (false, 0.001, 0.03) };
+            let pos = Vec3::new(rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()) * side;
+            p.push(id, ParticleKind::Bubble, r, 1.0, pos, Vec3::ZERO, fixed);
+        }
+        let heading: Vec<Vec3> = (0..p.len())
+            .map(|_| {
+                let d = Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
+                d / d.norm()
+            })
+            .collect();
+        let mut list = NeighbourList::default();
+        list.rebuild(&p, &[], skin);
+        let (mut kept, mut relisted, mut new_contacts) = (0, 0, 0);
+        let mut touching_before = brute(&p, 0.0);
+        for _ in 0..300 {
+            for (i, (x, d)) in p.position_m.iter_mut().zip(&heading).enumerate().skip(300) {
+                *x += *d * if i % 50 == 0 { 0.3 * skin } else { 0.01 * skin };
+            }
+            match list.refresh(&p, &[], skin) {
+                Refresh::Kept => kept += 1,
+                Refresh::Relisted => relisted += 1,
+                Refresh::Rebuilt => {}
+            }
+            assert!(list.pairs.windows(2).all(|w| (w[0].1, w[0].0) < (w[1].1, w[1].0)), "order stays (j, i), no duplicates");
+            let touching = brute(&p, 0.0);
+            new_contacts += touching.iter().filter(|pair| touching_before.binary_search_by_key(&(pair.1, pair.0), |&(i, j)| (j, i)).is_err()).count();
+            for pair in &touching {
+                assert!(list.pairs.binary_search_by_key(&(pair.1, pair.0), |&(i, j)| (j, i)).is_ok(), "touching pair {pair:?} not listed");
+            }
+            touching_before = touching;
+        }
+        assert!(
+            kept > 100 && relisted > 20 && new_contacts > 100,
+            "the test exercises kept lists ({kept} steps), re-listing ({relisted}) and new contacts ({new_contacts})"
+        );
     }
 
     #[test]

@@ -112,6 +112,11 @@ impl Particles {
     pub fn next_id(&self) -> u64 {
         self.id.last().map_or(0, |&last| last + 1)
     }
+    /// Number of leading fixed particles. Loops over the moving particles start
+    /// here: the fixed soil of a sparge run comes first and costs nothing.
+    pub fn fixed_prefix_len(&self) -> usize {
+        self.fixed.iter().position(|&f| !f).unwrap_or(self.len())
+    }
     /// Number of particles that are not fixed.
     pub fn moving_count(&self) -> usize {
         self.fixed.iter().filter(|&&f| !f).count()

@@ -27,7 +27,12 @@ pub fn run(args: SettleArgs) -> anyhow::Result<()> {
                 println!("{}", describe_timers(&report));
             }
         }
-        SettleEnd::Paused { step, periodic } => print_paused("settle", step, &periodic),
+        SettleEnd::Paused { step, periodic, report } => {
+            print_paused("settle", step, &periodic);
+            if report_timers {
+                println!("{}", describe_timers(&report));
+            }
+        }
     }
     Ok(())
 }
@@ -40,12 +45,14 @@ fn describe_timers(r: &SettleReport) -> String {
     let other = (wall - n - c - i).max(0.0);
     let pct = |x: f64| 100.0 * x / wall;
     format!(
-        "timers: wall {wall:.2} s, {} steps of {} particles, {:.4e} particle-steps/s; neighbour {n:.2} s ({:.1} %), \
+        "timers: wall {wall:.2} s, {} steps of {} particles, {:.4e} particle-steps/s; neighbour {n:.2} s ({:.1} %, {} builds, {} re-listings), \
          contacts {c:.2} s ({:.1} %), integration {i:.2} s ({:.1} %), other (measurements, checkpoints) {other:.2} s ({:.1} %)",
         r.steps_this_run,
         r.particles,
         r.particles as f64 * r.steps_this_run as f64 / wall,
         pct(n),
+        t.neighbour_builds,
+        t.neighbour_relists,
         pct(c),
         pct(i),
         pct(other),

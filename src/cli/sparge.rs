@@ -27,7 +27,12 @@ pub fn run(args: SpargeArgs) -> anyhow::Result<()> {
                 println!("{}", describe_timers(&report));
             }
         }
-        SpargeEnd::Paused { step, periodic } => print_paused("sparge", step, &periodic),
+        SpargeEnd::Paused { step, periodic, report } => {
+            print_paused("sparge", step, &periodic);
+            if report_timers {
+                println!("{}", describe_timers(&report));
+            }
+        }
     }
     Ok(())
 }
@@ -41,12 +46,14 @@ fn describe_timers(r: &SpargeReport) -> String {
     let other = (wall - n - c - i - o).max(0.0);
     let pct = |x: f64| 100.0 * x / wall;
     format!(
-        "timers: wall {wall:.2} s, {} bubble-steps, {:.4e} bubble-steps/s; neighbour {n:.2} s ({:.1} %), \
+        "timers: wall {wall:.2} s, {} bubble-steps, {:.4e} bubble-steps/s; neighbour {n:.2} s ({:.1} %, {} builds, {} re-listings), \
          contacts {c:.2} s ({:.1} %), integration {i:.2} s ({:.1} %), output {o:.2} s ({:.1} %), \
          other (injection, venting) {other:.2} s ({:.1} %)",
         r.bubble_steps,
         r.bubble_steps as f64 / wall,
         pct(n),
+        t.neighbour_builds,
+        t.neighbour_relists,
         pct(c),
         pct(i),
         pct(o),

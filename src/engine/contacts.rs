@@ -50,14 +50,15 @@ pub struct ContactSums {
 }
 
 impl ContactSums {
-    /// Zeroes the sums for `n` particles without reallocating.
-    pub fn reset(&mut self, n: usize) {
+    /// Sizes the sums for `n` particles and zeroes those from `first_moving` on
+    /// (the leading fixed particles' sums are never read, nor summed into).
+    pub fn reset(&mut self, n: usize, first_moving: usize) {
         for v in [&mut self.force_n, &mut self.torque_n_m] {
-            v.clear();
             v.resize(n, Vec3::ZERO);
+            v[first_moving..].fill(Vec3::ZERO);
         }
-        self.magnitude_sum_n.clear();
         self.magnitude_sum_n.resize(n, 0.0);
+        self.magnitude_sum_n[first_moving..].fill(0.0);
     }
 }
 
@@ -69,20 +70,34 @@ pub struct ContactSlots {
     walls: Vec<Slot<(u64, u16)>>,
     spare_pairs: Vec<Slot<[u64; 2]>>,
     spare_walls: Vec<Slot<(u64, u16)>>,
+    /// False while the slots hold only restored history (no coefficients yet).
+    coefficients_current: bool,
 }
 
-/// Fills `new` from `keys`, copying the history of `old` slots with the same key
-/// (both sorted by key, so one merge walk).
-fn carry_history<K: Ord + Copy>(old: &[Slot<K>], new: &mut [Slot<K>]) {
+/// Fills `out` with one slot per candidate of `candidates` (sorted by key, as `old`
+/// is): a candidate already in `old` keeps its slot (its history, and its
+/// coefficients when `reuse_coefficients`), a new one gets `fresh`. One merge walk.
+fn merge_slots<K: Ord + Copy, C: Copy>(
+    old: &[Slot<K>],
+    out: &mut Vec<Slot<K>>,
+    candidates: &[C],
+    reuse_coefficients: bool,
+    key: impl Fn(C) -> K,
+    fresh: impl Fn(C) -> Slot<K>,
+) {
+    out.clear();
     let mut o = 0;
-    for slot in new.iter_mut() {
-        while o < old.len() && old[o].key < slot.key {
+    for &c in candidates {
+        let k = key(c);
+        while o < old.len() && old[o].key < k {
             o += 1;
         }
-        if o < old.len() && old[o].key == slot.key {
-            slot.history = old[o].history;
-            slot.touching = old[o].touching;
-        }
+        let slot = match old.get(o) {
+            Some(prev) if prev.key == k && reuse_coefficients => Slot { i: 0, j: 0, ..*prev },
+            Some(prev) if prev.key == k => Slot { history: prev.history, touching: prev.touching, ..fresh(c) },
+            _ => fresh(c),
+        };
+        out.push(slot);
     }
 }
 
@@ -101,16 +116,26 @@ impl ContactSlots {
         }
     }
 
-    /// New slots for the rebuilt neighbour lists, carrying the history by key.
+    /// Slots for the refreshed neighbour lists: a pair already listed keeps its slot
+    /// (history, and coefficients unless only restored history was held).
     pub fn rebuild(&mut self, list: &NeighbourList, particles: &Particles, scene: &Scene) {
+        let p = particles;
+        let reuse = self.coefficients_current;
         std::mem::swap(&mut self.pairs, &mut self.spare_pairs);
-        self.pairs.clear();
-        self.pairs.extend(list.pairs.iter().map(|&(i, j)| pair_slot(i, j, particles, scene)));
-        carry_history(&self.spare_pairs, &mut self.pairs);
+        merge_slots(&self.spare_pairs, &mut self.pairs, &list.pairs, reuse, |(i, j)| [p.id[j as usize], p.id[i as usize]], |(i, j)| {
+            pair_slot(i, j, p, scene)
+        });
+        for (s, &(i, j)) in self.pairs.iter_mut().zip(&list.pairs) {
+            (s.i, s.j) = (i, j);
+        }
         std::mem::swap(&mut self.walls, &mut self.spare_walls);
-        self.walls.clear();
-        self.walls.extend(list.wall_pairs.iter().map(|&(i, w)| wall_slot(i, w, particles, scene)));
-        carry_history(&self.spare_walls, &mut self.walls);
+        merge_slots(&self.spare_walls, &mut self.walls, &list.wall_pairs, reuse, |(i, w)| (p.id[i as usize], w), |(i, w)| {
+            wall_slot(i, w, p, scene)
+        });
+        for (s, &(i, w)) in self.walls.iter_mut().zip(&list.wall_pairs) {
+            (s.i, s.j) = (i, w as u32);
+        }
+        self.coefficients_current = true;
     }
 
     /// Slots for the candidates appended to `list` after `pairs_from` / `walls_from`
@@ -194,17 +219,24 @@ impl ContactSlots {
         });
     }
 
-    /// Sums this step's contact forces into particles, in slot order.
-    pub fn accumulate(&self, sums: &mut ContactSums, with_magnitudes: bool) {
+    /// Sums this step's contact forces into particles, in slot order, skipping the
+    /// leading fixed particles (below `first_moving`), which nothing reads.
+    pub fn accumulate(&self, sums: &mut ContactSums, with_magnitudes: bool, first_moving: usize) {
         for s in self.pairs.iter().filter(|s| s.touching) {
             let (i, j) = (s.i as usize, s.j as usize);
-            sums.force_n[i] += s.force_on_i_n;
+            // i < j: only i can be in the fixed prefix.
+            let i_moves = i >= first_moving;
+            if i_moves {
+                sums.force_n[i] += s.force_on_i_n;
+                sums.torque_n_m[i] += s.torque_on_i_n_m;
+            }
             sums.force_n[j] -= s.force_on_i_n;
-            sums.torque_n_m[i] += s.torque_on_i_n_m;
             sums.torque_n_m[j] += s.torque_on_j_n_m;
             if with_magnitudes {
                 let m = s.force_on_i_n.norm();
-                sums.magnitude_sum_n[i] += m;
+                if i_moves {
+                    sums.magnitude_sum_n[i] += m;
+                }
                 sums.magnitude_sum_n[j] += m;
             }
         }

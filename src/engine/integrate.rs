@@ -26,13 +26,14 @@ pub struct Workspace {
 }
 
 impl Workspace {
-    /// Zeroes every buffer for `n` particles.
-    pub fn reset(&mut self, n: usize) {
-        self.contact.reset(n);
-        self.unbalanced_n.clear();
-        self.unbalanced_n.resize(n, 0.0);
-        self.applied_n.clear();
-        self.applied_n.resize(n, 0.0);
+    /// Sizes every buffer for `n` particles and zeroes the entries of the moving
+    /// ones (from `first_moving` on).
+    pub fn reset(&mut self, n: usize, first_moving: usize) {
+        self.contact.reset(n, first_moving);
+        for v in [&mut self.unbalanced_n, &mut self.applied_n] {
+            v.resize(n, 0.0);
+            v[first_moving..].fill(0.0);
+        }
     }
 }
 
@@ -62,18 +63,20 @@ pub fn advance(state: &mut State, scene: &Scene, work: &mut Workspace, measure: 
     let water = scene.water;
     let alpha = scene.local_damping;
     let p = &mut state.particles;
+    let start = p.fixed_prefix_len();
     let c = &work.contact;
     (
-        p.position_m.par_iter_mut(),
-        p.velocity_m_s.par_iter_mut(),
-        p.angular_velocity_rad_s.par_iter_mut(),
-        work.unbalanced_n.par_iter_mut(),
-        work.applied_n.par_iter_mut(),
+        p.position_m[start..].par_iter_mut(),
+        p.velocity_m_s[start..].par_iter_mut(),
+        p.angular_velocity_rad_s[start..].par_iter_mut(),
+        work.unbalanced_n[start..].par_iter_mut(),
+        work.applied_n[start..].par_iter_mut(),
     )
         .into_par_iter()
         .with_min_len(MIN_CHUNK)
         .enumerate()
-        .for_each(|(i, (x, v, w, unbalanced, applied))| {
+        .for_each(|(k, (x, v, w, unbalanced, applied))| {
+            let i = start + k;
             if p.fixed[i] {
                 return;
             }
@@ -99,8 +102,8 @@ pub fn advance(state: &mut State, scene: &Scene, work: &mut Workspace, measure: 
     }
     let moving = p.moving_count().max(1) as f64;
     // Serial sums: the same bits whatever the thread count.
-    let unbalanced: f64 = work.unbalanced_n.iter().sum();
-    let applied: f64 = work.applied_n.iter().sum();
+    let unbalanced: f64 = work.unbalanced_n[start..].iter().sum();
+    let applied: f64 = work.applied_n[start..].iter().sum();
     Some(ForceBalance { mean_unbalanced_n: unbalanced / moving, mean_applied_n: applied / moving })
 }
 
@@ -110,12 +113,21 @@ pub fn check_stability(state: &State, scene: &Scene) -> Result<(), Instability> 
     let p = &state.particles;
     let dt = state.dt_s;
     let limit = scene.max_step_displacement_fraction;
+    // Squared norms and no early exit inside a chunk: a plain loop the compiler
+    // streams through (a per-item parallel search costs more than the test).
     let bad = |i: usize| {
-        !p.fixed[i]
-            && (!(p.position_m[i].is_finite() && p.velocity_m_s[i].is_finite() && p.angular_velocity_rad_s[i].is_finite())
-                || p.velocity_m_s[i].norm() * dt > limit * p.radius_m[i])
+        let (x, v, w) = (p.position_m[i], p.velocity_m_s[i], p.angular_velocity_rad_s[i]);
+        let reach = limit * p.radius_m[i];
+        let good = x.is_finite() && w.is_finite() && v.norm_sq() * (dt * dt) <= reach * reach;
+        !(p.fixed[i] || good)
     };
-    let Some(i) = (0..p.len()).into_par_iter().with_min_len(MIN_CHUNK).find_first(|&i| bad(i)) else {
+    let start = p.fixed_prefix_len();
+    let chunks = (p.len() - start).div_ceil(MIN_CHUNK);
+    let first_bad = (0..chunks).into_par_iter().find_map_first(|c| {
+        let lo = start + c * MIN_CHUNK;
+        (lo..(lo + MIN_CHUNK).min(p.len())).find(|&i| bad(i))
+    });
+    let Some(i) = first_bad else {
         return Ok(());
     };
     let what = if !p.position_m[i].is_finite() || !p.velocity_m_s[i].is_finite() || !p.angular_velocity_rad_s[i].is_finite() {

@@ -20,7 +20,7 @@ pub use timestep::critical_time_step_s;
 use crate::particles::Particles;
 use crate::scene::Scene;
 use contacts::ContactSlots;
-use crate::neighbour::NeighbourList;
+use crate::neighbour::{NeighbourList, Refresh};
 use std::time::{Duration, Instant};
 
 /// Smallest number of items a parallel loop hands to one task: below this the
@@ -50,6 +50,10 @@ pub struct PhaseTimers {
     pub contacts: Duration,
     /// Body forces and integration.
     pub integration: Duration,
+    /// Full rebuilds of the neighbour lists.
+    pub neighbour_builds: u64,
+    /// Re-listings of a few fast particles instead of a rebuild.
+    pub neighbour_relists: u64,
 }
 
 /// A run that went unstable: which step, which particle, and what was seen.
@@ -125,14 +129,21 @@ impl Engine {
     /// Advances one step. `measure_balance` asks for the force balance of this step.
     pub fn step(&mut self, measure_balance: bool) -> Result<Option<ForceBalance>, Instability> {
         let t0 = Instant::now();
-        if self.neighbours.needs_rebuild(&self.state.particles) {
-            self.neighbours.rebuild(&self.state.particles, &self.scene.walls, self.scene.skin_m);
-            self.slots.rebuild(&self.neighbours, &self.state.particles, &self.scene);
+        match self.neighbours.refresh(&self.state.particles, &self.scene.walls, self.scene.skin_m) {
+            Refresh::Kept => {}
+            refreshed => {
+                self.slots.rebuild(&self.neighbours, &self.state.particles, &self.scene);
+                match refreshed {
+                    Refresh::Rebuilt => self.timers.neighbour_builds += 1,
+                    _ => self.timers.neighbour_relists += 1,
+                }
+            }
         }
         let t1 = Instant::now();
-        self.work.reset(self.state.particles.len());
+        let first_moving = self.state.particles.fixed_prefix_len();
+        self.work.reset(self.state.particles.len(), first_moving);
         self.slots.compute(&self.state.particles, &self.scene, self.state.dt_s);
-        self.slots.accumulate(&mut self.work.contact, measure_balance);
+        self.slots.accumulate(&mut self.work.contact, measure_balance, first_moving);
         let t2 = Instant::now();
         let balance = integrate::advance(&mut self.state, &self.scene, &mut self.work, measure_balance);
         self.state.step += 1;
@@ -154,6 +165,11 @@ impl Engine {
     /// Particle–particle contacts currently touching, per particle (coordination).
     pub fn contact_counts(&self) -> Vec<u32> {
         self.slots.touching_counts(self.state.particles.len())
+    }
+
+    /// Candidate particle pairs and particle–wall pairs in the current lists.
+    pub fn candidate_counts(&self) -> (usize, usize) {
+        (self.neighbours.pairs.len(), self.neighbours.wall_pairs.len())
     }
 
     /// How many times the neighbour lists were built.

@@ -122,7 +122,8 @@ pub fn velocity_after_linear_drag_m_s(
     let (decay, phi) = if x < 1e-4 {
         (1.0 - x * (1.0 - x * (0.5 - x / 6.0)), 1.0 - x * (0.5 - x * (1.0 / 6.0 - x / 24.0)))
     } else {
-        ((-x).exp(), -(-x).exp_m1() / x)
+        let decay_minus_one = (-x).exp_m1(); // one transcendental call for both
+        (1.0 + decay_minus_one, -decay_minus_one / x)
     };
     velocity_m_s * decay + force_n * (dt_s / mass_kg * phi)
 }

@@ -46,6 +46,8 @@ pub enum StageEnd<R> {
         step: u64,
         /// The periodic checkpoint written.
         periodic: PathBuf,
+        /// The report so far (its output is the periodic checkpoint).
+        report: R,
     },
 }
 

@@ -40,6 +40,11 @@ impl Aabb {
         let d = self.max_m - self.min_m;
         d.x * d.y * d.z
     }
+
+    /// True when `p` is inside or on the boundary.
+    pub fn contains(&self, p: Vec3) -> bool {
+        (0..3).all(|k| self.min_m.axis(k) <= p.axis(k) && p.axis(k) <= self.max_m.axis(k))
+    }
 }
 
 /// The packing region of a configuration (missing bounds are the box's).

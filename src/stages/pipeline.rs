@@ -176,7 +176,7 @@ pub fn run_pipeline(config: &Config, dir: &Path, force: bool, report: &mut dyn F
 fn summarise<R>(end: StageEnd<R>, describe: fn(&R) -> String) -> StageEnd<String> {
     match end {
         StageEnd::Finished(report) => StageEnd::Finished(describe(&report)),
-        StageEnd::Paused { step, periodic } => StageEnd::Paused { step, periodic },
+        StageEnd::Paused { step, periodic, report } => StageEnd::Paused { step, periodic, report: describe(&report) },
     }
 }
 

@@ -241,7 +241,20 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         }
         if pause {
             bar.abandon();
-            return Ok(SettleEnd::Paused { step, periodic });
+            let report = SettleReport {
+                output: periodic.clone(),
+                converged: false,
+                ratio: balance.ratio(),
+                steps: step,
+                time_s: engine.state.time_s,
+                dt_s: dt,
+                measurements: BTreeMap::new(),
+                wall_time: started.elapsed(),
+                timers: engine.timers,
+                particles: engine.state.particles.moving_count(),
+                steps_this_run: step - first_step,
+            };
+            return Ok(SettleEnd::Paused { step, periodic, report });
         }
     }
     bar.finish_and_clear();

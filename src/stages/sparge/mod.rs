@@ -140,11 +140,22 @@ fn largest_overlap_m(c: Vec3, r: f64, p: &Particles, near: &[usize], walls: &[Wa
 /// Everything of the run that is not the engine: config, record, generator.
 struct Run {
     config: Config,
+    scratch: Scratch,
     record: Record,
     rng: ChaCha8Rng,
     nozzle: Aabb,
     surface_z_m: f64,
     interior: Aabb,
+}
+
+/// Buffers reused every step (no allocation in the step loop).
+#[derive(Default)]
+struct Scratch {
+    /// (length of the fixed prefix it was made for, fixed particles near the nozzle).
+    fixed_near_nozzle: (usize, Vec<usize>),
+    near: Vec<usize>,
+    keep: Vec<bool>,
+    leaving_ids: Vec<u64>,
 }
 
 impl Run {
@@ -172,9 +183,17 @@ impl Run {
         let r = draw_radius(&self.config.bubble.size, &mut self.rng);
         let p = &engine.state.particles;
         let (lo, hi) = (self.nozzle.min_m + Vec3::new(r, r, r), self.nozzle.max_m - Vec3::new(r, r, r));
-        let near: Vec<usize> = (0..p.len())
-            .filter(|&i| distance_to_box_m(p.position_m[i], &self.nozzle) < p.radius_m[i] + r)
-            .collect();
+        // The fixed soil near the nozzle is listed once; only what moves is scanned.
+        let fixed = p.fixed_prefix_len();
+        if self.scratch.fixed_near_nozzle.0 != fixed {
+            let reach = self.config.bubble.size.max_radius_m();
+            let near = (0..fixed).filter(|&i| distance_to_box_m(p.position_m[i], &self.nozzle) < p.radius_m[i] + reach);
+            self.scratch.fixed_near_nozzle = (fixed, near.collect());
+        }
+        let near = &mut self.scratch.near;
+        near.clear();
+        near.extend_from_slice(&self.scratch.fixed_near_nozzle.1);
+        near.extend((fixed..p.len()).filter(|&i| distance_to_box_m(p.position_m[i], &self.nozzle) < p.radius_m[i] + r));
         let cap = s.max_injection_overlap_fraction * r;
         for _ in 0..s.injection_attempts {
             let u = Vec3::new(self.rng.random(), self.rng.random(), self.rng.random());
@@ -183,7 +202,7 @@ impl Run {
                 if b > a { a + (b - a) * u.axis(k) } else { 0.5 * (self.nozzle.min_m.axis(k) + self.nozzle.max_m.axis(k)) }
             };
             let c = Vec3::new(axis(0), axis(1), axis(2));
-            if largest_overlap_m(c, r, p, &near, &engine.scene.walls) <= cap {
+            if largest_overlap_m(c, r, p, near, &engine.scene.walls) <= cap {
                 let id = p.next_id().max(inj.first_bubble_id);
                 let mass = self.config.bubble.density_kg_m3 * sphere_volume_m3(r);
                 let v0 = Vec3::new(0.0, 0.0, s.injection_velocity_m_s);
@@ -200,22 +219,31 @@ impl Run {
     fn vent(&mut self, engine: &mut Engine) {
         let p = &engine.state.particles;
         let t = engine.state.time_s;
+        let (surface_z, interior) = (self.surface_z_m, &self.interior);
         let leaving = |i: usize| {
+            let x = p.position_m[i];
             p.kind[i] == ParticleKind::Bubble
-                && (p.position_m[i].z + p.radius_m[i] >= self.surface_z_m || distance_to_box_m(p.position_m[i], &self.interior) > 0.0)
+                && (x.z + p.radius_m[i] >= surface_z || !interior.contains(x))
         };
-        if !(0..p.len()).any(leaving) {
+        // Bubbles follow the fixed soil: only they are scanned.
+        let fixed = p.fixed_prefix_len();
+        if !(fixed..p.len()).any(leaving) {
             return;
         }
-        let keep: Vec<bool> = (0..p.len()).map(|i| !leaving(i)).collect();
+        let keep = &mut self.scratch.keep;
+        keep.clear();
+        keep.extend((0..p.len()).map(|i| i < fixed || !leaving(i)));
         let every = self.config.sparge.trajectory_every_bubble;
         let first = self.record.injection.first_bubble_id;
-        for i in (0..p.len()).filter(|&i| !keep[i]) {
+        let leaving_ids = &mut self.scratch.leaving_ids;
+        leaving_ids.clear();
+        for i in (fixed..p.len()).filter(|&i| !keep[i]) {
             let id = p.id[i];
-            let k = self.record.injection.injection_time_s.binary_search_by_key(&id, |b| b.0).expect("every bubble has an injection time");
-            let (_, injected_at) = self.record.injection.injection_time_s.remove(k);
+            leaving_ids.push(id);
             let pos = p.position_m[i];
-            if pos.z + p.radius_m[i] >= self.surface_z_m {
+            if pos.z + p.radius_m[i] >= surface_z {
+                let k = self.record.injection.injection_time_s.binary_search_by_key(&id, |b| b.0).expect("every bubble has an injection time");
+                let injected_at = self.record.injection.injection_time_s[k].1;
                 self.record.exits.push(Exit { id, x_m: pos.x, y_m: pos.y, time_s: t, injection_time_s: injected_at });
                 if (id - first) % every == 0 {
                     self.record.track.push(TrackPoint { id, time_s: t, position_m: pos });
@@ -224,7 +252,17 @@ impl Run {
                 self.record.lost += 1;
             }
         }
-        engine.remove_particles(&keep);
+        // Ids increase along the arrays, so one merge pass drops the leavers' entries.
+        let mut leaving = leaving_ids.iter().peekable();
+        self.record.injection.injection_time_s.retain(|&(id, _)| {
+            if leaving.peek() == Some(&&id) {
+                leaving.next();
+                false
+            } else {
+                true
+            }
+        });
+        engine.remove_particles(keep);
     }
 
     fn track(&mut self, engine: &Engine) {
@@ -312,6 +350,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         surface_z_m: scene.water.surface_z_m,
         interior: Aabb { min_m: Vec3::new(-b.x_m / 2.0, -b.y_m / 2.0, 0.0), max_m: Vec3::new(b.x_m / 2.0, b.y_m / 2.0, b.z_m) },
         config,
+        scratch: Scratch { fixed_near_nozzle: (usize::MAX, Vec::new()), ..Default::default() },
         record,
         rng,
     };
@@ -402,7 +441,8 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         output_time += t_out.elapsed();
         if pause {
             bar.abandon();
-            return Ok(SpargeEnd::Paused { step, periodic });
+            let report = report(&engine, &run, periodic.clone(), started.elapsed(), output_time, bubble_steps);
+            return Ok(SpargeEnd::Paused { step, periodic, report });
         }
     }
     bar.finish_and_clear();
@@ -420,21 +460,26 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     write(&options.output, &engine, &run, Status::Final, options.force)?;
     remove_periodic(&periodic)?;
     output_time += t_out.elapsed();
-    Ok(SpargeEnd::Finished(SpargeReport {
-        output: options.output.clone(),
-        counts: c,
+    Ok(SpargeEnd::Finished(report(&engine, &run, options.output.clone(), started.elapsed(), output_time, bubble_steps)))
+}
+
+/// The report of a run so far, its result in `output`.
+fn report(engine: &Engine, run: &Run, output: PathBuf, wall_time: Duration, output_time: Duration, bubble_steps: u64) -> SpargeReport {
+    SpargeReport {
+        output,
+        counts: run.counts(engine),
         requested: run.record.injection.requested,
         dropped: run.record.injection.dropped,
         removed_soil: run.record.injection.removed_soil,
         nozzle_mode: run.config.sparge.nozzle_mode,
         steps: engine.state.step,
         time_s: engine.state.time_s,
-        dt_s: dt,
-        wall_time: started.elapsed(),
+        dt_s: engine.state.dt_s,
+        wall_time,
         timers: engine.timers,
         output_time,
         bubble_steps,
-    }))
+    }
 }
 
 /// The one-paragraph summary of a finished run.
