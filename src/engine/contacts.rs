@@ -50,15 +50,12 @@ pub struct ContactSums {
 }
 
 impl ContactSums {
-    /// Sizes the sums for `n` particles and zeroes those from `first_moving` on
-    /// (the leading fixed particles' sums are never read, nor summed into).
-    pub fn reset(&mut self, n: usize, first_moving: usize) {
-        for v in [&mut self.force_n, &mut self.torque_n_m] {
-            v.resize(n, Vec3::ZERO);
-            v[first_moving..].fill(Vec3::ZERO);
-        }
+    /// Sizes the sums for `n` particles (`ContactSlots::accumulate` overwrites
+    /// them; the leading fixed particles' sums are never read).
+    pub fn resize(&mut self, n: usize) {
+        self.force_n.resize(n, Vec3::ZERO);
+        self.torque_n_m.resize(n, Vec3::ZERO);
         self.magnitude_sum_n.resize(n, 0.0);
-        self.magnitude_sum_n[first_moving..].fill(0.0);
     }
 }
 
@@ -72,6 +69,54 @@ pub struct ContactSlots {
     spare_walls: Vec<Slot<(u64, u16)>>,
     /// False while the slots hold only restored history (no coefficients yet).
     coefficients_current: bool,
+    incidence: Incidence,
+}
+
+/// For each particle, where its slots are, in the order a serial sweep over the
+/// slots (pairs, then walls) adds them: pairs are sorted by (j, i) and walls by
+/// particle, so a particle's pairs as body j and its walls are contiguous runs, and
+/// only its pairs as body i (later in the order, by increasing j) need an index.
+/// So each particle's sums can be gathered in parallel with the serial sweep's
+/// bits. Rebuilt after any change of the slots.
+#[derive(Debug, Default)]
+struct Incidence {
+    /// `pairs[as_j_start[k]..as_j_start[k + 1]]` have j = k.
+    as_j_start: Vec<u32>,
+    /// `as_i[as_i_start[k]..as_i_start[k + 1]]` index the pairs with i = k.
+    as_i_start: Vec<u32>,
+    as_i: Vec<u32>,
+    /// `walls[wall_start[k]..wall_start[k + 1]]` belong to particle k.
+    wall_start: Vec<u32>,
+    fill: Vec<u32>,
+    current: bool,
+}
+
+/// `start[k]..start[k + 1]` = the items with `owner == k`, from the counts.
+fn prefix_from_owners(start: &mut Vec<u32>, n: usize, owners: impl Iterator<Item = u32>) {
+    start.clear();
+    start.resize(n + 1, 0);
+    for k in owners {
+        start[k as usize + 1] += 1;
+    }
+    for k in 0..n {
+        start[k + 1] += start[k];
+    }
+}
+
+impl Incidence {
+    fn build<K>(&mut self, n: usize, pairs: &[Slot<[u64; 2]>], walls: &[Slot<K>]) {
+        prefix_from_owners(&mut self.as_j_start, n, pairs.iter().map(|s| s.j));
+        prefix_from_owners(&mut self.wall_start, n, walls.iter().map(|s| s.i));
+        prefix_from_owners(&mut self.as_i_start, n, pairs.iter().map(|s| s.i));
+        self.as_i.resize(pairs.len(), 0);
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.as_i_start[..n]);
+        for (index, s) in pairs.iter().enumerate() {
+            self.as_i[self.fill[s.i as usize] as usize] = index as u32;
+            self.fill[s.i as usize] += 1;
+        }
+        self.current = true;
+    }
 }
 
 /// Fills `out` with one slot per candidate of `candidates` (sorted by key, as `old`
@@ -136,6 +181,7 @@ impl ContactSlots {
             (s.i, s.j) = (i, w as u32);
         }
         self.coefficients_current = true;
+        self.incidence.current = false;
     }
 
     /// Slots for the candidates appended to `list` after `pairs_from` / `walls_from`
@@ -148,6 +194,7 @@ impl ContactSlots {
         for &(i, w) in &list.wall_pairs[walls_from..] {
             self.walls.push(wall_slot(i, w, p, scene));
         }
+        self.incidence.current = false;
     }
 
     /// Drops the slots of removed particles and renumbers the rest (see
@@ -162,6 +209,7 @@ impl ContactSlots {
         for s in &mut self.walls {
             s.i = new_index[s.i as usize];
         }
+        self.incidence.current = false;
     }
 
     /// Evaluates the contact law on every slot, in parallel.
@@ -219,9 +267,23 @@ impl ContactSlots {
         });
     }
 
-    /// Sums this step's contact forces into particles, in slot order, skipping the
-    /// leading fixed particles (below `first_moving`), which nothing reads.
-    pub fn accumulate(&self, sums: &mut ContactSums, with_magnitudes: bool, first_moving: usize) {
+    /// Sums this step's contact forces into the particles from `first_moving` on
+    /// (the leading fixed particles' sums are not needed). Each particle adds its
+    /// contacts in slot order, so the bits are those of one serial sweep over the
+    /// slots, which is what one thread does; more threads gather per particle.
+    pub fn accumulate(&mut self, sums: &mut ContactSums, with_magnitudes: bool, first_moving: usize) {
+        if rayon::current_num_threads() == 1 {
+            self.scatter(sums, with_magnitudes, first_moving);
+        } else {
+            self.gather(sums, with_magnitudes, first_moving);
+        }
+    }
+
+    /// One sweep over the slots, adding each into both bodies.
+    fn scatter(&self, sums: &mut ContactSums, with_magnitudes: bool, first_moving: usize) {
+        sums.force_n[first_moving..].fill(Vec3::ZERO);
+        sums.torque_n_m[first_moving..].fill(Vec3::ZERO);
+        sums.magnitude_sum_n[first_moving..].fill(0.0);
         for s in self.pairs.iter().filter(|s| s.touching) {
             let (i, j) = (s.i as usize, s.j as usize);
             // i < j: only i can be in the fixed prefix.
@@ -248,6 +310,50 @@ impl ContactSlots {
                 sums.magnitude_sum_n[i] += s.force_on_i_n.norm();
             }
         }
+    }
+
+    /// Per particle, in parallel: its pairs as body j, as body i, then its walls.
+    fn gather(&mut self, sums: &mut ContactSums, with_magnitudes: bool, first_moving: usize) {
+        let n = sums.force_n.len();
+        if !self.incidence.current || self.incidence.as_j_start.len() != n + 1 {
+            self.incidence.build(n, &self.pairs, &self.walls);
+        }
+        let (pairs, walls, at) = (&self.pairs, &self.walls, &self.incidence);
+        let run = |start: &[u32], k: usize| start[k] as usize..start[k + 1] as usize;
+        (
+            sums.force_n[first_moving..].par_iter_mut(),
+            sums.torque_n_m[first_moving..].par_iter_mut(),
+            sums.magnitude_sum_n[first_moving..].par_iter_mut(),
+        )
+            .into_par_iter()
+            .with_min_len(MIN_CHUNK)
+            .enumerate()
+            .for_each(|(offset, (force, torque, magnitude))| {
+                let k = first_moving + offset;
+                let (mut f, mut t, mut m) = (Vec3::ZERO, Vec3::ZERO, 0.0);
+                for s in pairs[run(&at.as_j_start, k)].iter().filter(|s| s.touching) {
+                    f -= s.force_on_i_n;
+                    t += s.torque_on_j_n_m;
+                    if with_magnitudes {
+                        m += s.force_on_i_n.norm();
+                    }
+                }
+                for s in at.as_i[run(&at.as_i_start, k)].iter().map(|&index| &pairs[index as usize]).filter(|s| s.touching) {
+                    f += s.force_on_i_n;
+                    t += s.torque_on_i_n_m;
+                    if with_magnitudes {
+                        m += s.force_on_i_n.norm();
+                    }
+                }
+                for s in walls[run(&at.wall_start, k)].iter().filter(|s| s.touching) {
+                    f += s.force_on_i_n;
+                    t += s.torque_on_i_n_m;
+                    if with_magnitudes {
+                        m += s.force_on_i_n.norm();
+                    }
+                }
+                (*force, *torque, *magnitude) = (f, t, m);
+            });
     }
 
     /// History of the touching contacts, by id.
@@ -303,9 +409,56 @@ fn wall_slot(i: u32, w: u16, p: &Particles, scene: &Scene) -> Slot<(u64, u16)> {
 }
 
 /// A contact that is not touching this step: no force, and its history is dropped
-/// (a new contact starts from zero shear force and moment).
+/// (a new contact starts from zero shear force and moment). A slot that was not
+/// touching already holds no history: left unwritten.
 #[inline]
 fn separate<K>(s: &mut Slot<K>) {
-    s.touching = false;
-    s.history = ContactHistory::default();
+    if s.touching {
+        s.touching = false;
+        s.history = ContactHistory::default();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+    use crate::math::Vec3;
+    use crate::particles::ParticleKind;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn gathering_per_particle_gives_the_bits_of_one_serial_sweep() {
+        // Fixed grains first, then a crowd of moving bubbles touching them, each
+        // other and the walls: every role of a particle in a slot occurs.
+        let config = Config::default();
+        let scene = Scene::from_config(&config, 0.0, 0.001);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut p = Particles::default();
+        for id in 0..1500u64 {
+            let (kind, r, fixed) = if id < 200 { (ParticleKind::Soil, 0.004, true) } else { (ParticleKind::Bubble, 0.001, false) };
+            let u = Vec3::new(rng.random(), rng.random(), rng.random());
+            let pos = Vec3::new(-0.02 + 0.04 * u.x, -0.02 + 0.04 * u.y, 0.04 * u.z);
+            let v = Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
+            p.push(id, kind, r, 1e-6, pos, v, fixed);
+            p.angular_velocity_rad_s[id as usize] = v * 10.0;
+        }
+        let mut list = NeighbourList::default();
+        list.rebuild(&p, &scene.walls, scene.skin_m);
+        let mut slots = ContactSlots::default();
+        slots.rebuild(&list, &p, &scene);
+        slots.compute(&p, &scene, 1e-6);
+        assert!(slots.walls.iter().any(|s| s.touching) && slots.pairs.iter().filter(|s| s.touching).count() > 1000);
+        let first_moving = p.fixed_prefix_len();
+        let (mut serial, mut gathered) = (ContactSums::default(), ContactSums::default());
+        serial.resize(p.len());
+        gathered.resize(p.len());
+        slots.scatter(&mut serial, true, first_moving);
+        slots.gather(&mut gathered, true, first_moving);
+        let bits = |v: &[Vec3]| v[first_moving..].iter().flat_map(|x| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()]).collect::<Vec<_>>();
+        assert_eq!(bits(&serial.force_n), bits(&gathered.force_n));
+        assert_eq!(bits(&serial.torque_n_m), bits(&gathered.torque_n_m));
+        let m = |v: &[f64]| v[first_moving..].iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(m(&serial.magnitude_sum_n), m(&gathered.magnitude_sum_n));
+    }
 }

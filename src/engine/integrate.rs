@@ -29,7 +29,7 @@ impl Workspace {
     /// Sizes every buffer for `n` particles and zeroes the entries of the moving
     /// ones (from `first_moving` on).
     pub fn reset(&mut self, n: usize, first_moving: usize) {
-        self.contact.reset(n, first_moving);
+        self.contact.resize(n);
         for v in [&mut self.unbalanced_n, &mut self.applied_n] {
             v.resize(n, 0.0);
             v[first_moving..].fill(0.0);
