@@ -64,6 +64,7 @@ settle:
 sparge:
   max_time_s: 0.08
   checkpoint_interval_s: 0.02
+  trajectory_every_steps: 50   # fine sampling for the demo's short run
 
 output:
   dir: out/demo

@@ -529,7 +529,10 @@ pub struct SpargeConfig {
     pub max_vented: Option<u64>,
     /// Track the trajectory of every k-th injected bubble. Default 10.
     pub trajectory_every_bubble: u64,
-    /// Record tracked bubbles every m steps. Default 50.
+    /// Record tracked bubbles every m steps. Default 1000 (1.3 ms at the default
+    /// bubbles' step, 2 mm of rise at the Stokes velocity): a run of the source's
+    /// scale tracks thousands of bubbles for seconds, and every sample is kept in
+    /// memory and in each checkpoint (50 steps made gigabytes).
     pub trajectory_every_steps: u64,
     /// Record the injected/vented/in-box counters every this many steps. Default 100.
     pub counters_every_steps: u64,
@@ -552,7 +555,7 @@ impl Default for SpargeConfig {
             max_time_s: 0.5,
             max_vented: None,
             trajectory_every_bubble: 10,
-            trajectory_every_steps: 50,
+            trajectory_every_steps: 1000,
             counters_every_steps: 100,
             checkpoint_interval_s: 0.05,
         }

@@ -48,6 +48,7 @@ pub fn scene_config() -> Config {
     c.sparge.max_time_s = 0.01;
     c.sparge.checkpoint_interval_s = 0.005;
     c.sparge.counters_every_steps = 100;
+    c.sparge.trajectory_every_steps = 50;
     checked(c)
 }
 
