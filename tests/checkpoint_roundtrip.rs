@@ -54,6 +54,7 @@ fn sample(stage: &str, parent: Option<(&str, &str, &str)>) -> Checkpoint {
             parent_sha256: parent.map(|p| p.1.to_string()),
             parent_stage: parent.map(|p| p.2.to_string()),
             command_line: "sparge-pipe settle --input pack.h5".to_string(),
+            resumed_by: vec!["sparge-pipe 0.1.0 (commit x): sparge-pipe settle --resume a.periodic.h5".to_string()],
         },
         measurements,
     }

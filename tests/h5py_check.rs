@@ -60,6 +60,7 @@ fn sample(n: u64, with_parent: bool) -> Checkpoint {
             parent_sha256: with_parent.then(|| "0".repeat(64)),
             parent_stage: with_parent.then(|| "pack".into()),
             command_line: "sparge-pipe settle".into(),
+            resumed_by: Vec::new(),
         },
         measurements: [("porosity".to_string(), 0.39), ("bed_height_m".to_string(), 0.2)].into_iter().collect(),
     }

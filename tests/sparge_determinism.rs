@@ -116,6 +116,12 @@ fn a_run_split_by_resume_gives_the_same_bits_as_one_run() {
     let split = read_sparge(&out);
     println!("split at step {n} of {steps}; {} exits", split.record.exits.len());
     assert_same_bits("split run vs uninterrupted", &r.result, &split);
+    // The provenance says the run was resumed, by which binary and command.
+    let resumes = &split.ckpt.provenance.resumed_by;
+    assert_eq!(resumes.len(), 1, "{resumes:?}");
+    assert!(resumes[0].starts_with(sparge_pipe::stages::PROGRAM_VERSION) && resumes[0].contains("--resume"), "{resumes:?}");
+    assert!(r.result.ckpt.provenance.resumed_by.is_empty());
+    assert!(split.ckpt.provenance.program_version.contains("(commit "), "{}", split.ckpt.provenance.program_version);
 }
 
 /// `--threads 1` gives the same bits as `--threads 2`.

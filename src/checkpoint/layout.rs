@@ -10,6 +10,8 @@ pub const SCHEMA_VERSION: &str = "schema_version";
 pub const STAGE: &str = "stage";
 pub const STATUS: &str = "status";
 pub const PROGRAM_VERSION: &str = "program_version";
+/// Provenance attribute: one line per resume ("version: command line").
+pub const RESUMED_BY: &str = "resumed_by";
 pub const STEP: &str = "step";
 pub const TIME_S: &str = "time_s";
 pub const DT_S: &str = "dt_s";

@@ -35,6 +35,8 @@ pub struct Provenance {
     pub parent_stage: Option<String>,
     /// The command line that produced this file.
     pub command_line: String,
+    /// Each resume that continued it: "version: command line", oldest first.
+    pub resumed_by: Vec<String>,
 }
 
 /// State of the value-stable random generator (ChaCha8Rng).

@@ -179,6 +179,10 @@ pub(super) fn read_provenance(r: &Reader, file: &hdf5::File) -> Result<Provenanc
         parent_sha256: r.opt_str_attr(&g, l::PROVENANCE, l::PARENT_SHA256)?,
         parent_stage: r.opt_str_attr(&g, l::PROVENANCE, l::PARENT_STAGE)?,
         command_line: r.str_attr(&g, l::PROVENANCE, l::COMMAND_LINE)?,
+        resumed_by: r
+            .opt_str_attr(&g, l::PROVENANCE, l::RESUMED_BY)?
+            .map(|lines| lines.lines().map(str::to_string).collect())
+            .unwrap_or_default(),
     })
 }
 

@@ -36,7 +36,7 @@ fn describe(out: &mut String, path: &Path, c: &Checkpoint, extra_groups: &[Strin
     let p = &c.state.particles;
     writeln!(out, "file:         {}", path.display())?;
     writeln!(out, "stage:        {} ({})", c.stage, c.status.as_str())?;
-    writeln!(out, "written by:   sparge-pipe {} (schema {})", c.provenance.program_version, super::SCHEMA_VERSION)?;
+    writeln!(out, "written by:   {} (schema {})", c.provenance.program_version, super::SCHEMA_VERSION)?;
     let per_kind: Vec<String> = [ParticleKind::Soil, ParticleKind::Bubble]
         .iter()
         .map(|&kind| {
@@ -73,6 +73,9 @@ fn describe(out: &mut String, path: &Path, c: &Checkpoint, extra_groups: &[Strin
         writeln!(out, "stage groups: {}", extra_groups.join(", "))?;
     }
     writeln!(out, "command:      {}", c.provenance.command_line)?;
+    for resume in &c.provenance.resumed_by {
+        writeln!(out, "resumed by:   {resume}")?;
+    }
     writeln!(out, "provenance:")?;
     chain(out, path, &c.provenance)
 }

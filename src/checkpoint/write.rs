@@ -368,6 +368,9 @@ fn write_layout(file: &hdf5::File, ckpt: &Checkpoint) -> hdf5::Result<()> {
         }
     }
     str_attr(&g, l::COMMAND_LINE, &pv.command_line)?;
+    if !pv.resumed_by.is_empty() {
+        str_attr(&g, l::RESUMED_BY, &pv.resumed_by.join("\n"))?;
+    }
 
     let g = file.create_group(l::MEASUREMENTS)?;
     for (name, &value) in &ckpt.measurements {

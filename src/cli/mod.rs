@@ -11,7 +11,7 @@ use clap::{Parser, Subcommand};
 
 /// Discrete element simulation of air sparging in saturated granular soil.
 #[derive(Debug, Parser)]
-#[command(name = "sparge-pipe", version, about)]
+#[command(name = "sparge-pipe", version = concat!(env!("CARGO_PKG_VERSION"), " (", env!("SPARGE_PIPE_COMMIT"), ")"), about)]
 pub struct Cli {
     /// Worker threads (default: all cores; the result does not depend on it).
     #[arg(long, global = true)]

@@ -57,8 +57,17 @@ pub fn periodic_path(output: &Path) -> PathBuf {
     output.with_file_name(format!("{stem}.periodic.h5"))
 }
 
-/// The program version recorded in checkpoints.
-pub const PROGRAM_VERSION: &str = concat!("sparge-pipe ", env!("CARGO_PKG_VERSION"));
+/// The program version recorded in checkpoints, with the git commit it was built
+/// from (see `build.rs`).
+pub const PROGRAM_VERSION: &str =
+    concat!("sparge-pipe ", env!("CARGO_PKG_VERSION"), " (", env!("SPARGE_PIPE_COMMIT"), ")");
+
+/// The provenance of a resumed run: its own, plus this invocation.
+pub fn resumed_provenance(stored: &Provenance) -> Provenance {
+    let mut provenance = stored.clone();
+    provenance.resumed_by.push(format!("{PROGRAM_VERSION}: {}", command_line()));
+    provenance
+}
 
 /// The command line of this process, for provenance.
 pub fn command_line() -> String {
@@ -78,6 +87,7 @@ pub fn child_provenance(seed: u64, output: &Path, parent_path: &Path, parent: &C
         ),
         parent_stage: Some(parent.stage.clone()),
         command_line: command_line(),
+        resumed_by: Vec::new(),
     })
 }
 

@@ -133,7 +133,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
             bail!("{} is not a periodic settle checkpoint (stage {}), so it cannot be resumed", options.input.display(), input.stage);
         }
         let config = config::load_str(&input.config_yaml, &options.input.display().to_string(), &[])?;
-        (config, input.state.clone(), input.contacts.clone(), input.provenance.clone())
+        (config, input.state.clone(), input.contacts.clone(), super::resumed_provenance(&input.provenance))
     } else {
         let config = match &options.config {
             Some(c) => c.clone(),

@@ -315,7 +315,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         let file = hdf5::File::open(&options.input).with_context(|| format!("opening {source}"))?;
         let record = record::read_record(&file).with_context(|| format!("reading the sparge record of {source}"))?;
         let rng = input.rng.with_context(|| format!("{source} has no generator state"))?;
-        (config, input.state.clone(), input.contacts.clone(), record, rng, input.provenance.clone())
+        (config, input.state.clone(), input.contacts.clone(), record, rng, super::resumed_provenance(&input.provenance))
     } else {
         if input.stage != "settle" || input.status != Status::Final {
             bail!("{source} is not a settled sample (stage {}, {}): sparge starts from the result of settle", input.stage, input.status.as_str());
