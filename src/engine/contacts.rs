@@ -91,6 +91,10 @@ struct Incidence {
     current: bool,
 }
 
+/// Fewest moving particles for which the parallel gather beats the serial sweep
+/// at 2 threads (measured: slower with 2,500 and 7,500, 6 % faster with 11,000).
+const GATHER_MIN_PARTICLES: usize = 8192;
+
 /// `start[k]..start[k + 1]` = the items with `owner == k`, from the counts.
 fn prefix_from_owners(start: &mut Vec<u32>, n: usize, owners: impl Iterator<Item = u32>) {
     start.clear();
@@ -270,9 +274,10 @@ impl ContactSlots {
     /// Sums this step's contact forces into the particles from `first_moving` on
     /// (the leading fixed particles' sums are not needed). Each particle adds its
     /// contacts in slot order, so the bits are those of one serial sweep over the
-    /// slots, which is what one thread does; more threads gather per particle.
+    /// slots, which is what one thread (or a small scene) does; more threads
+    /// gather per particle.
     pub fn accumulate(&mut self, sums: &mut ContactSums, with_magnitudes: bool, first_moving: usize) {
-        if rayon::current_num_threads() == 1 {
+        if rayon::current_num_threads() == 1 || sums.force_n.len() - first_moving < GATHER_MIN_PARTICLES {
             self.scatter(sums, with_magnitudes, first_moving);
         } else {
             self.gather(sums, with_magnitudes, first_moving);

@@ -25,8 +25,10 @@ use std::time::{Duration, Instant};
 
 /// Smallest number of items a parallel loop hands to one task: below this the
 /// cost of sharing work exceeds the work (a contact or a particle update takes
-/// tens of nanoseconds).
-pub const MIN_CHUNK: usize = 1024;
+/// tens of nanoseconds, waking a worker on the 2-core machine tens of
+/// microseconds; 4096 ran the 2,500-bubble bench scene 12 % faster at 2 threads
+/// than 1024, and made no difference with 11,000 bubbles: BENCHMARKS.md).
+pub const MIN_CHUNK: usize = 4096;
 
 /// The persistent state of a run: what a checkpoint must hold to continue exactly.
 #[derive(Clone, Debug, Default, PartialEq)]
