@@ -97,6 +97,13 @@ fn wall_time_limit_pauses_with_a_periodic_checkpoint_that_resumes() {
     assert_eq!(periodic.status, sparge_pipe::checkpoint::Status::Periodic);
     assert!(periodic.state.step >= 1);
 
+    // A window of the paused run, profiled: the timers are reported at the pause.
+    let step = periodic.state.step;
+    let window = sparge(dir, &["settle", "--resume", "s.periodic.h5", "-o", "s.h5", "--stop-at-step", &(step + 20).to_string(), "--report-timers"])
+        .expect_ok("profiled window");
+    assert!(window.stdout.contains(&format!("paused at step {}", step + 20)), "stdout: {}", window.stdout);
+    assert!(window.stdout.contains("timers: wall") && window.stdout.contains("20 steps of") && window.stdout.contains("re-listings"), "stdout: {}", window.stdout);
+
     sparge(dir, &["settle", "--resume", "s.periodic.h5", "-o", "s.h5"]).expect_ok("resume");
     assert!(!dir.join("s.periodic.h5").exists());
     sparge(dir, &["settle", "pack.h5", "-o", "whole.h5"]).expect_ok("uninterrupted settle");
