@@ -156,7 +156,26 @@ impl RunControl {
     }
 }
 
-/// Tells the user how to continue a paused stage.
-pub fn print_paused(stage: &str, step: u64, periodic: &std::path::Path) {
-    println!("paused at step {step}; continue with: sparge-pipe {stage} --resume {}", periodic.display());
+/// Prints how a settle or sparge run ended: its summary, or how to continue it
+/// when paused; then, with `--report-timers`, where its wall time went.
+pub fn print_end<R>(
+    stage: &str,
+    end: sparge_pipe::stages::StageEnd<R>,
+    describe: fn(&R) -> String,
+    report_timers: bool,
+    describe_timers: fn(&R) -> String,
+) {
+    let report = match end {
+        sparge_pipe::stages::StageEnd::Finished(report) => {
+            println!("{}", describe(&report));
+            report
+        }
+        sparge_pipe::stages::StageEnd::Paused { step, periodic, report } => {
+            println!("paused at step {step}; continue with: sparge-pipe {stage} --resume {}", periodic.display());
+            report
+        }
+    };
+    if report_timers {
+        println!("{}", describe_timers(&report));
+    }
 }

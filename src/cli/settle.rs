@@ -1,7 +1,7 @@
 //! `sparge-pipe settle`: settle a packed sample under gravity in water.
 
-use super::{print_paused, RunControl};
-use sparge_pipe::stages::settle::{describe, settle, SettleEnd, SettleReport};
+use super::{print_end, RunControl};
+use sparge_pipe::stages::settle::{describe, settle, SettleReport};
 use std::path::PathBuf;
 
 /// Arguments of `settle`.
@@ -20,20 +20,7 @@ pub struct SettleArgs {
 pub fn run(args: SettleArgs) -> anyhow::Result<()> {
     let report_timers = args.control.report_timers;
     let options = args.control.options(args.input, args.resume, "packed sample", "settle.h5")?;
-    match settle(&options)? {
-        SettleEnd::Finished(report) => {
-            println!("{}", describe(&report));
-            if report_timers {
-                println!("{}", describe_timers(&report));
-            }
-        }
-        SettleEnd::Paused { step, periodic, report } => {
-            print_paused("settle", step, &periodic);
-            if report_timers {
-                println!("{}", describe_timers(&report));
-            }
-        }
-    }
+    print_end("settle", settle(&options)?, describe, report_timers, describe_timers);
     Ok(())
 }
 

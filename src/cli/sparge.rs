@@ -1,7 +1,7 @@
 //! `sparge-pipe sparge`: inject bubbles into a settled sample.
 
-use super::{print_paused, RunControl};
-use sparge_pipe::stages::sparge::{describe, sparge, SpargeEnd, SpargeReport};
+use super::{print_end, RunControl};
+use sparge_pipe::stages::sparge::{describe, sparge, SpargeReport};
 use std::path::PathBuf;
 
 /// Arguments of `sparge`.
@@ -20,20 +20,7 @@ pub struct SpargeArgs {
 pub fn run(args: SpargeArgs) -> anyhow::Result<()> {
     let report_timers = args.control.report_timers;
     let options = args.control.options(args.input, args.resume, "settled sample", "sparge.h5")?;
-    match sparge(&options)? {
-        SpargeEnd::Finished(report) => {
-            println!("{}", describe(&report));
-            if report_timers {
-                println!("{}", describe_timers(&report));
-            }
-        }
-        SpargeEnd::Paused { step, periodic, report } => {
-            print_paused("sparge", step, &periodic);
-            if report_timers {
-                println!("{}", describe_timers(&report));
-            }
-        }
-    }
+    print_end("sparge", sparge(&options)?, describe, report_timers, describe_timers);
     Ok(())
 }
 
