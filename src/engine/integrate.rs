@@ -56,14 +56,13 @@ fn sign(x: f64) -> f64 {
     }
 }
 
-/// Integrates every moving particle over one step. Returns the force balance when
-/// asked for.
-pub fn advance(state: &mut State, scene: &Scene, work: &mut Workspace, measure: bool) -> Option<ForceBalance> {
+/// Integrates every moving particle over one step (those from `start` on: the
+/// particles before it are fixed). Returns the force balance when asked for.
+pub fn advance(state: &mut State, scene: &Scene, work: &mut Workspace, measure: bool, start: usize) -> Option<ForceBalance> {
     let dt = state.dt_s;
     let water = scene.water;
     let alpha = scene.local_damping;
     let p = &mut state.particles;
-    let start = p.fixed_prefix_len();
     let c = &work.contact;
     (
         p.position_m[start..].par_iter_mut(),
@@ -108,8 +107,9 @@ pub fn advance(state: &mut State, scene: &Scene, work: &mut Workspace, measure: 
 }
 
 /// Finds the first moving particle whose state is not finite or that moved more
-/// than the allowed fraction of its radius in the last step.
-pub fn check_stability(state: &State, scene: &Scene) -> Result<(), Instability> {
+/// than the allowed fraction of its radius in the last step (from `start` on: the
+/// particles before it are fixed).
+pub fn check_stability(state: &State, scene: &Scene, start: usize) -> Result<(), Instability> {
     let p = &state.particles;
     let dt = state.dt_s;
     let limit = scene.max_step_displacement_fraction;
@@ -121,7 +121,6 @@ pub fn check_stability(state: &State, scene: &Scene) -> Result<(), Instability> 
         let good = x.is_finite() && w.is_finite() && v.norm_sq() * (dt * dt) <= reach * reach;
         !(p.fixed[i] || good)
     };
-    let start = p.fixed_prefix_len();
     let chunks = (p.len() - start).div_ceil(MIN_CHUNK);
     let first_bad = (0..chunks).into_par_iter().find_map_first(|c| {
         let lo = start + c * MIN_CHUNK;

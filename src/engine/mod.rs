@@ -147,10 +147,10 @@ impl Engine {
         self.slots.compute(&self.state.particles, &self.scene, self.state.dt_s);
         self.slots.accumulate(&mut self.work.contact, measure_balance, first_moving);
         let t2 = Instant::now();
-        let balance = integrate::advance(&mut self.state, &self.scene, &mut self.work, measure_balance);
+        let balance = integrate::advance(&mut self.state, &self.scene, &mut self.work, measure_balance, first_moving);
         self.state.step += 1;
         self.state.time_s = self.state.step as f64 * self.state.dt_s;
-        let check = integrate::check_stability(&self.state, &self.scene);
+        let check = integrate::check_stability(&self.state, &self.scene, first_moving);
         let t3 = Instant::now();
         self.timers.neighbour += t1 - t0;
         self.timers.contacts += t2 - t1;
