@@ -179,3 +179,21 @@ pub fn print_end<R>(
         println!("{}", describe_timers(&report));
     }
 }
+
+/// The engine's phases of a `--report-timers` line: time and share of `wall_s`
+/// per phase, list builds, and the candidate and touching pairs at the end.
+pub fn describe_phases(t: &sparge_pipe::engine::PhaseTimers, wall_s: f64) -> String {
+    let (n, c, i) = (t.neighbour.as_secs_f64(), t.contacts.as_secs_f64(), t.integration.as_secs_f64());
+    let pct = |x: f64| 100.0 * x / wall_s;
+    format!(
+        "neighbour {n:.2} s ({:.1} %, {} builds, {} re-listings), contacts {c:.2} s ({:.1} %; {} candidate pairs, {} touching), \
+         integration {i:.2} s ({:.1} %)",
+        pct(n),
+        t.neighbour_builds,
+        t.neighbour_relists,
+        pct(c),
+        t.candidate_pairs,
+        t.touching_pairs,
+        pct(i),
+    )
+}

@@ -1,6 +1,6 @@
 //! `sparge-pipe settle`: settle a packed sample under gravity in water.
 
-use super::{print_end, RunControl};
+use super::{describe_phases, print_end, RunControl};
 use sparge_pipe::stages::settle::{describe, settle, SettleReport};
 use std::path::PathBuf;
 
@@ -28,20 +28,13 @@ pub fn run(args: SettleArgs) -> anyhow::Result<()> {
 fn describe_timers(r: &SettleReport) -> String {
     let wall = r.wall_time.as_secs_f64().max(1e-9);
     let t = &r.timers;
-    let (n, c, i) = (t.neighbour.as_secs_f64(), t.contacts.as_secs_f64(), t.integration.as_secs_f64());
-    let other = (wall - n - c - i).max(0.0);
-    let pct = |x: f64| 100.0 * x / wall;
+    let other = (wall - (t.neighbour + t.contacts + t.integration).as_secs_f64()).max(0.0);
     format!(
-        "timers: wall {wall:.2} s, {} steps of {} particles, {:.4e} particle-steps/s; neighbour {n:.2} s ({:.1} %, {} builds, {} re-listings), \
-         contacts {c:.2} s ({:.1} %), integration {i:.2} s ({:.1} %), other (measurements, checkpoints) {other:.2} s ({:.1} %)",
+        "timers: wall {wall:.2} s, {} steps of {} particles, {:.4e} particle-steps/s; {}, other (measurements, checkpoints) {other:.2} s ({:.1} %)",
         r.steps_this_run,
         r.particles,
         r.particles as f64 * r.steps_this_run as f64 / wall,
-        pct(n),
-        t.neighbour_builds,
-        t.neighbour_relists,
-        pct(c),
-        pct(i),
-        pct(other),
+        describe_phases(t, wall),
+        100.0 * other / wall,
     )
 }

@@ -1,6 +1,6 @@
 //! `sparge-pipe sparge`: inject bubbles into a settled sample.
 
-use super::{print_end, RunControl};
+use super::{describe_phases, print_end, RunControl};
 use sparge_pipe::stages::sparge::{describe, sparge, SpargeReport};
 use std::path::PathBuf;
 
@@ -28,21 +28,15 @@ pub fn run(args: SpargeArgs) -> anyhow::Result<()> {
 fn describe_timers(r: &SpargeReport) -> String {
     let wall = r.wall_time.as_secs_f64().max(1e-9);
     let t = &r.timers;
-    let (n, c, i) = (t.neighbour.as_secs_f64(), t.contacts.as_secs_f64(), t.integration.as_secs_f64());
     let o = r.output_time.as_secs_f64();
-    let other = (wall - n - c - i - o).max(0.0);
+    let other = (wall - (t.neighbour + t.contacts + t.integration).as_secs_f64() - o).max(0.0);
     let pct = |x: f64| 100.0 * x / wall;
     format!(
-        "timers: wall {wall:.2} s, {} bubble-steps, {:.4e} bubble-steps/s; neighbour {n:.2} s ({:.1} %, {} builds, {} re-listings), \
-         contacts {c:.2} s ({:.1} %), integration {i:.2} s ({:.1} %), output {o:.2} s ({:.1} %), \
+        "timers: wall {wall:.2} s, {} bubble-steps, {:.4e} bubble-steps/s; {}, output {o:.2} s ({:.1} %), \
          other (injection, venting) {other:.2} s ({:.1} %)",
         r.bubble_steps,
         r.bubble_steps as f64 / wall,
-        pct(n),
-        t.neighbour_builds,
-        t.neighbour_relists,
-        pct(c),
-        pct(i),
+        describe_phases(t, wall),
         pct(o),
         pct(other),
     )

@@ -56,6 +56,10 @@ pub struct PhaseTimers {
     pub neighbour_builds: u64,
     /// Re-listings of a few fast particles instead of a rebuild.
     pub neighbour_relists: u64,
+    /// Candidate particle pairs in the lists when the timers were read.
+    pub candidate_pairs: usize,
+    /// Of those, the ones touching.
+    pub touching_pairs: usize,
 }
 
 /// A run that went unstable: which step, which particle, and what was seen.
@@ -144,8 +148,8 @@ impl Engine {
         let t1 = Instant::now();
         let first_moving = self.state.particles.fixed_prefix_len();
         self.work.reset(self.state.particles.len(), first_moving);
-        self.slots.compute(&self.state.particles, &self.scene, self.state.dt_s);
-        self.slots.accumulate(&mut self.work.contact, measure_balance, first_moving);
+        let p = &self.state.particles;
+        self.slots.step(p, &self.scene, self.state.dt_s, &mut self.work.contact, measure_balance, first_moving);
         let t2 = Instant::now();
         let balance = integrate::advance(&mut self.state, &self.scene, &mut self.work, measure_balance, first_moving);
         self.state.step += 1;
@@ -167,6 +171,12 @@ impl Engine {
     /// Particle–particle contacts currently touching, per particle (coordination).
     pub fn contact_counts(&self) -> Vec<u32> {
         self.slots.touching_counts(self.state.particles.len())
+    }
+
+    /// The phase timers so far, with the current candidate and touching pairs.
+    pub fn profile(&self) -> PhaseTimers {
+        let (candidate_pairs, touching_pairs) = self.slots.pair_counts();
+        PhaseTimers { candidate_pairs, touching_pairs, ..self.timers }
     }
 
     /// Candidate particle pairs and particle–wall pairs in the current lists.

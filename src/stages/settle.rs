@@ -250,7 +250,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
                 dt_s: dt,
                 measurements: BTreeMap::new(),
                 wall_time: started.elapsed(),
-                timers: engine.timers,
+                timers: engine.profile(),
                 particles: engine.state.particles.moving_count(),
                 steps_this_run: step - first_step,
             };
@@ -283,7 +283,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         dt_s: dt,
         measurements,
         wall_time: started.elapsed(),
-        timers: engine.timers,
+        timers: engine.profile(),
         particles: engine.state.particles.moving_count(),
         steps_this_run: engine.state.step - first_step,
     }))

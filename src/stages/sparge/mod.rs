@@ -476,7 +476,7 @@ fn report(engine: &Engine, run: &Run, output: PathBuf, wall_time: Duration, outp
         time_s: engine.state.time_s,
         dt_s: engine.state.dt_s,
         wall_time,
-        timers: engine.timers,
+        timers: engine.profile(),
         output_time,
         bubble_steps,
     }
