@@ -2,7 +2,8 @@
 //! built binary: no overwrite without `--force`, one-line configuration errors that
 //! name file, line and key and leave no output behind, a wall-time pause that
 //! resumes to the same bits, `run` skipping up-to-date stages and re-making only what
-//! a changed key touches, and the `inspect` summary with its provenance chain.
+//! a changed key touches, a SIGTERM that pauses a running stage, and the `inspect`
+//! summary with its provenance chain.
 //!
 //! References: issue 2 ("Configuration", "Checkpoints", `inspect`) and the module
 //! docs of `src/stages/pipeline.rs`. Tolerances: exact (file bytes, exit codes,
@@ -108,6 +109,56 @@ fn wall_time_limit_pauses_with_a_periodic_checkpoint_that_resumes() {
     assert!(!dir.join("s.periodic.h5").exists());
     sparge(dir, &["settle", "pack.h5", "-o", "whole.h5"]).expect_ok("uninterrupted settle");
     assert_same_state(&read(&dir.join("whole.h5")), &read(&dir.join("s.h5")), "paused and resumed vs uninterrupted");
+}
+
+/// SIGTERM (a scheduler's warning before its time limit) pauses a running settle
+/// at the end of a step: the process exits normally, says how to continue, leaves
+/// a readable periodic checkpoint and no result or temporary file, and `--resume`
+/// continues from it. The run would otherwise last 1000 simulated seconds.
+#[test]
+fn sigterm_pauses_a_running_stage_with_a_periodic_checkpoint() {
+    let tmp = support::tempdir();
+    let dir = tmp.path();
+    quick_pipeline(dir);
+    sparge(dir, &["pack", "--config", "pipe.yaml", "-o", "pack.h5"]).expect_ok("pack");
+    let mut child = std::process::Command::new(support::BIN)
+        .args(["settle", "pack.h5", "-o", "s.h5", "--set", "settle.max_time_s=1000", "--set", "settle.min_time_s=1000"])
+        .current_dir(dir)
+        .env("HDF5_USE_FILE_LOCKING", "FALSE")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("starting settle");
+    let periodic = dir.join("s.periodic.h5");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while !periodic.exists() {
+        assert!(std::time::Instant::now() < deadline, "no periodic checkpoint after 120 s");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let kill = std::process::Command::new("kill").args(["-TERM", &child.id().to_string()]).status().expect("kill");
+    assert!(kill.success());
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while child.try_wait().expect("waiting for settle").is_none() {
+        if std::time::Instant::now() > deadline {
+            child.kill().ok();
+            panic!("settle did not pause within 60 s of SIGTERM");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().expect("settle output");
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "exit {:?}, stderr: {stderr}", out.status);
+    assert!(stderr.contains("stop requested"), "stderr: {stderr}");
+    assert!(stdout.contains("paused at step") && stdout.contains("--resume"), "stdout: {stdout}");
+    assert!(!dir.join("s.h5").exists(), "a paused run writes no result");
+    let leftovers: Vec<_> = std::fs::read_dir(dir).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().starts_with('.')).collect();
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+    let paused = read(&periodic);
+    assert_eq!(paused.status, sparge_pipe::checkpoint::Status::Periodic);
+    let step = paused.state.step;
+    let resumed = sparge(dir, &["settle", "--resume", "s.periodic.h5", "-o", "s.h5", "--stop-at-step", &(step + 10).to_string()])
+        .expect_ok("resume after SIGTERM");
+    assert!(resumed.stdout.contains(&format!("paused at step {}", step + 10)), "stdout: {}", resumed.stdout);
 }
 
 /// `run` makes pack and settle; run again, both are "up to date" and their files are

@@ -41,6 +41,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     // The whole command runs inside the pool: the engine's parallel loops then
     // start on a worker thread instead of waking the pool from outside at every
     // call, which dominated the cost of a step for small scenes.
+    sparge_pipe::stages::interrupt::install_handler()?;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(cli.threads.unwrap_or(0)).build()?;
     pool.install(|| dispatch(cli.command))
 }

@@ -2,9 +2,11 @@
 //! `settle` (gravity settling to equilibrium), `pipeline` (runs a whole pipeline
 //! file, skipping stages that are up to date).
 //!
-//! Helpers shared by the stages live here: provenance of a child checkpoint and the
-//! refusal to overwrite a result without `--force`.
+//! Helpers shared by the stages live here: provenance of a child checkpoint, the
+//! refusal to overwrite a result without `--force`, and (`interrupt`) pausing on a
+//! signal.
 
+pub mod interrupt;
 pub mod pack;
 pub mod pipeline;
 pub mod settle;

@@ -191,6 +191,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     );
     bar.set_position(engine.state.step);
     let started = Instant::now();
+    let _listening = super::interrupt::listen();
     let first_step = engine.state.step;
     let mut balance = ForceBalance::default();
     let mut converged = false;
@@ -229,7 +230,8 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
             bar.set_position(step);
         }
         let pause = options.stop_at_step == Some(step)
-            || options.wall_time_limit.is_some_and(|limit| started.elapsed() >= limit);
+            || options.wall_time_limit.is_some_and(|limit| started.elapsed() >= limit)
+            || super::interrupt::stop_requested();
         if step % checkpoint_every == 0 || pause {
             let mut phase_code = BTreeMap::from([(PHASE_KEY.to_string(), phase as u8 as f64)]);
             if let Some(t) = preparation_end_s {

@@ -405,6 +405,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     );
     bar.set_position(engine.state.step);
     let started = Instant::now();
+    let _listening = super::interrupt::listen();
     let mut output_time = Duration::ZERO;
     let mut bubble_steps = 0u64;
     while engine.state.step < max_steps && s.max_vented.is_none_or(|n| (run.record.exits.len() as u64) < n) {
@@ -429,7 +430,9 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         if step % 256 == 0 {
             bar.set_position(step);
         }
-        let pause = options.stop_at_step == Some(step) || options.wall_time_limit.is_some_and(|l| started.elapsed() >= l);
+        let pause = options.stop_at_step == Some(step)
+            || options.wall_time_limit.is_some_and(|l| started.elapsed() >= l)
+            || super::interrupt::stop_requested();
         if step % checkpoint_every == 0 || pause {
             // Snapshots at the checkpoint interval only: a pause must not add one,
             // or a split run's result would differ from an uninterrupted one.
