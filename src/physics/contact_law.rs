@@ -201,6 +201,9 @@ pub struct ContactOutcome {
 /// // 1 N pushing body i away from body j, along -n
 /// assert_eq!(out.force_on_i_n, Vec3::new(0.0, 0.0, -1.0));
 /// ```
+// Inlined into the engine's contact loop: the outcome then stays in registers
+// (6 % of the contact phase with 20,000 bubbles, BENCHMARKS.md).
+#[inline(always)]
 pub fn rolling_resistance_linear(
     coefficients: &ContactCoefficients,
     kinematics: &ContactKinematics,
