@@ -1,6 +1,6 @@
-//! Small 3-vector type used by the whole engine.
+//! Small 3-vector type used by the whole engine, and axis-aligned boxes.
 //!
-//! Owns `Vec3` and its arithmetic. All quantities are SI (see `units` in the crate docs);
+//! Owns `Vec3` and its arithmetic, and `Aabb`. All quantities are SI (see `units` in the crate docs);
 //! the type itself carries no unit, the field names that hold it do.
 
 use serde::{Deserialize, Serialize};
@@ -131,6 +131,45 @@ impl MulAssign<f64> for Vec3 {
     #[inline]
     fn mul_assign(&mut self, s: f64) {
         *self = *self * s;
+    }
+}
+
+/// An axis-aligned box, m.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Aabb {
+    /// Lower corner.
+    pub min_m: Vec3,
+    /// Upper corner.
+    pub max_m: Vec3,
+}
+
+impl Aabb {
+    /// Volume, m³.
+    pub fn volume_m3(&self) -> f64 {
+        let d = self.max_m - self.min_m;
+        d.x * d.y * d.z
+    }
+
+    /// True when `p` is inside or on the boundary.
+    pub fn contains(&self, p: Vec3) -> bool {
+        (0..3).all(|k| self.min_m.axis(k) <= p.axis(k) && p.axis(k) <= self.max_m.axis(k))
+    }
+
+    /// Volume shared with `other`, m³.
+    pub fn overlap_volume_m3(&self, other: &Aabb) -> f64 {
+        let side = |k: usize| (self.max_m.axis(k).min(other.max_m.axis(k)) - self.min_m.axis(k).max(other.min_m.axis(k))).max(0.0);
+        side(0) * side(1) * side(2)
+    }
+
+    /// The point of the box (boundary or inside) nearest to `p`.
+    pub fn closest_point(&self, p: Vec3) -> Vec3 {
+        let c = |k: usize| p.axis(k).clamp(self.min_m.axis(k), self.max_m.axis(k));
+        Vec3::new(c(0), c(1), c(2))
+    }
+
+    /// Distance from `p` to the box, m (0 inside).
+    pub fn distance_m(&self, p: Vec3) -> f64 {
+        (p - self.closest_point(p)).norm()
     }
 }
 

@@ -6,31 +6,77 @@
 //! in the configuration table, and its arm in `ContactKind::between`.
 
 use crate::config::{Config, ContactParams};
-use crate::math::Vec3;
+use crate::math::{Aabb, Vec3};
 use crate::particles::ParticleKind;
 use crate::physics::contact_law::ContactMaterial;
 use serde::{Deserialize, Serialize};
 
-/// A plane wall: bodies on the side its normal points to are inside.
+/// A wall: a fixed body the particles touch with a particle–wall contact.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Wall {
-    /// Name used in messages and checkpoints (`floor`, `x_min`, …).
+    /// Name used in messages and checkpoints (`floor`, `x_min`, `nozzle`, …).
     pub name: String,
-    /// A point on the plane, m.
-    pub point_m: Vec3,
-    /// Unit normal pointing into the domain.
-    pub normal: Vec3,
+    /// Its geometry.
+    pub shape: WallShape,
+}
+
+/// The geometry of a wall.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum WallShape {
+    /// A plane: bodies on the side its normal points to are inside.
+    Plane {
+        /// A point on the plane, m.
+        point_m: Vec3,
+        /// Unit normal pointing into the domain.
+        normal: Vec3,
+    },
+    /// A solid axis-aligned box: bodies outside it are inside (the nozzle cavity
+    /// kept free while settling, MODEL.md §5).
+    Box(Aabb),
 }
 
 impl Wall {
-    /// A wall through `point_m` with inward normal `normal` (normalised here).
+    /// A plane wall through `point_m` with inward normal `normal` (normalised here).
     pub fn new(name: &str, point_m: Vec3, normal: Vec3) -> Self {
-        Wall { name: name.to_string(), point_m, normal: normal / normal.norm() }
+        Wall { name: name.to_string(), shape: WallShape::Plane { point_m, normal: normal / normal.norm() } }
     }
-    /// Signed distance of a point from the plane, positive inside, m.
+
+    /// A solid box wall.
+    pub fn solid_box(name: &str, b: Aabb) -> Self {
+        Wall { name: name.to_string(), shape: WallShape::Box(b) }
+    }
+
+    /// Signed distance of a point from the wall, positive inside the domain, m.
     #[inline]
     pub fn signed_distance_m(&self, p: Vec3) -> f64 {
-        (p - self.point_m).dot(self.normal)
+        self.distance_and_normal(p).0
+    }
+
+    /// The signed distance of `p` (as [`Wall::signed_distance_m`]) and the unit
+    /// normal into the domain at the wall's point nearest to `p`. For a box: from
+    /// that point towards `p`; for `p` inside the box, the smallest way out.
+    #[inline]
+    pub fn distance_and_normal(&self, p: Vec3) -> (f64, Vec3) {
+        match self.shape {
+            WallShape::Plane { point_m, normal } => ((p - point_m).dot(normal), normal),
+            WallShape::Box(b) => {
+                let out = p - b.closest_point(p);
+                let d = out.norm();
+                if d > 0.0 {
+                    return (d, out / d);
+                }
+                let mut best = (f64::INFINITY, Vec3::ZERO);
+                for k in 0..3 {
+                    let unit = Vec3::from_array(std::array::from_fn(|a| if a == k { 1.0 } else { 0.0 }));
+                    for (depth, normal) in [(p.axis(k) - b.min_m.axis(k), unit * -1.0), (b.max_m.axis(k) - p.axis(k), unit)] {
+                        if depth < best.0 {
+                            best = (depth, normal);
+                        }
+                    }
+                }
+                (-best.0, best.1)
+            }
+        }
     }
 }
 
@@ -166,6 +212,20 @@ impl Scene {
     }
 }
 
+/// The nozzle box (MODEL.md §5): bottom on the floor, centred at (x, y).
+pub fn nozzle_box(config: &Config) -> Aabb {
+    let s = &config.sparge;
+    let [sx, sy, sz] = s.nozzle_size_m;
+    let [cx, cy] = s.nozzle_center_xy_m;
+    Aabb { min_m: Vec3::new(cx - sx / 2.0, cy - sy / 2.0, 0.0), max_m: Vec3::new(cx + sx / 2.0, cy + sy / 2.0, sz) }
+}
+
+/// The nozzle as a solid box wall when `sparge.nozzle_mode` is `kept_free`: `pack`
+/// keeps grains out of it and `settle` holds the bed off it (MODEL.md §5).
+pub fn kept_free_nozzle(config: &Config) -> Option<Wall> {
+    (config.sparge.nozzle_mode == crate::config::NozzleMode::KeptFree).then(|| Wall::solid_box("nozzle", nozzle_box(config)))
+}
+
 /// The floor and four side walls of the box (MODEL.md §4). The top is open for the
 /// soil; for bubbles it is the water surface where they vent.
 pub fn box_walls(config: &Config) -> Vec<Wall> {
@@ -177,4 +237,34 @@ pub fn box_walls(config: &Config) -> Vec<Wall> {
         Wall::new("y_min", Vec3::new(0.0, -hy, 0.0), Vec3::new(0.0, 1.0, 0.0)),
         Wall::new("y_max", Vec3::new(0.0, hy, 0.0), Vec3::new(0.0, -1.0, 0.0)),
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn box_wall_distance_and_normal_on_faces_edges_corners_and_inside() {
+        let w = Wall::solid_box("b", Aabb { min_m: Vec3::new(-1.0, -1.0, 0.0), max_m: Vec3::new(1.0, 1.0, 2.0) });
+        let s = std::f64::consts::FRAC_1_SQRT_2;
+        let cases = [
+            (Vec3::new(0.2, 0.3, 2.5), 0.5, Vec3::new(0.0, 0.0, 1.0)),
+            (Vec3::new(-1.25, 0.0, 1.0), 0.25, Vec3::new(-1.0, 0.0, 0.0)),
+            (Vec3::new(1.3, 0.5, 2.3), 0.3 * std::f64::consts::SQRT_2, Vec3::new(s, 0.0, s)),
+            (Vec3::new(2.0, 2.0, 3.0), 3f64.sqrt(), Vec3::new(1.0, 1.0, 1.0) / 3f64.sqrt()),
+            // Inside: the nearest face is the top (0.1 away), the way out is +z.
+            (Vec3::new(0.0, 0.5, 1.9), -0.1, Vec3::new(0.0, 0.0, 1.0)),
+        ];
+        for (p, distance, normal) in cases {
+            let (d, n) = w.distance_and_normal(p);
+            assert!((d - distance).abs() < 1e-12 && (n - normal).norm() < 1e-12, "at {p:?}: {d} {n:?}");
+            assert_eq!(w.signed_distance_m(p), d);
+        }
+    }
+
+    #[test]
+    fn plane_wall_keeps_its_normal_and_distance() {
+        let w = Wall::new("floor", Vec3::ZERO, Vec3::new(0.0, 0.0, 2.0));
+        assert_eq!(w.distance_and_normal(Vec3::new(3.0, -1.0, 0.25)), (0.25, Vec3::new(0.0, 0.0, 1.0)));
+    }
 }

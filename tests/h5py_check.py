@@ -57,6 +57,8 @@ WALLS = {
     "name": (STR, ("W",), None),
     "point_m": (F64, ("W", 3), "m"),
     "normal": (F64, ("W", 3), "1"),
+    "shape": (U8, ("W",), None),
+    "box_max_m": (F64, ("W", 3), "m"),
 }
 RNG_ATTRS = {"algorithm": STR, "seed": U64, "stream": U64, "word_pos_hi": U64, "word_pos_lo": U64}
 PROVENANCE_ATTRS = {"program_version": STR, "seed": U64, "command_line": STR}

@@ -22,10 +22,10 @@ mod common;
 
 use common::*;
 use sparge_pipe::engine::Engine;
-use sparge_pipe::math::Vec3;
+use sparge_pipe::math::{Aabb, Vec3};
 use sparge_pipe::particles::{ParticleKind, Particles};
 use sparge_pipe::physics::contact_law::collision_duration_s;
-use sparge_pipe::scene::ContactKind;
+use sparge_pipe::scene::{ContactKind, Wall};
 use std::f64::consts::PI;
 
 /// Soil defaults (MODEL.md §4).
@@ -216,6 +216,54 @@ fn sphere_on_floor_wall_matches_analytic_collision() {
         worst = (worst.0.max(errs.0), worst.1.max(errs.1));
     }
     assert_within_one_percent("floor wall", worst);
+}
+
+/// A sphere against a solid box wall (the nozzle kept free while settling) meets
+/// it on a face, an edge or a corner exactly as it meets a plane: the same analytic
+/// duration and restitution within 1 % at the default step, and it rebounds along
+/// its line of approach (the normal runs from the nearest point of the box to the
+/// centre), with no sideways velocity.
+#[test]
+fn sphere_on_box_wall_face_edge_and_corner_matches_analytic_collision() {
+    let beta = 0.1;
+    let mut c = config(0.0, None);
+    contact_mut(&mut c, ContactKind::SoilWall).normal_damping_ratio = beta;
+    let r = SOIL_RADIUS_M;
+    let m = sphere_mass_kg(r, SOIL_DENSITY);
+    let duration = analytic_duration(analytic_stiffness(r, None), m, beta);
+    let restitution = analytic_restitution(beta);
+    let b = Aabb { min_m: Vec3::new(-0.005, -0.005, 0.0), max_m: Vec3::new(0.005, 0.005, 0.01) };
+    let unit = |v: Vec3| v / v.norm();
+    // (name, the point of the box it hits, outward direction of approach)
+    let targets = [
+        ("top face", Vec3::new(0.001, -0.002, 0.01), Vec3::new(0.0, 0.0, 1.0)),
+        ("side face", Vec3::new(-0.005, 0.001, 0.004), Vec3::new(-1.0, 0.0, 0.0)),
+        ("top edge", Vec3::new(0.005, 0.002, 0.01), unit(Vec3::new(1.0, 0.0, 1.0))),
+        ("top corner", Vec3::new(0.005, 0.005, 0.01), unit(Vec3::new(1.0, 1.0, 1.0))),
+    ];
+    for (name, at, out) in targets {
+        let wall = Wall::solid_box("nozzle", b);
+        let mut worst = (0.0f64, 0.0f64);
+        for phase in entry_phases() {
+            let mut particles = Particles::default();
+            push_sphere(&mut particles, ParticleKind::Soil, r, SOIL_DENSITY, Vec3::ZERO, out * -APPROACH_M_S);
+            let scene = scene(&c, vec![wall.clone()], &particles);
+            let dt = default_dt(&particles, &scene);
+            particles.position_m[0] = at + out * (r + APPROACH_M_S * dt * (10.0 + phase));
+            let mut e = engine(scene, particles, dt);
+            let w = wall.clone();
+            let hit = with_threads(1, || {
+                observe_collision(&mut e, |p| w.signed_distance_m(p.position_m[0]) - p.radius_m[0], |p| p.velocity_m_s[0].dot(out), 100_000)
+            });
+            let v = e.state.particles.velocity_m_s[0];
+            let sideways = (v - out * v.dot(out)).norm();
+            assert!(sideways < 1e-9 * APPROACH_M_S, "{name}: rebound has a sideways velocity of {sideways:e} m/s");
+            let errs = (rel_err(hit.duration_s(), duration), rel_err(hit.restitution(), restitution));
+            println!("box {name} phase {phase}: duration err {:.3e}, e {:.6} err {:.3e}", errs.0, hit.restitution(), errs.1);
+            worst = (worst.0.max(errs.0), worst.1.max(errs.1));
+        }
+        assert_within_one_percent(&format!("box wall, {name}"), worst);
+    }
 }
 
 /// A soil sphere dropped from rest 0.5 mm above the floor under gravity (no water):

@@ -1,7 +1,7 @@
 //! The `sparge` stage run for real on a small settled sample made by `pack` and
 //! `settle` (`tests/sparge_support`): venting and the exits table, walls and
 //! counters, the untouched input and its provenance, injection accounting, and the
-//! two nozzle modes (MODEL.md §5, §7; issue 3).
+//! three nozzle modes (MODEL.md §5, §7; issue 3).
 //!
 //! Reference: the stage's contract in issue 3 and `docs/ANALYZE.md` §1 (result
 //! layout). These are bookkeeping checks, so the tolerance is exact equality
@@ -317,4 +317,62 @@ fn final_counter_row_and_snapshot_are_not_duplicated_when_the_last_step_records_
     assert_eq!(*times.last().unwrap(), report.time_s);
     let snaps: Vec<f64> = f.record.snapshots.iter().map(|s| s.time_s).collect();
     assert_eq!(snaps, vec![1000.0 * dt, 2000.0 * dt], "one snapshot per checkpoint step");
+}
+
+/// `kept_free` (MODEL.md §5, the nozzle as a solid box while the bed is made):
+/// `pack` places no grain in the nozzle box, `settle` holds the bed off it (grains
+/// rest on its roof and sides with elastic overlaps below 1e-3 R, and some do rest
+/// on it), the settled file lists the box wall, and `sparge` removes nothing and
+/// injects into the empty cavity. A sample settled without it is refused with a
+/// message naming the key. Tolerances: exact, except the elastic overlap.
+#[test]
+fn kept_free_nozzle_stays_empty_through_pack_and_settle_and_takes_the_bubbles() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut c = scene_config();
+    c.sparge.nozzle_mode = NozzleMode::KeptFree;
+    c.sparge.max_time_s = 0.002;
+    // The shared bed's 200 grains are near jamming for RSA once the nozzle is out.
+    c.pack.amount = sparge_pipe::config::PackAmount::Count(180);
+    // Long enough for the bed to fall onto the nozzle box (the shared bed barely moves).
+    c.settle.max_time_s = 0.15;
+    c.settle.min_time_s = 0.1;
+    let c = checked(c);
+    let settled = timed("kept_free pack + settle", || make_settled(dir.path(), &c));
+    let nozzle = nozzle_box(&c);
+    let packed = checkpoint::read(&dir.path().join("packed.h5")).unwrap().state.particles;
+    for i in 0..packed.len() {
+        assert!(distance_to_box_m(packed.position_m[i], &nozzle) >= packed.radius_m[i], "grain {} packed into the nozzle", packed.id[i]);
+    }
+    let ckpt = checkpoint::read(&settled).unwrap();
+    assert!(ckpt.walls.iter().any(|w| w.name == "nozzle"), "the settled file lists the nozzle wall");
+    let before = &ckpt.state.particles;
+    let (mut deepest, mut resting) = (f64::MIN, 0);
+    for i in 0..before.len() {
+        let penetration = before.radius_m[i] - distance_to_box_m(before.position_m[i], &nozzle);
+        deepest = deepest.max(penetration / before.radius_m[i]);
+        resting += (penetration > -1e-2 * before.radius_m[i]) as usize;
+    }
+    println!("kept_free: deepest grain penetration {deepest:.3e} R, {resting} grains within 0.01 R of the nozzle box");
+    assert!(deepest < 1e-3, "a grain entered the kept-free nozzle by {deepest:.3e} R");
+    assert!(resting > 0, "no grain rests on the nozzle box: the test would not show it holds the bed");
+
+    let out = dir.path().join("sparge.h5");
+    let report = run_to_end(&options(&settled, &out, None));
+    assert_eq!(report.nozzle_mode, NozzleMode::KeptFree);
+    assert_eq!(report.removed_soil, 0);
+    assert!(report.counts.injected > 0);
+    let f = read_sparge(&out);
+    assert_eq!(of_kind(&f.ckpt.state.particles, ParticleKind::Soil).len(), before.len());
+    let file = hdf5::File::open(&out).unwrap();
+    let mode: hdf5::types::VarLenUnicode = file.attr("nozzle_mode").unwrap().read_scalar().unwrap();
+    assert_eq!(mode.as_str(), "kept_free");
+
+    let s = shared();
+    let mut wanting = s.config.clone();
+    wanting.sparge.nozzle_mode = NozzleMode::KeptFree;
+    let refused = sparge_pipe::stages::sparge::sparge(&options(&s.settled, &dir.path().join("refused.h5"), Some(wanting)));
+    let Err(refusal) = refused else { panic!("a sample settled with remove_soil must be refused") };
+    let message = format!("{refusal:#}");
+    assert!(message.contains("kept_free") && message.contains("remove_soil"), "message: {message}");
+    assert!(!dir.path().join("refused.h5").exists());
 }

@@ -41,6 +41,13 @@ pub const WALLS: &str = "walls";
 pub const NAME: &str = "name";
 pub const POINT_M: &str = "point_m";
 pub const NORMAL: &str = "normal";
+/// Per wall: [`SHAPE_PLANE`] (`point_m` a point of it, `normal` into the domain)
+/// or [`SHAPE_BOX`] (`point_m` the lower corner of a solid box, `box_max_m` the
+/// upper). Absent in files written before boxes existed: all planes.
+pub const SHAPE: &str = "shape";
+pub const SHAPE_PLANE: u8 = 0;
+pub const SHAPE_BOX: u8 = 1;
+pub const BOX_MAX_M: &str = "box_max_m";
 
 pub const RNG: &str = "rng";
 pub const ALGORITHM: &str = "algorithm";

@@ -5,10 +5,10 @@ use super::layout as l;
 use super::write::{check_contact_keys, check_sorted};
 use super::{Checkpoint, CheckpointError, Provenance, RngState, Status, SCHEMA_VERSION};
 use crate::engine::{ContactState, State};
-use crate::math::Vec3;
+use crate::math::{Aabb, Vec3};
 use crate::particles::{ParticleKind, Particles};
 use crate::physics::contact_law::ContactHistory;
-use crate::scene::Wall;
+use crate::scene::{Wall, WallShape};
 use hdf5::types::VarLenUnicode;
 use hdf5::{Group, H5Type, Location};
 use std::collections::BTreeMap;
@@ -69,13 +69,22 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
     let w = names.len();
     let points = r.vec3s(&g, l::WALLS, l::POINT_M, w)?;
     let normals = r.vec3s(&g, l::WALLS, l::NORMAL, w)?;
-    let walls: Vec<Wall> = names
-        .iter()
-        .zip(points)
-        .zip(normals)
-        // Not `Wall::new`: it renormalises, and the stored normal must come back exactly.
-        .map(|((name, point_m), normal)| Wall { name: name.as_str().to_string(), point_m, normal })
-        .collect();
+    let (shapes, box_max): (Vec<u8>, Vec<Vec3>) = if g.link_exists(l::SHAPE) {
+        (r.array(&g, l::WALLS, l::SHAPE, Some(&[w]))?, r.vec3s(&g, l::WALLS, l::BOX_MAX_M, w)?)
+    } else {
+        (vec![l::SHAPE_PLANE; w], vec![Vec3::ZERO; w])
+    };
+    let walls = (0..w)
+        .map(|k| {
+            let shape = match shapes[k] {
+                // Not `Wall::new`: it renormalises, and the stored normal must come back exactly.
+                l::SHAPE_PLANE => WallShape::Plane { point_m: points[k], normal: normals[k] },
+                l::SHAPE_BOX => WallShape::Box(Aabb { min_m: points[k], max_m: box_max[k] }),
+                other => return Err(r.invalid(format!("wall {k} has shape code {other}; expected 0 (plane) or 1 (box)"))),
+            };
+            Ok(Wall { name: names[k].as_str().to_string(), shape })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
 
     let g = r.group(&file, l::CONTACTS)?;
     let m = r.dataset(&g, l::CONTACTS, l::PAIR_IDS)?.shape().first().copied().unwrap_or(0);

@@ -6,6 +6,7 @@ use super::layout as l;
 use super::{Checkpoint, CheckpointError, SCHEMA_VERSION};
 use crate::math::Vec3;
 use crate::physics::contact_law::ContactHistory;
+use crate::scene::{Wall, WallShape};
 use hdf5::types::VarLenUnicode;
 use hdf5::{Group, H5Type, Location};
 use ndarray::{Array2, ArrayView, Dimension};
@@ -191,8 +192,10 @@ pub(super) fn validate(ckpt: &Checkpoint) -> Result<(), Problem> {
         finite_history(h, || format!("contact of particle {id} with wall {w}"))?;
     }
     for w in &ckpt.walls {
-        finite3(w.point_m, || format!("point_m of wall {}", w.name))?;
-        finite3(w.normal, || format!("normal of wall {}", w.name))?;
+        let (_, point_m, normal, box_max_m) = wall_fields(w);
+        finite3(point_m, || format!("point_m of wall {}", w.name))?;
+        finite3(normal, || format!("normal of wall {}", w.name))?;
+        finite3(box_max_m, || format!("box_max_m of wall {}", w.name))?;
     }
     for (name, &value) in &ckpt.measurements {
         if name.is_empty() {
@@ -295,6 +298,15 @@ pub(crate) fn vec3_dataset(
     dataset(group, name, vec3_array(values)?.view(), Some(units))
 }
 
+/// A wall as the file stores it: shape code, `point_m`, `normal`, `box_max_m`
+/// (the fields a shape does not use are zero).
+fn wall_fields(w: &Wall) -> (u8, Vec3, Vec3, Vec3) {
+    match w.shape {
+        WallShape::Plane { point_m, normal } => (l::SHAPE_PLANE, point_m, normal, Vec3::ZERO),
+        WallShape::Box(b) => (l::SHAPE_BOX, b.min_m, Vec3::ZERO, b.max_m),
+    }
+}
+
 /// Writes everything but the caller's extra groups.
 fn write_layout(file: &hdf5::File, ckpt: &Checkpoint) -> hdf5::Result<()> {
     let s = &ckpt.state;
@@ -343,8 +355,11 @@ fn write_layout(file: &hdf5::File, ckpt: &Checkpoint) -> hdf5::Result<()> {
         .map(|w| w.name.parse::<VarLenUnicode>().map_err(|e| hdf5::Error::from(format!("wall name: {e}"))))
         .collect::<hdf5::Result<Vec<_>>>()?;
     dataset(&g, l::NAME, names.as_slice().into(), None)?;
-    vec3_dataset(&g, l::POINT_M, ckpt.walls.iter().map(|w| w.point_m), "m")?;
-    vec3_dataset(&g, l::NORMAL, ckpt.walls.iter().map(|w| w.normal), "1")?;
+    let shapes: Vec<u8> = ckpt.walls.iter().map(|w| wall_fields(w).0).collect();
+    dataset(&g, l::SHAPE, shapes.as_slice().into(), None)?;
+    vec3_dataset(&g, l::POINT_M, ckpt.walls.iter().map(|w| wall_fields(w).1), "m")?;
+    vec3_dataset(&g, l::NORMAL, ckpt.walls.iter().map(|w| wall_fields(w).2), "1")?;
+    vec3_dataset(&g, l::BOX_MAX_M, ckpt.walls.iter().map(|w| wall_fields(w).3), "m")?;
 
     if let Some(rng) = &ckpt.rng {
         let g = file.create_group(l::RNG)?;

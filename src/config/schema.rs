@@ -486,6 +486,10 @@ pub enum NozzleMode {
     RemoveSoil,
     /// The soil is kept; bubbles are injected only where they meet no grain.
     FreeSpaceOnly,
+    /// The nozzle box is kept free of soil from the start: `pack` places no grain
+    /// in it and `settle` holds the bed off it with a solid box wall, so the bed
+    /// settles around an empty cavity (the settled sample must be made so).
+    KeptFree,
 }
 
 /// Whether the soil moves during `sparge`.

@@ -507,13 +507,13 @@ fn wall_force(
 ) -> Option<SlotForce> {
     let i = i as usize;
     let wall = &walls[w as usize];
-    let gap = wall.signed_distance_m(p.position_m[i]);
+    let (gap, inward) = wall.distance_and_normal(p.position_m[i]);
     let overlap = p.radius_m[i] - gap;
     if overlap <= 0.0 {
         separate(history, touching);
         return None;
     }
-    let n = -wall.normal;
+    let n = -inward;
     let arm_i = n * (p.radius_m[i] - 0.5 * overlap);
     let v_i = p.velocity_m_s[i] + p.angular_velocity_rad_s[i].cross(arm_i);
     let kin = ContactKinematics {

@@ -7,7 +7,7 @@
 
 use crate::checkpoint::{self, Checkpoint, Provenance, RngState, Status};
 use crate::engine::{ContactState, State};
-use crate::scene::box_walls;
+use crate::scene::{box_walls, kept_free_nozzle, nozzle_box};
 use anyhow::Context;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -25,27 +25,7 @@ pub const PACK_STREAM: u64 = 0;
 /// requests above it cannot be placed and are refused with a hint.
 pub const RSA_JAMMING_SOLID_FRACTION: f64 = 0.384;
 
-/// An axis-aligned box, m.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Aabb {
-    /// Lower corner.
-    pub min_m: Vec3,
-    /// Upper corner.
-    pub max_m: Vec3,
-}
-
-impl Aabb {
-    /// Volume, m³.
-    pub fn volume_m3(&self) -> f64 {
-        let d = self.max_m - self.min_m;
-        d.x * d.y * d.z
-    }
-
-    /// True when `p` is inside or on the boundary.
-    pub fn contains(&self, p: Vec3) -> bool {
-        (0..3).all(|k| self.min_m.axis(k) <= p.axis(k) && p.axis(k) <= self.max_m.axis(k))
-    }
-}
+pub use crate::math::Aabb;
 
 /// The packing region of a configuration (missing bounds are the box's).
 pub fn pack_region(config: &Config) -> Aabb {
@@ -112,8 +92,14 @@ pub fn requested_count(config: &Config, region: &Aabb) -> usize {
     match config.pack.amount {
         PackAmount::Count(n) => n,
         // PFC `ball distribute`: solid volume (1 − porosity) of the region.
-        PackAmount::Porosity(p) => ((1.0 - p) * region.volume_m3() / config.soil.size.mean_volume_m3()).round() as usize,
+        PackAmount::Porosity(p) => ((1.0 - p) * open_volume_m3(config, region) / config.soil.size.mean_volume_m3()).round() as usize,
     }
+}
+
+/// Volume of the region grains may fill: all of it but a nozzle kept free, m³.
+pub fn open_volume_m3(config: &Config, region: &Aabb) -> f64 {
+    let nozzle = kept_free_nozzle(config).map_or(0.0, |_| nozzle_box(config).overlap_volume_m3(region));
+    region.volume_m3() - nozzle
 }
 
 /// Uniform grid of placed grain indices, for overlap tests during placement.
@@ -174,7 +160,8 @@ fn draw_radius(size: &SizeDistribution, rng: &mut ChaCha8Rng) -> f64 {
 pub fn pack(config: &Config) -> Result<PackOutcome, PackError> {
     let region = pack_region(config);
     let requested = requested_count(config, &region);
-    let fraction = requested as f64 * config.soil.size.mean_volume_m3() / region.volume_m3();
+    let open_m3 = open_volume_m3(config, &region);
+    let fraction = requested as f64 * config.soil.size.mean_volume_m3() / open_m3;
     if fraction > RSA_JAMMING_SOLID_FRACTION {
         return Err(PackError::AboveJamming { requested, fraction });
     }
@@ -188,6 +175,8 @@ pub fn pack(config: &Config) -> Result<PackOutcome, PackError> {
     let mut grid = PlacementGrid::new(&region, 2.0 * r_max);
     let mut particles = Particles::default();
     let mut solid_m3 = 0.0;
+    let nozzle = kept_free_nozzle(config);
+    let in_nozzle = |p: Vec3, r: f64| nozzle.as_ref().is_some_and(|w| w.signed_distance_m(p) < r);
     for next in 0..requested {
         let r = draw_radius(&config.soil.size, &mut rng);
         let lo = region.min_m + Vec3::new(r, r, r);
@@ -195,7 +184,7 @@ pub fn pack(config: &Config) -> Result<PackOutcome, PackError> {
         let mut placed = false;
         for _ in 0..config.pack.max_attempts_per_particle {
             let p = lo + Vec3::new(span.x * rng.random::<f64>(), span.y * rng.random::<f64>(), span.z * rng.random::<f64>());
-            if !grid.overlaps(p, r, &particles) {
+            if !grid.overlaps(p, r, &particles) && !in_nozzle(p, r) {
                 let mass = config.soil.density_kg_m3 * sphere_volume_m3(r);
                 particles.push(next as u64, ParticleKind::Soil, r, mass, p, Vec3::ZERO, false);
                 grid.insert(p, next as u32);
@@ -217,7 +206,7 @@ pub fn pack(config: &Config) -> Result<PackOutcome, PackError> {
         particles,
         region,
         rng: RngState { seed: config.seed, stream: PACK_STREAM, word_pos: rng.get_word_pos() },
-        solid_fraction: solid_m3 / region.volume_m3(),
+        solid_fraction: solid_m3 / open_m3,
     })
 }
 
@@ -238,7 +227,7 @@ pub fn pack_to_file(config: &Config, output: &Path, force: bool) -> anyhow::Resu
         config_yaml: crate::config::to_yaml(config),
         state: State { particles: outcome.particles.clone(), step: 0, time_s: 0.0, dt_s: 0.0 },
         contacts: ContactState::default(),
-        walls: box_walls(config),
+        walls: box_walls(config).into_iter().chain(kept_free_nozzle(config)).collect(),
         rng: Some(outcome.rng),
         provenance: Provenance {
             program_version: super::PROGRAM_VERSION.to_string(),
@@ -300,6 +289,18 @@ mod tests {
         c.pack.amount = PackAmount::Porosity(0.8);
         let region = pack_region(&c);
         let expected = (0.2 * 0.05f64.powi(3) / sphere_volume_m3(0.002)).round() as usize;
+        assert_eq!(requested_count(&c, &region), expected);
+    }
+
+    #[test]
+    fn a_nozzle_kept_free_takes_its_volume_out_of_the_porosity_count() {
+        let mut c = small_config();
+        c.pack.amount = PackAmount::Porosity(0.8);
+        c.sparge.nozzle_mode = crate::config::NozzleMode::KeptFree;
+        c.sparge.nozzle_size_m = [0.02, 0.02, 0.01];
+        let region = pack_region(&c);
+        // The nozzle box (bottom on the floor) lies inside the 0.05 m region.
+        let expected = (0.2 * (0.05f64.powi(3) - 0.02 * 0.02 * 0.01) / sphere_volume_m3(0.002)).round() as usize;
         assert_eq!(requested_count(&c, &region), expected);
     }
 

@@ -9,7 +9,7 @@
 use super::pack::pack_to_file;
 use super::{periodic_path, settle, sparge, StageEnd, StageOptions};
 use crate::checkpoint::{self, Status};
-use crate::config::{self, Config, StageName};
+use crate::config::{self, Config, NozzleMode, StageName};
 use anyhow::{bail, Context};
 use std::path::{Path, PathBuf};
 
@@ -49,7 +49,12 @@ fn fingerprint(config: &Config, stage: StageName) -> String {
     c.output = defaults.output.clone();
     if matches!(stage, StageName::Pack | StageName::Settle) {
         c.bubble = defaults.bubble.clone();
+        // A nozzle kept free shapes the bed: its keys then belong to pack and settle.
+        let kept_free = (c.sparge.nozzle_mode == NozzleMode::KeptFree).then(|| c.sparge.clone());
         c.sparge = defaults.sparge.clone();
+        if let Some(s) = kept_free {
+            (c.sparge.nozzle_mode, c.sparge.nozzle_size_m, c.sparge.nozzle_center_xy_m) = (s.nozzle_mode, s.nozzle_size_m, s.nozzle_center_xy_m);
+        }
         c.contacts.soil_bubble = defaults.contacts.soil_bubble.clone();
         c.contacts.bubble_bubble = defaults.contacts.bubble_bubble.clone();
         c.contacts.bubble_wall = defaults.contacts.bubble_wall.clone();
@@ -190,5 +195,30 @@ impl Reported<'_> {
     fn push(&mut self, run: StageRun) {
         (self.report)(&run);
         self.runs.push(run);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nozzle_keys_belong_to_pack_and_settle_only_when_the_nozzle_is_kept_free() {
+        let resized = |mode: NozzleMode, size: f64| {
+            let mut c = Config::default();
+            c.sparge.nozzle_mode = mode;
+            c.sparge.nozzle_size_m = [size; 3];
+            c
+        };
+        for stage in [StageName::Pack, StageName::Settle] {
+            let (a, b) = (resized(NozzleMode::RemoveSoil, 0.01), resized(NozzleMode::RemoveSoil, 0.02));
+            assert_eq!(fingerprint(&a, stage), fingerprint(&b, stage), "{stage:?}: remove_soil nozzle is a sparge key");
+            let (a, b) = (resized(NozzleMode::KeptFree, 0.01), resized(NozzleMode::KeptFree, 0.02));
+            assert_ne!(fingerprint(&a, stage), fingerprint(&b, stage), "{stage:?}: a nozzle kept free shapes the bed");
+            let mut c = resized(NozzleMode::KeptFree, 0.01);
+            let before = fingerprint(&c, stage);
+            c.sparge.injection_interval_s *= 2.0;
+            assert_eq!(before, fingerprint(&c, stage), "{stage:?}: other sparge keys stay sparge's");
+        }
     }
 }

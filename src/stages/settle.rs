@@ -12,7 +12,7 @@ use crate::engine::{critical_time_step_s, Engine, ForceBalance, PhaseTimers, Sta
 use crate::math::Vec3;
 use crate::measure;
 use crate::particles::ParticleKind;
-use crate::scene::{ContactKind, Scene};
+use crate::scene::{kept_free_nozzle, ContactKind, Scene};
 use crate::stages::pack::Aabb;
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -86,9 +86,10 @@ enum Phase {
 }
 
 /// The settling scene of a phase: in preparation, soil–soil and soil–wall contacts
-/// take the preparation friction.
+/// take the preparation friction; a nozzle kept free is a wall.
 fn scene_for(config: &Config, phase: Phase, smallest_radius_m: f64) -> Scene {
     let mut scene = Scene::from_config(config, config.settle.local_damping, smallest_radius_m);
+    scene.walls.extend(kept_free_nozzle(config));
     if let (Phase::Preparation, Some(prep)) = (phase, &config.settle.preparation) {
         for kind in [ContactKind::SoilSoil, ContactKind::SoilWall] {
             let m = &mut scene.contacts.0[kind.index()];

@@ -75,24 +75,13 @@ pub struct SpargeReport {
     pub bubble_steps: u64,
 }
 
-/// The nozzle box (MODEL.md §5): bottom on the floor, centred at (x, y).
-pub fn nozzle_box(config: &Config) -> Aabb {
-    let s = &config.sparge;
-    let [sx, sy, sz] = s.nozzle_size_m;
-    let [cx, cy] = s.nozzle_center_xy_m;
-    Aabb { min_m: Vec3::new(cx - sx / 2.0, cy - sy / 2.0, 0.0), max_m: Vec3::new(cx + sx / 2.0, cy + sy / 2.0, sz) }
-}
-
-/// Distance from a point to a box (0 inside), m.
-fn distance_to_box_m(p: Vec3, b: &Aabb) -> f64 {
-    let d = |k: usize| (b.min_m.axis(k) - p.axis(k)).max(0.0).max(p.axis(k) - b.max_m.axis(k));
-    Vec3::new(d(0), d(1), d(2)).norm()
-}
+pub use crate::scene::nozzle_box;
 
 fn nozzle_mode_name(mode: NozzleMode) -> &'static str {
     match mode {
         NozzleMode::RemoveSoil => "remove_soil",
         NozzleMode::FreeSpaceOnly => "free_space_only",
+        NozzleMode::KeptFree => "kept_free",
     }
 }
 
@@ -105,15 +94,34 @@ fn soil_skeleton(settled: &Particles, config: &Config) -> (Particles, u64) {
         p.velocity_m_s[i] = Vec3::ZERO;
         p.angular_velocity_rad_s[i] = Vec3::ZERO;
     }
+    // A cavity kept free is empty: the grains that touch its box wall rest on it
+    // (elastic overlaps of micrometres) and stay as its roof and sides.
     if config.sparge.nozzle_mode != NozzleMode::RemoveSoil {
         return (p, 0);
     }
     let nozzle = nozzle_box(config);
     let keep: Vec<bool> =
-        (0..p.len()).map(|i| distance_to_box_m(p.position_m[i], &nozzle) >= p.radius_m[i]).collect();
+        (0..p.len()).map(|i| nozzle.distance_m(p.position_m[i]) >= p.radius_m[i]).collect();
     let removed = keep.iter().filter(|k| !**k).count() as u64;
     p.retain_mask(&keep);
     (p, removed)
+}
+
+/// `kept_free` needs a sample settled around the same nozzle.
+fn check_kept_free(config: &Config, settled: &Checkpoint, source: &str) -> anyhow::Result<()> {
+    let made = config::load_str(&settled.config_yaml, source, &[])?.sparge;
+    let s = &config.sparge;
+    if made.nozzle_mode != NozzleMode::KeptFree || made.nozzle_size_m != s.nozzle_size_m || made.nozzle_center_xy_m != s.nozzle_center_xy_m {
+        bail!(
+            "sparge.nozzle_mode: kept_free needs a sample packed and settled with it and the same sparge.nozzle_size_m and \
+             nozzle_center_xy_m; {source} was settled with nozzle_mode {}, size {:?}, centre {:?} (use remove_soil or \
+             free_space_only with it, or pack and settle again with kept_free)",
+            nozzle_mode_name(made.nozzle_mode),
+            made.nozzle_size_m,
+            made.nozzle_center_xy_m
+        );
+    }
+    Ok(())
 }
 
 fn draw_radius(size: &SizeDistribution, rng: &mut ChaCha8Rng) -> f64 {
@@ -187,13 +195,13 @@ impl Run {
         let fixed = p.fixed_prefix_len();
         if self.scratch.fixed_near_nozzle.0 != fixed {
             let reach = self.config.bubble.size.max_radius_m();
-            let near = (0..fixed).filter(|&i| distance_to_box_m(p.position_m[i], &self.nozzle) < p.radius_m[i] + reach);
+            let near = (0..fixed).filter(|&i| self.nozzle.distance_m(p.position_m[i]) < p.radius_m[i] + reach);
             self.scratch.fixed_near_nozzle = (fixed, near.collect());
         }
         let near = &mut self.scratch.near;
         near.clear();
         near.extend_from_slice(&self.scratch.fixed_near_nozzle.1);
-        near.extend((fixed..p.len()).filter(|&i| distance_to_box_m(p.position_m[i], &self.nozzle) < p.radius_m[i] + r));
+        near.extend((fixed..p.len()).filter(|&i| self.nozzle.distance_m(p.position_m[i]) < p.radius_m[i] + r));
         let cap = s.max_injection_overlap_fraction * r;
         for _ in 0..s.injection_attempts {
             let u = Vec3::new(self.rng.random(), self.rng.random(), self.rng.random());
@@ -324,6 +332,9 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
             Some(c) => c.clone(),
             None => config::load_str(&input.config_yaml, &source, &[])?,
         };
+        if config.sparge.nozzle_mode == NozzleMode::KeptFree {
+            check_kept_free(&config, &input, &source)?;
+        }
         let (soil, removed) = soil_skeleton(&input.state.particles, &config);
         let mut record = Record::default();
         record.injection.first_bubble_id = soil.next_id();
