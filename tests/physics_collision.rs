@@ -182,11 +182,12 @@ fn library_collision_duration_matches_formula() {
     }
 }
 
-/// A soil sphere (no gravity, no water) thrown at the floor wall: m_c = m and
-/// k_n = π R E* (r = L = R). Duration and restitution within 1 % at the default
-/// time step, for every entry phase.
-#[test]
-fn sphere_on_floor_wall_matches_analytic_collision() {
+/// Throws a soil sphere (no gravity, no water, β = 0.1) at the point `at` of
+/// `wall` along the wall's outward direction `out` there, once per entry phase.
+/// Asserts it rebounds along `out` (no sideways velocity) and returns the worst
+/// relative errors (duration, restitution) against the analytic wall collision:
+/// m_c = m and k_n = π R E* (r = L = R).
+fn wall_collision_errors(label: &str, wall: &Wall, at: Vec3, out: Vec3) -> (f64, f64) {
     let beta = 0.1;
     let mut c = config(0.0, None);
     contact_mut(&mut c, ContactKind::SoilWall).normal_damping_ratio = beta;
@@ -197,17 +198,20 @@ fn sphere_on_floor_wall_matches_analytic_collision() {
     let mut worst = (0.0f64, 0.0f64);
     for phase in entry_phases() {
         let mut particles = Particles::default();
-        push_sphere(&mut particles, ParticleKind::Soil, r, SOIL_DENSITY, Vec3::ZERO, Vec3::new(0.0, 0.0, -APPROACH_M_S));
-        let scene = scene(&c, vec![floor()], &particles);
+        push_sphere(&mut particles, ParticleKind::Soil, r, SOIL_DENSITY, Vec3::ZERO, out * -APPROACH_M_S);
+        let scene = scene(&c, vec![wall.clone()], &particles);
         let dt = default_dt(&particles, &scene);
-        particles.position_m[0].z = r + APPROACH_M_S * dt * (10.0 + phase);
+        particles.position_m[0] = at + out * (r + APPROACH_M_S * dt * (10.0 + phase));
         let mut e = engine(scene, particles, dt);
         let hit = with_threads(1, || {
-            observe_collision(&mut e, |p| p.position_m[0].z - p.radius_m[0], |p| p.velocity_m_s[0].z, 100_000)
+            observe_collision(&mut e, |p| wall.signed_distance_m(p.position_m[0]) - p.radius_m[0], |p| p.velocity_m_s[0].dot(out), 100_000)
         });
+        let v = e.state.particles.velocity_m_s[0];
+        let sideways = (v - out * v.dot(out)).norm();
+        assert!(sideways < 1e-9 * APPROACH_M_S, "{label}: rebound has a sideways velocity of {sideways:e} m/s");
         let errs = (rel_err(hit.duration_s(), duration), rel_err(hit.restitution(), restitution));
         println!(
-            "wall phase {phase}: duration err {:.3e} ({} steps), e {:.6} err {:.3e}",
+            "{label} phase {phase}: duration err {:.3e} ({} steps), e {:.6} err {:.3e}",
             errs.0,
             hit.steps_in_contact,
             hit.restitution(),
@@ -215,6 +219,14 @@ fn sphere_on_floor_wall_matches_analytic_collision() {
         );
         worst = (worst.0.max(errs.0), worst.1.max(errs.1));
     }
+    worst
+}
+
+/// A soil sphere thrown at the floor wall: duration and restitution within 1 % at
+/// the default time step, for every entry phase.
+#[test]
+fn sphere_on_floor_wall_matches_analytic_collision() {
+    let worst = wall_collision_errors("floor wall", &floor(), Vec3::ZERO, Vec3::new(0.0, 0.0, 1.0));
     assert_within_one_percent("floor wall", worst);
 }
 
@@ -225,14 +237,7 @@ fn sphere_on_floor_wall_matches_analytic_collision() {
 /// centre), with no sideways velocity.
 #[test]
 fn sphere_on_box_wall_face_edge_and_corner_matches_analytic_collision() {
-    let beta = 0.1;
-    let mut c = config(0.0, None);
-    contact_mut(&mut c, ContactKind::SoilWall).normal_damping_ratio = beta;
-    let r = SOIL_RADIUS_M;
-    let m = sphere_mass_kg(r, SOIL_DENSITY);
-    let duration = analytic_duration(analytic_stiffness(r, None), m, beta);
-    let restitution = analytic_restitution(beta);
-    let b = Aabb { min_m: Vec3::new(-0.005, -0.005, 0.0), max_m: Vec3::new(0.005, 0.005, 0.01) };
+    let wall = Wall::solid_box("nozzle", Aabb { min_m: Vec3::new(-0.005, -0.005, 0.0), max_m: Vec3::new(0.005, 0.005, 0.01) });
     let unit = |v: Vec3| v / v.norm();
     // (name, the point of the box it hits, outward direction of approach)
     let targets = [
@@ -242,27 +247,8 @@ fn sphere_on_box_wall_face_edge_and_corner_matches_analytic_collision() {
         ("top corner", Vec3::new(0.005, 0.005, 0.01), unit(Vec3::new(1.0, 1.0, 1.0))),
     ];
     for (name, at, out) in targets {
-        let wall = Wall::solid_box("nozzle", b);
-        let mut worst = (0.0f64, 0.0f64);
-        for phase in entry_phases() {
-            let mut particles = Particles::default();
-            push_sphere(&mut particles, ParticleKind::Soil, r, SOIL_DENSITY, Vec3::ZERO, out * -APPROACH_M_S);
-            let scene = scene(&c, vec![wall.clone()], &particles);
-            let dt = default_dt(&particles, &scene);
-            particles.position_m[0] = at + out * (r + APPROACH_M_S * dt * (10.0 + phase));
-            let mut e = engine(scene, particles, dt);
-            let w = wall.clone();
-            let hit = with_threads(1, || {
-                observe_collision(&mut e, |p| w.signed_distance_m(p.position_m[0]) - p.radius_m[0], |p| p.velocity_m_s[0].dot(out), 100_000)
-            });
-            let v = e.state.particles.velocity_m_s[0];
-            let sideways = (v - out * v.dot(out)).norm();
-            assert!(sideways < 1e-9 * APPROACH_M_S, "{name}: rebound has a sideways velocity of {sideways:e} m/s");
-            let errs = (rel_err(hit.duration_s(), duration), rel_err(hit.restitution(), restitution));
-            println!("box {name} phase {phase}: duration err {:.3e}, e {:.6} err {:.3e}", errs.0, hit.restitution(), errs.1);
-            worst = (worst.0.max(errs.0), worst.1.max(errs.1));
-        }
-        assert_within_one_percent(&format!("box wall, {name}"), worst);
+        let label = format!("box wall, {name}");
+        assert_within_one_percent(&label, wall_collision_errors(&label, &wall, at, out));
     }
 }
 
