@@ -201,8 +201,8 @@ fn run_skips_up_to_date_stages_and_reruns_only_settle_after_a_settle_key_changes
     assert!(third.stdout.contains("Settle: up to date"), "stdout: {}", third.stdout);
 }
 
-/// `inspect` on a settle result prints the stage, the particle counts, the measured
-/// porosity and the provenance chain, with "matches" for the parent's checksum;
+/// `inspect` on a settle result prints the stage, the particle counts, the walls,
+/// the measured porosity and the provenance chain, with "matches" for the parent's checksum;
 /// on the pack file it says there is no parent; after the parent changes it reports
 /// the mismatch.
 #[test]
@@ -212,7 +212,16 @@ fn inspect_prints_stage_counts_porosity_and_provenance() {
     quick_pipeline(dir);
     sparge(dir, &["run", "--config", "pipe.yaml"]).expect_ok("run");
     let out = sparge(dir, &["inspect", "out/settle.h5"]).expect_ok("inspect settle.h5").stdout;
-    for expected in ["stage:        settle (final)", "particles:    100 = 100 soil", "porosity", "provenance:", "1. pack.h5", "stage pack (final)", "SHA-256 matches"] {
+    for expected in [
+        "stage:        settle (final)",
+        "particles:    100 = 100 soil",
+        "walls:        floor, x_min, x_max, y_min, y_max\n",
+        "porosity",
+        "provenance:",
+        "1. pack.h5",
+        "stage pack (final)",
+        "SHA-256 matches",
+    ] {
         assert!(out.contains(expected), "`{expected}` missing from:\n{out}");
     }
     let pack = sparge(dir, &["inspect", "out/pack.h5"]).expect_ok("inspect pack.h5").stdout;

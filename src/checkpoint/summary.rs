@@ -6,6 +6,7 @@ use super::layout as l;
 use super::read::{open, read, read_provenance, Reader};
 use super::{file_sha256, Checkpoint, CheckpointError, Provenance};
 use crate::particles::ParticleKind;
+use crate::scene::WallShape;
 use std::collections::HashSet;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -46,13 +47,16 @@ fn describe(out: &mut String, path: &Path, c: &Checkpoint, extra_groups: &[Strin
         })
         .collect();
     writeln!(out, "particles:    {} = {}", p.len(), per_kind.join(", "))?;
-    writeln!(
-        out,
-        "contacts:     {} particle–particle, {} particle–wall; {} walls",
-        c.contacts.pairs.len(),
-        c.contacts.walls.len(),
-        c.walls.len()
-    )?;
+    writeln!(out, "contacts:     {} particle–particle, {} particle–wall", c.contacts.pairs.len(), c.contacts.walls.len())?;
+    let walls: Vec<String> = c
+        .walls
+        .iter()
+        .map(|w| match w.shape {
+            WallShape::Plane { .. } => w.name.clone(),
+            WallShape::Box(_) => format!("{} (solid box)", w.name),
+        })
+        .collect();
+    writeln!(out, "walls:        {}", walls.join(", "))?;
     writeln!(out, "step:         {}", c.state.step)?;
     writeln!(out, "time:         {:.6} s (dt = {:.4e} s)", c.state.time_s, c.state.dt_s)?;
     writeln!(out, "seed:         {}", c.provenance.seed)?;
