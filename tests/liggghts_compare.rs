@@ -237,22 +237,10 @@ const APPROACH_M_S: f64 = 0.1;
 
 /// One head-on collision in both codes, compared and asserted; returns the LIGGGHTS version line.
 fn compare_pair(bin: &Path, case: &PairCase) -> String {
-    let mut c = config(0.0, None);
-    let p = contact_mut(&mut c, ContactKind::SoilSoil);
-    p.normal_damping_ratio = case.beta;
-    p.shear_damping_ratio = case.beta;
+    let pair = head_on_pair(case.radii_m, case.densities, case.beta, APPROACH_M_S, default_safety(), 10.5);
+    let p = &pair.config.contacts.soil_soil;
     let (modulus, kappa, friction) = (p.effective_modulus_pa, p.stiffness_ratio, p.friction);
-    let [r1, r2] = case.radii_m;
-    let (m1, m2) = (sphere_mass_kg(r1, case.densities[0]), sphere_mass_kg(r2, case.densities[1]));
-    let v1 = APPROACH_M_S * m2 / (m1 + m2);
-    let v2 = v1 - APPROACH_M_S;
-    let mut particles = Particles::default();
-    push_sphere(&mut particles, ParticleKind::Soil, r1, case.densities[0], Vec3::ZERO, Vec3::new(v1, 0.0, 0.0));
-    push_sphere(&mut particles, ParticleKind::Soil, r2, case.densities[1], Vec3::new(1.0, 0.0, 0.0), Vec3::new(v2, 0.0, 0.0));
-    let scene = scene(&c, vec![], &particles);
-    let dt = default_dt(&particles, &scene);
-    let gap = APPROACH_M_S * dt * 10.5;
-    particles.position_m[1].x = r1 + r2 + gap;
+    let ([r1, r2], [m1, m2], dt, gap) = (case.radii_m, pair.masses_kg, pair.dt_s, pair.gap_m);
     let k_n = PI * r1.min(r2).powi(2) * modulus / (r1 + r2);
     let m_c = m1 * m2 / (m1 + m2);
     let duration = collision_duration_s(k_n, m_c, case.beta);
@@ -278,7 +266,7 @@ fn compare_pair(bin: &Path, case: &PairCase) -> String {
             ("out", "pair.txt".to_string()),
         ],
     );
-    let mut e = engine(scene, particles, dt);
+    let mut e = engine(pair.scene, pair.particles, dt);
     let ours = with_threads(1, || observe_collision(&mut e, pair_gap, pair_opening_rate, 10 * nsteps));
     let version = run.finish();
     let series: Vec<(f64, f64, f64)> = run.rows("pair.txt").iter().map(|r| (r[0] * dt, r[1], r[2])).collect();

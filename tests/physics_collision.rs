@@ -71,26 +71,12 @@ struct PairCase {
 /// `APPROACH_M_S` and zero total momentum; the gap closes after `10 + entry_phase`
 /// steps. Returns the engine and the expected (duration, restitution).
 fn pair_engine(case: &PairCase, entry_phase: f64, safety: f64) -> (Engine, f64, f64) {
-    let mut c = config(0.0, None);
-    let p = contact_mut(&mut c, ContactKind::SoilSoil);
-    p.normal_damping_ratio = case.beta;
-    p.shear_damping_ratio = case.beta;
-    let [r1, r2] = case.radii_m;
-    let (m1, m2) = (sphere_mass_kg(r1, case.densities[0]), sphere_mass_kg(r2, case.densities[1]));
-    // zero total momentum: v1 m1 = -v2 m2, v1 - v2 = APPROACH
-    let v1 = APPROACH_M_S * m2 / (m1 + m2);
-    let v2 = v1 - APPROACH_M_S;
-    let mut particles = Particles::default();
-    push_sphere(&mut particles, ParticleKind::Soil, r1, case.densities[0], Vec3::ZERO, Vec3::new(v1, 0.0, 0.0));
-    push_sphere(&mut particles, ParticleKind::Soil, r2, case.densities[1], Vec3::new(1.0, 0.0, 0.0), Vec3::new(v2, 0.0, 0.0));
-    let scene = scene(&c, vec![], &particles);
-    let dt = dt_with_safety(&particles, &scene, safety);
-    let gap = APPROACH_M_S * dt * (10.0 + entry_phase);
-    particles.position_m[1].x = r1 + r2 + gap;
+    let pair = head_on_pair(case.radii_m, case.densities, case.beta, APPROACH_M_S, safety, 10.0 + entry_phase);
+    let ([r1, r2], [m1, m2]) = (case.radii_m, pair.masses_kg);
     let k = analytic_stiffness(r1, Some(r2));
     let m_c = m1 * m2 / (m1 + m2);
     let expected = (analytic_duration(k, m_c, case.beta), analytic_restitution(case.beta));
-    (engine(scene, particles, dt), expected.0, expected.1)
+    (engine(pair.scene, pair.particles, pair.dt_s), expected.0, expected.1)
 }
 
 fn pair_gap(p: &Particles) -> f64 {

@@ -221,3 +221,43 @@ pub fn observe_collision(
     }
     panic!("no complete collision within {max_steps} steps (started: {start:?})");
 }
+
+/// Two soil spheres about to collide head-on (see [`head_on_pair`]).
+pub struct HeadOnPair {
+    /// The configuration (no gravity, no water, soil–soil damping β).
+    pub config: Config,
+    /// Sphere 0 at the origin, sphere 1 on +x, approaching with zero total momentum.
+    pub particles: Particles,
+    /// The scene without walls.
+    pub scene: Scene,
+    /// The time step, s.
+    pub dt_s: f64,
+    /// The two masses, kg.
+    pub masses_kg: [f64; 2],
+    /// The initial gap, m.
+    pub gap_m: f64,
+}
+
+/// Two soil spheres of `radii_m` and `densities` on the x axis, closing at
+/// `approach_m_s` with zero total momentum, soil–soil normal and shear damping
+/// ratio `beta`, the time step `safety` × critical, and the gap closing after
+/// `steps_to_contact` steps.
+pub fn head_on_pair(radii_m: [f64; 2], densities: [f64; 2], beta: f64, approach_m_s: f64, safety: f64, steps_to_contact: f64) -> HeadOnPair {
+    let mut config = config(0.0, None);
+    let p = contact_mut(&mut config, ContactKind::SoilSoil);
+    p.normal_damping_ratio = beta;
+    p.shear_damping_ratio = beta;
+    let [r1, r2] = radii_m;
+    let masses_kg = [sphere_mass_kg(r1, densities[0]), sphere_mass_kg(r2, densities[1])];
+    // zero total momentum: v1 m1 = -v2 m2, v1 - v2 = approach
+    let v1 = approach_m_s * masses_kg[1] / (masses_kg[0] + masses_kg[1]);
+    let v2 = v1 - approach_m_s;
+    let mut particles = Particles::default();
+    push_sphere(&mut particles, ParticleKind::Soil, r1, densities[0], Vec3::ZERO, Vec3::new(v1, 0.0, 0.0));
+    push_sphere(&mut particles, ParticleKind::Soil, r2, densities[1], Vec3::new(1.0, 0.0, 0.0), Vec3::new(v2, 0.0, 0.0));
+    let scene = scene(&config, vec![], &particles);
+    let dt_s = dt_with_safety(&particles, &scene, safety);
+    let gap_m = approach_m_s * dt_s * steps_to_contact;
+    particles.position_m[1].x = r1 + r2 + gap_m;
+    HeadOnPair { config, particles, scene, dt_s, masses_kg, gap_m }
+}
