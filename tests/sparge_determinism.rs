@@ -135,3 +135,28 @@ fn one_and_two_threads_give_the_same_bits() {
     println!("{} particles, {} contact pairs in the history at the end", p.len(), one.ckpt.contacts.pairs.len());
     assert_same_bits("1 thread vs 2 threads", &r.result, &one);
 }
+
+/// A run made for a shorter time (`sparge.max_time_s` 60 % of the reference's),
+/// paused, and resumed with `--set sparge.max_time_s` of the reference gives the
+/// reference's bits: the stop criteria may change on resume, and only they (any
+/// other key is refused, naming the ones allowed).
+#[test]
+fn a_resume_may_extend_the_run_time_and_nothing_else() {
+    let r = reference();
+    let steps = r.result.ckpt.state.step;
+    let n = steps * 3 / 10 + 5;
+    let out = r.dir.join("extended.h5");
+    let short = "sparge.max_time_s=0.012";
+    run_binary(&["--threads", "2", "sparge", s(&r.settled), "-o", s(&out), "--set", short, "--stop-at-step", &n.to_string()]);
+    let periodic = sparge_pipe::stages::sparge::periodic_path(&out);
+    let refused = binary()
+        .args(["sparge", "--resume", s(&periodic), "-o", s(&out), "--set", "sparge.injection_interval_s=2e-5"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(!refused.status.success() && stderr.contains("stop criteria") && stderr.contains("sparge.max_vented"), "{stderr}");
+    run_binary(&["--threads", "2", "sparge", "--resume", s(&periodic), "-o", s(&out), "--set", "sparge.max_time_s=0.02"]);
+    let extended = read_sparge(&out);
+    assert_same_bits("run extended on resume vs uninterrupted", &r.result, &extended);
+    assert!(extended.ckpt.provenance.resumed_by[0].contains("sparge.max_time_s=0.02"), "{:?}", extended.ckpt.provenance.resumed_by);
+}

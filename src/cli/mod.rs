@@ -69,10 +69,6 @@ pub struct ConfigArgs {
 }
 
 impl ConfigArgs {
-    /// True when a file or an override was given.
-    pub fn is_given(&self) -> bool {
-        self.config.is_some() || !self.overrides.is_empty()
-    }
     /// The configuration for a stage reading `input`: the file if given, else the
     /// configuration stored in `input`; `--set` applies on top of either. `None`
     /// when neither a file nor an override was given (the stage uses the input's).
@@ -134,10 +130,10 @@ impl RunControl {
             (None, Some(r)) => (r, true),
             _ => anyhow::bail!("give the {what}, or --resume PERIODIC_CHECKPOINT"),
         };
-        if resume && self.config.is_given() {
-            anyhow::bail!("--resume continues with the checkpoint's own configuration; drop --config/--set");
+        if resume && self.config.config.is_some() {
+            anyhow::bail!("--resume continues with the checkpoint's own configuration; drop --config (--set may change its stop criteria)");
         }
-        let config = if resume { None } else { self.config.load_over(&input)? };
+        let config = self.config.load_over(&input)?;
         let output = match self.output {
             Some(o) => o,
             None => match &config {

@@ -25,7 +25,8 @@ pub struct StageOptions {
     pub input: PathBuf,
     /// Continue the periodic checkpoint `input` with its own configuration.
     pub resume: bool,
-    /// Configuration (default: the input's; ignored on resume).
+    /// Configuration (default: the input's; on resume the checkpoint's own with
+    /// at most its stop criteria changed, see [`resumed_config`]).
     pub config: Option<Config>,
     /// The result file.
     pub output: PathBuf,
@@ -63,6 +64,26 @@ pub fn periodic_path(output: &Path) -> PathBuf {
 /// from (see `build.rs`).
 pub const PROGRAM_VERSION: &str =
     concat!("sparge-pipe ", env!("CARGO_PKG_VERSION"), " (", env!("SPARGE_PIPE_COMMIT"), ")");
+
+/// The configuration a resumed stage continues with: the checkpoint's own, or
+/// `given` when it differs from it only in the stop criteria (`sparge.max_time_s`,
+/// `sparge.max_vented`, `settle.max_time_s`), which decide when a run ends and not
+/// what it does before: a run extended so continues bit for bit as one started
+/// with the new criteria.
+pub fn resumed_config(stored: Config, given: Option<&Config>) -> anyhow::Result<Config> {
+    let Some(given) = given else { return Ok(stored) };
+    let mut rest = given.clone();
+    rest.sparge.max_time_s = stored.sparge.max_time_s;
+    rest.sparge.max_vented = stored.sparge.max_vented;
+    rest.settle.max_time_s = stored.settle.max_time_s;
+    if rest != stored {
+        bail!(
+            "--resume continues with the checkpoint's own configuration; only its stop criteria may change \
+             (--set sparge.max_time_s, sparge.max_vented or settle.max_time_s)"
+        );
+    }
+    Ok(given.clone())
+}
 
 /// The provenance of a resumed run: its own, plus this invocation.
 pub fn resumed_provenance(stored: &Provenance) -> Provenance {

@@ -133,7 +133,8 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         if input.stage != "settle" || input.status != Status::Periodic {
             bail!("{} is not a periodic settle checkpoint (stage {}), so it cannot be resumed", options.input.display(), input.stage);
         }
-        let config = config::load_str(&input.config_yaml, &options.input.display().to_string(), &[])?;
+        let stored = config::load_str(&input.config_yaml, &options.input.display().to_string(), &[])?;
+        let config = super::resumed_config(stored, options.config.as_ref())?;
         (config, input.state.clone(), input.contacts.clone(), super::resumed_provenance(&input.provenance))
     } else {
         let config = match &options.config {

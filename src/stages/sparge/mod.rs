@@ -319,7 +319,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         if input.stage != "sparge" || input.status != Status::Periodic {
             bail!("{source} is not a periodic sparge checkpoint (stage {}), so it cannot be resumed", input.stage);
         }
-        let config = config::load_str(&input.config_yaml, &source, &[])?;
+        let config = super::resumed_config(config::load_str(&input.config_yaml, &source, &[])?, options.config.as_ref())?;
         let file = hdf5::File::open(&options.input).with_context(|| format!("opening {source}"))?;
         let record = record::read_record(&file).with_context(|| format!("reading the sparge record of {source}"))?;
         let rng = input.rng.with_context(|| format!("{source} has no generator state"))?;
