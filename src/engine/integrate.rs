@@ -9,8 +9,8 @@ use super::contacts::ContactSums;
 use super::{ForceBalance, Instability, State};
 use crate::math::Vec3;
 use crate::physics::fluid::{
-    gravity_and_buoyancy_n, sphere_inertia_kg_m2, stokes_drag_coefficient_n_s_m,
-    velocity_after_linear_drag_m_s,
+    fully_immersed, gravity_and_buoyancy_n, sphere_inertia_kg_m2, stokes_drag_coefficient_n_s_m,
+    LinearDragStep,
 };
 use crate::scene::Scene;
 use rayon::prelude::*;
@@ -56,11 +56,55 @@ fn sign(x: f64) -> f64 {
     }
 }
 
+/// The terms of one particle's update that depend on its mass, radius and depth.
+/// Wholly under water they do not depend on the depth, so a run of equal particles
+/// (monosize bubbles or grains) computes them once: the same bits as for each alone.
+#[derive(Clone, Copy)]
+struct BodyTerms {
+    mass_kg: f64,
+    radius_m: f64,
+    /// Gravity plus buoyancy, N.
+    body_force_n: Vec3,
+    drag_coefficient_n_s_m: f64,
+    drag_step: LinearDragStep,
+    /// dt / I, the angular velocity gained per unit torque, rad/(s N m).
+    spin_gain: f64,
+}
+
+impl BodyTerms {
+    fn new(mass_kg: f64, radius_m: f64, z_m: f64, scene: &Scene, dt_s: f64) -> Self {
+        let water = &scene.water;
+        let drag = stokes_drag_coefficient_n_s_m(water.viscosity_pa_s, radius_m, z_m, water.surface_z_m);
+        BodyTerms {
+            mass_kg,
+            radius_m,
+            body_force_n: gravity_and_buoyancy_n(mass_kg, radius_m, z_m, water.surface_z_m, water.density_kg_m3, scene.gravity_m_s2),
+            drag_coefficient_n_s_m: drag,
+            drag_step: LinearDragStep::new(mass_kg, drag, dt_s),
+            spin_gain: dt_s / sphere_inertia_kg_m2(mass_kg, radius_m),
+        }
+    }
+
+    /// The terms of a particle, from `last` when that was an equal particle and
+    /// both are wholly under water.
+    #[inline]
+    fn of(last: &mut Option<BodyTerms>, mass_kg: f64, radius_m: f64, z_m: f64, scene: &Scene, dt_s: f64) -> BodyTerms {
+        let immersed = fully_immersed(radius_m, z_m, scene.water.surface_z_m);
+        match *last {
+            Some(t) if immersed && t.mass_kg == mass_kg && t.radius_m == radius_m => t,
+            _ => {
+                let t = BodyTerms::new(mass_kg, radius_m, z_m, scene, dt_s);
+                *last = immersed.then_some(t);
+                t
+            }
+        }
+    }
+}
+
 /// Integrates every moving particle over one step (those from `start` on: the
 /// particles before it are fixed). Returns the force balance when asked for.
 pub fn advance(state: &mut State, scene: &Scene, work: &mut Workspace, measure: bool, start: usize) -> Option<ForceBalance> {
     let dt = state.dt_s;
-    let water = scene.water;
     let alpha = scene.local_damping;
     let p = &mut state.particles;
     let c = &work.contact;
@@ -74,26 +118,25 @@ pub fn advance(state: &mut State, scene: &Scene, work: &mut Workspace, measure: 
         .into_par_iter()
         .with_min_len(MIN_CHUNK)
         .enumerate()
-        .for_each(|(k, (x, v, w, unbalanced, applied))| {
+        .for_each_init(|| None, |last, (k, (x, v, w, unbalanced, applied))| {
             let i = start + k;
             if p.fixed[i] {
                 return;
             }
-            let (m, r) = (p.mass_kg[i], p.radius_m[i]);
-            let body = gravity_and_buoyancy_n(m, r, x.z, water.surface_z_m, water.density_kg_m3, scene.gravity_m_s2);
-            let drag_coefficient = stokes_drag_coefficient_n_s_m(water.viscosity_pa_s, r, x.z, water.surface_z_m);
-            let force = c.force_n[i] + body;
+            let terms = BodyTerms::of(last, p.mass_kg[i], p.radius_m[i], x.z, scene, dt);
+            let force = c.force_n[i] + terms.body_force_n;
             if measure {
-                *unbalanced = (force - *v * drag_coefficient).norm();
-                *applied = c.magnitude_sum_n[i] + body.norm() + drag_coefficient * v.norm();
+                let drag = terms.drag_coefficient_n_s_m;
+                *unbalanced = (force - *v * drag).norm();
+                *applied = c.magnitude_sum_n[i] + terms.body_force_n.norm() + drag * v.norm();
             }
             let (force, torque) = if alpha > 0.0 {
                 (local_damping(force, *v, alpha), local_damping(c.torque_n_m[i], *w, alpha))
             } else {
                 (force, c.torque_n_m[i])
             };
-            *v = velocity_after_linear_drag_m_s(*v, force, m, drag_coefficient, dt);
-            *w += torque * (dt / sphere_inertia_kg_m2(m, r));
+            *v = terms.drag_step.velocity_after(*v, force);
+            *w += torque * terms.spin_gain;
             *x += *v * dt;
         });
     if !measure {

@@ -40,12 +40,19 @@ pub fn immersed_volume_m3(radius_m: f64, z_m: f64, surface_z_m: f64) -> f64 {
     let depth_of_bottom = surface_z_m - (z_m - radius_m);
     if depth_of_bottom <= 0.0 {
         0.0
-    } else if depth_of_bottom >= 2.0 * radius_m {
+    } else if fully_immersed(radius_m, z_m, surface_z_m) {
         sphere_volume_m3(radius_m)
     } else {
         let h = depth_of_bottom;
         PI * h * h * (3.0 * radius_m - h) / 3.0
     }
+}
+
+/// Whether a sphere is wholly below the water surface: its buoyancy and drag then
+/// do not depend on its depth.
+#[inline]
+pub fn fully_immersed(radius_m: f64, z_m: f64, surface_z_m: f64) -> bool {
+    surface_z_m - (z_m - radius_m) >= 2.0 * radius_m
 }
 
 /// Gravity plus buoyancy on one sphere (MODEL.md §3: `m g` down, `ρ_w V g` up), N.
@@ -113,19 +120,41 @@ pub fn velocity_after_linear_drag_m_s(
     drag_coefficient_n_s_m: f64,
     dt_s: f64,
 ) -> Vec3 {
-    let x = drag_coefficient_n_s_m * dt_s / mass_kg;
-    if x == 0.0 {
-        return velocity_m_s + force_n * (dt_s / mass_kg);
+    LinearDragStep::new(mass_kg, drag_coefficient_n_s_m, dt_s).velocity_after(velocity_m_s, force_n)
+}
+
+/// [`velocity_after_linear_drag_m_s`] as its two factors, `v' = v decay + F gain`
+/// with `decay = e^{−x}`, `gain = (dt / m) φ(x)`. They depend on the particle only
+/// through its mass and drag coefficient, so equal particles can share them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearDragStep {
+    decay: f64,
+    gain_s_kg: f64,
+}
+
+impl LinearDragStep {
+    /// The factors for mass `m`, drag coefficient `c` and step `dt`.
+    pub fn new(mass_kg: f64, drag_coefficient_n_s_m: f64, dt_s: f64) -> Self {
+        let x = drag_coefficient_n_s_m * dt_s / mass_kg;
+        if x == 0.0 {
+            return LinearDragStep { decay: 1.0, gain_s_kg: dt_s / mass_kg };
+        }
+        // Below 1e-4 the series is exact to double precision and far cheaper than exp
+        // (soil grains in water have x ~ 1e-7).
+        let (decay, phi) = if x < 1e-4 {
+            (1.0 - x * (1.0 - x * (0.5 - x / 6.0)), 1.0 - x * (0.5 - x * (1.0 / 6.0 - x / 24.0)))
+        } else {
+            let decay_minus_one = (-x).exp_m1(); // one transcendental call for both
+            (1.0 + decay_minus_one, -decay_minus_one / x)
+        };
+        LinearDragStep { decay, gain_s_kg: dt_s / mass_kg * phi }
     }
-    // Below 1e-4 the series is exact to double precision and far cheaper than exp
-    // (soil grains in water have x ~ 1e-7).
-    let (decay, phi) = if x < 1e-4 {
-        (1.0 - x * (1.0 - x * (0.5 - x / 6.0)), 1.0 - x * (0.5 - x * (1.0 / 6.0 - x / 24.0)))
-    } else {
-        let decay_minus_one = (-x).exp_m1(); // one transcendental call for both
-        (1.0 + decay_minus_one, -decay_minus_one / x)
-    };
-    velocity_m_s * decay + force_n * (dt_s / mass_kg * phi)
+
+    /// The velocity after the step from `velocity_m_s` under the constant `force_n`.
+    #[inline]
+    pub fn velocity_after(&self, velocity_m_s: Vec3, force_n: Vec3) -> Vec3 {
+        velocity_m_s * self.decay + force_n * self.gain_s_kg
+    }
 }
 
 #[cfg(test)]
