@@ -8,6 +8,7 @@
 
 use super::Analysis;
 use anyhow::{anyhow, Context, Result};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -126,6 +127,47 @@ where
     Ok(())
 }
 
+/// The axes of a figure: their descriptions, the room for the y tick labels, and
+/// whether the grid is drawn (not under a colour map).
+pub(crate) struct Axes<'s> {
+    pub x_desc: &'s str,
+    pub y_desc: &'s str,
+    pub y_label_area_px: u32,
+    pub grid: bool,
+}
+
+/// A chart over `x` × `y` in the look every figure shares (caption, margins, tick
+/// labels and axis descriptions in the bundled font), its axes drawn.
+pub(crate) fn chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    caption: &str,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    axes: Axes,
+) -> std::result::Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
+    let mut c = ChartBuilder::on(area)
+        .caption(caption, font(20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(axes.y_label_area_px)
+        .build_cartesian_2d(x, y)?;
+    let mut mesh = c.configure_mesh();
+    mesh.x_desc(axes.x_desc)
+        .y_desc(axes.y_desc)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(font(13))
+        .axis_desc_style(font(15));
+    if !axes.grid {
+        mesh.disable_mesh();
+    }
+    mesh.draw()?;
+    Ok(c)
+}
+
 /// A non-empty range around finite values (for axes of degenerate data).
 pub fn span(lo: f64, hi: f64) -> std::ops::Range<f64> {
     let (lo, hi) = if lo.is_finite() && hi.is_finite() { (lo, hi) } else { (0.0, 1.0) };
@@ -212,20 +254,8 @@ where
         ),
         None => format!("Exit flux, {} exits", roi.exits_used),
     };
-    let mut c = ChartBuilder::on(root)
-        .caption(caption, font(20))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(80)
-        .build_cartesian_2d(span(-0.5 * lx, 0.5 * lx), span(0.0, ymax))?;
-    c.configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("exits per unit area and time (1/(m² s))")
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(font(13))
-        .axis_desc_style(font(15))
-        .draw()?;
+    let axes = Axes { x_desc: "x (m)", y_desc: "exits per unit area and time (1/(m² s))", y_label_area_px: 80, grid: true };
+    let mut c = chart(root, &caption, span(-0.5 * lx, 0.5 * lx), span(0.0, ymax), axes)?;
     let bars = roi.edges_x_m.windows(2).zip(&roi.flux_x).map(|(e, &q)| {
         Rectangle::new([(e[0], 0.0), (e[1], q)], RGBColor(70, 110, 180).mix(0.75).filled())
     });
@@ -250,21 +280,9 @@ where
     let (lx, ly) = (a.box_m[0], a.box_m[1]);
     let (left, right) = root.split_horizontally(FIGURE_SIZE.0 - 130);
     let max = roi.map_flux.iter().copied().fold(0.0, f64::max);
-    let mut c = ChartBuilder::on(&left)
-        .caption(format!("Exit flux over the surface ({} exits)", roi.exits_used), font(20))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(span(-0.5 * lx, 0.5 * lx), span(-0.5 * ly, 0.5 * ly))?;
-    c.configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m)")
-        .disable_mesh()
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(font(13))
-        .axis_desc_style(font(15))
-        .draw()?;
+    let axes = Axes { x_desc: "x (m)", y_desc: "y (m)", y_label_area_px: 60, grid: false };
+    let caption = format!("Exit flux over the surface ({} exits)", roi.exits_used);
+    let mut c = chart(&left, &caption, span(-0.5 * lx, 0.5 * lx), span(-0.5 * ly, 0.5 * ly), axes)?;
     let nx = roi.map_edges_x_m.len() - 1;
     let ex = &roi.map_edges_x_m;
     let ey = &roi.map_edges_y_m;
@@ -292,21 +310,8 @@ where
         Some(f) => format!("Plume side view: α = {:.1}°", f.alpha_deg),
         None => "Plume side view (no cone fitted)".to_string(),
     };
-    let mut c = ChartBuilder::on(&left)
-        .caption(caption, font(20))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(span(-0.5 * lx, 0.5 * lx), span(0.0, ztop))?;
-    c.configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("z (m)")
-        .disable_mesh()
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(font(13))
-        .axis_desc_style(font(15))
-        .draw()?;
+    let axes = Axes { x_desc: "x (m)", y_desc: "z (m)", y_label_area_px: 60, grid: false };
+    let mut c = chart(&left, &caption, span(-0.5 * lx, 0.5 * lx), span(0.0, ztop), axes)?;
     let nx = sv.edges_x_m.len() - 1;
     let ns = sv.plane_h_m.len();
     let dz = if ns > 0 { (ztop - z0) / ns as f64 } else { 0.0 };
@@ -359,20 +364,8 @@ where
         (Some(f), None) => format!("{:.0} % lateral extent: α = {:.2}°", 100.0 * ang.share, f.alpha_deg),
         _ => format!("{:.0} % lateral extent (no fit)", 100.0 * ang.share),
     };
-    let mut c = ChartBuilder::on(root)
-        .caption(caption, font(20))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d(span(0.0, hmax), span(0.0, wmax))?;
-    c.configure_mesh()
-        .x_desc("height above the nozzle (m)")
-        .y_desc("half-width |x − x_nozzle| (m)")
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(font(13))
-        .axis_desc_style(font(15))
-        .draw()?;
+    let axes = Axes { x_desc: "height above the nozzle (m)", y_desc: "half-width |x − x_nozzle| (m)", y_label_area_px: 70, grid: true };
+    let mut c = chart(root, &caption, span(0.0, hmax), span(0.0, wmax), axes)?;
     let pts = |used: bool| {
         ang.plane_h_m
             .iter()
@@ -408,27 +401,13 @@ where
     let lo = e.first().copied().unwrap_or(0.0);
     let hi = e.last().copied().unwrap_or(1.0);
     let ymax = r.hist_counts.iter().copied().max().unwrap_or(0).max(1) as f64 * 1.1;
-    let mut c = ChartBuilder::on(root)
-        .caption(
-            format!(
-                "Rise time (injection to exit), {} bubbles, median {}",
-                r.values_s.len(),
-                r.median_s.map_or("n/a".into(), |m| format!("{m:.4} s"))
-            ),
-            font(20),
-        )
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d(span(lo, hi), span(0.0, ymax))?;
-    c.configure_mesh()
-        .x_desc("rise time (s)")
-        .y_desc("bubbles per bin")
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(font(13))
-        .axis_desc_style(font(15))
-        .draw()?;
+    let caption = format!(
+        "Rise time (injection to exit), {} bubbles, median {}",
+        r.values_s.len(),
+        r.median_s.map_or("n/a".into(), |m| format!("{m:.4} s"))
+    );
+    let axes = Axes { x_desc: "rise time (s)", y_desc: "bubbles per bin", y_label_area_px: 70, grid: true };
+    let mut c = chart(root, &caption, span(lo, hi), span(0.0, ymax), axes)?;
     c.draw_series(e.windows(2).zip(&r.hist_counts).map(|(e, &n)| {
         Rectangle::new([(e[0], 0.0), (e[1], n as f64)], RGBColor(90, 150, 90).mix(0.8).filled())
     }))?;
@@ -451,20 +430,9 @@ where
         .max(1e-9)
         * 1.15;
     let state = if s.reached { "steady state reached" } else { "steady state NOT reached" };
-    let mut c = ChartBuilder::on(root)
-        .caption(format!("Bubbles per unit time: {state}"), font(20))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(80)
-        .build_cartesian_2d(span(t.t0_s, t.t_end_s), span(0.0, ymax))?;
-    c.configure_mesh()
-        .x_desc("time (s)")
-        .y_desc("bubbles per second (1/s)")
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(font(13))
-        .axis_desc_style(font(15))
-        .draw()?;
+    let axes = Axes { x_desc: "time (s)", y_desc: "bubbles per second (1/s)", y_label_area_px: 80, grid: true };
+    let caption = format!("Bubbles per unit time: {state}");
+    let mut c = chart(root, &caption, span(t.t0_s, t.t_end_s), span(0.0, ymax), axes)?;
     let shade = if s.reached { GREEN.mix(0.15) } else { RGBColor(230, 120, 0).mix(0.15) };
     c.draw_series(std::iter::once(Rectangle::new([(s.start_s, 0.0), (s.end_s, ymax)], shade.filled())))?
         .label(format!("statistics window ({})", s.source.as_str()))

@@ -7,7 +7,7 @@
 //! `sweep_width.png/svg`. Without a key, results are placed by their order.
 
 use super::output::{csv_field, fmt_num, summary_rows, Value};
-use super::plot::{draw_legend, figure, font, register_font, span, tick, write_png, DrawResult, FIGURE_SIZE};
+use super::plot::{chart, draw_legend, figure, register_font, span, write_png, Axes, DrawResult, FIGURE_SIZE};
 use super::{Analysis, SpargeResult};
 use anyhow::{anyhow, bail, Result};
 use plotters::coord::Shift;
@@ -134,18 +134,9 @@ where
         .collect();
     let lo = pts.iter().map(|p| p.1 - p.2).fold(0.0, f64::min);
     let hi = pts.iter().map(|p| p.1 + p.2).fold(1.0, f64::max) * 1.1;
-    let mut c = ChartBuilder::on(root)
-        .caption(format!("Aeration angle against {param}"), font(20))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d(param_span(entries), span(lo, hi))?;
-    c.configure_mesh()
-        .x_desc(param)
-        .y_desc("α (deg)")
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(font(13)).axis_desc_style(font(15)).draw()?;
+    let axes = Axes { x_desc: param, y_desc: "α (deg)", y_label_area_px: 70, grid: true };
+    let caption = format!("Aeration angle against {param}");
+    let mut c = chart(root, &caption, param_span(entries), span(lo, hi), axes)?;
     for &(x, y, e) in &pts {
         c.draw_series(std::iter::once(PathElement::new(vec![(x, y - e), (x, y + e)], BLACK.stroke_width(1))))?;
     }
@@ -169,20 +160,9 @@ where
         .flat_map(|e| e.analysis.roi.windows.iter().map(|w| 2.0 * w.half_width_m))
         .fold(1e-3, f64::max)
         * 1.1;
-    let mut c = ChartBuilder::on(root)
-        .caption(format!("Effective aeration width against {param}"), font(20))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d(param_span(entries), span(0.0, hi))?;
-    c.configure_mesh()
-        .x_desc(param)
-        .y_desc("centred window width (m)")
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(font(13))
-        .axis_desc_style(font(15))
-        .draw()?;
+    let axes = Axes { x_desc: param, y_desc: "centred window width (m)", y_label_area_px: 70, grid: true };
+    let caption = format!("Effective aeration width against {param}");
+    let mut c = chart(root, &caption, param_span(entries), span(0.0, hi), axes)?;
     let colours = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
     for (i, &s) in shares.iter().enumerate() {
         let col = colours[i % colours.len()];
