@@ -1,12 +1,14 @@
-//! Contact slots: one per candidate pair, holding its coefficients, its history and
-//! this step's force. The force law itself is in `physics::contact_law`.
+//! Contact slots: one per candidate pair, holding its coefficients and its history.
+//! The force law itself is in `physics::contact_law`.
 //!
 //! The slots are parallel arrays, not an array of structs: every step reads each
 //! candidate's bodies and touching flag, but the coefficients and history only of
 //! the touching ones (in a crowd of bubbles, 40 % of the candidates within a skin
-//! of 0.4 R are apart), and the sums read only the bodies, flags and forces. One
-//! thread computes and sums in the same sweep, so the forces are never stored and
-//! read back.
+//! of 0.4 R are apart). Each share of the step (`engine::shares`) computes its
+//! slots and adds every force into its own particles' sums as it goes; a force on
+//! a particle of an earlier share is owed to it and added there afterwards. So
+//! every particle adds its contacts in slot order (pairs, then walls), the bits of
+//! one serial sweep whatever the threads, and no force is stored and read back.
 
 use crate::math::Vec3;
 use crate::neighbour::NeighbourList;
@@ -15,8 +17,7 @@ use crate::physics::contact_law::{
     rolling_resistance_linear, ContactCoefficients, ContactHistory, ContactKinematics,
 };
 use crate::scene::{ContactKind, Scene, Wall};
-use rayon::prelude::*;
-use super::MIN_CHUNK;
+use super::shares::{Disjoint, Shares};
 
 /// Contact history of the touching contacts, keyed by particle ids: the
 /// checkpointed part of the contacts. Pairs are sorted by (id_j, id_i), wall
@@ -47,8 +48,6 @@ struct SlotTable<K> {
     touching: Vec<bool>,
     coefficients: Vec<ContactCoefficients>,
     history: Vec<ContactHistory>,
-    /// This step's force where `touching`; sized by the parallel compute only.
-    force: Vec<SlotForce>,
 }
 
 impl<K: Copy> SlotTable<K> {
@@ -96,26 +95,6 @@ impl<K: Copy> SlotTable<K> {
         self.coefficients.truncate(kept);
         self.history.truncate(kept);
     }
-
-    /// Evaluates `contact` on every slot in parallel, storing the forces.
-    fn compute_parallel(&mut self, contact: impl Fn((u32, u32), &ContactCoefficients, &mut ContactHistory, &mut bool) -> Option<SlotForce> + Sync) {
-        self.force.resize(self.len(), SlotForce::default());
-        (
-            self.body.par_chunks(MIN_CHUNK),
-            self.coefficients.par_chunks(MIN_CHUNK),
-            self.history.par_chunks_mut(MIN_CHUNK),
-            self.touching.par_chunks_mut(MIN_CHUNK),
-            self.force.par_chunks_mut(MIN_CHUNK),
-        )
-            .into_par_iter()
-            .for_each(|(body, coefficients, history, touching, force)| {
-                for k in 0..body.len() {
-                    if let Some(f) = contact(body[k], &coefficients[k], &mut history[k], &mut touching[k]) {
-                        force[k] = f;
-                    }
-                }
-            });
-    }
 }
 
 /// Per-particle sums of contact forces, reused every step.
@@ -138,42 +117,72 @@ impl ContactSums {
         self.magnitude_sum_n.resize(n, 0.0);
     }
 
-    fn zero_from(&mut self, first_moving: usize) {
-        self.force_n[first_moving..].fill(Vec3::ZERO);
-        self.torque_n_m[first_moving..].fill(Vec3::ZERO);
-        self.magnitude_sum_n[first_moving..].fill(0.0);
+    fn disjoint(&mut self) -> SumsView<'_> {
+        SumsView {
+            force_n: Disjoint::new(&mut self.force_n),
+            torque_n_m: Disjoint::new(&mut self.torque_n_m),
+            magnitude_sum_n: Disjoint::new(&mut self.magnitude_sum_n),
+        }
+    }
+}
+
+/// The sums, handed to the shares.
+struct SumsView<'a> {
+    force_n: Disjoint<'a, Vec3>,
+    torque_n_m: Disjoint<'a, Vec3>,
+    magnitude_sum_n: Disjoint<'a, f64>,
+}
+
+impl SumsView<'_> {
+    /// The sums of the particles `range`.
+    ///
+    /// # Safety
+    /// As [`Disjoint::range`]: ranges taken at the same time must not overlap.
+    unsafe fn share(&self, range: std::ops::Range<usize>) -> ShareSums<'_> {
+        ShareSums {
+            first: range.start,
+            // SAFETY: passed on to the caller.
+            force_n: unsafe { self.force_n.range(range.clone()) },
+            torque_n_m: unsafe { self.torque_n_m.range(range.clone()) },
+            magnitude_sum_n: unsafe { self.magnitude_sum_n.range(range) },
+        }
+    }
+}
+
+/// The sums of one share's particles (indexed by particle).
+struct ShareSums<'s> {
+    first: usize,
+    force_n: &'s mut [Vec3],
+    torque_n_m: &'s mut [Vec3],
+    magnitude_sum_n: &'s mut [f64],
+}
+
+impl ShareSums<'_> {
+    fn zero(&mut self) {
+        self.force_n.fill(Vec3::ZERO);
+        self.torque_n_m.fill(Vec3::ZERO);
+        self.magnitude_sum_n.fill(0.0);
     }
 
-    /// Adds a pair's force into both bodies (i < j: only i can be fixed, and a
-    /// fixed body's sums are not kept).
     #[inline]
-    fn add_pair(&mut self, (i, j): (u32, u32), f: &SlotForce, with_magnitudes: bool, first_moving: usize) {
-        let (i, j) = (i as usize, j as usize);
-        let i_moves = i >= first_moving;
-        if i_moves {
-            self.force_n[i] += f.force_on_i_n;
-            self.torque_n_m[i] += f.torque_on_i_n_m;
-        }
-        self.force_n[j] -= f.force_on_i_n;
-        self.torque_n_m[j] += f.torque_on_j_n_m;
-        if with_magnitudes {
-            let m = f.force_on_i_n.norm();
-            if i_moves {
-                self.magnitude_sum_n[i] += m;
-            }
-            self.magnitude_sum_n[j] += m;
+    fn add(&mut self, particle: usize, force_n: Vec3, torque_n_m: Vec3, magnitude_n: Option<f64>) {
+        let k = particle - self.first;
+        self.force_n[k] += force_n;
+        self.torque_n_m[k] += torque_n_m;
+        if let Some(m) = magnitude_n {
+            self.magnitude_sum_n[k] += m;
         }
     }
+}
 
-    #[inline]
-    fn add_wall(&mut self, i: u32, f: &SlotForce, with_magnitudes: bool) {
-        let i = i as usize;
-        self.force_n[i] += f.force_on_i_n;
-        self.torque_n_m[i] += f.torque_on_i_n_m;
-        if with_magnitudes {
-            self.magnitude_sum_n[i] += f.force_on_i_n.norm();
-        }
-    }
+/// A pair force on a particle of an earlier share, added there after that share's
+/// own pairs (in slot order, as one serial sweep adds them).
+#[derive(Clone, Copy, Debug)]
+struct Owed {
+    particle: u32,
+    force_n: Vec3,
+    torque_n_m: Vec3,
+    magnitude_n: Option<f64>,
 }
 
 /// All contact slots of the current neighbour lists.
@@ -186,58 +195,8 @@ pub struct ContactSlots {
     spare_walls: SlotTable<(u64, u16)>,
     /// False while the slots hold only restored history (no coefficients yet).
     coefficients_current: bool,
-    incidence: Incidence,
-}
-
-/// For each particle, where its slots are, in the order a serial sweep over the
-/// slots (pairs, then walls) adds them: pairs are sorted by (j, i) and walls by
-/// particle, so a particle's pairs as body j and its walls are contiguous runs, and
-/// only its pairs as body i (later in the order, by increasing j) need an index.
-/// So each particle's sums can be gathered in parallel with the serial sweep's
-/// bits. Rebuilt after any change of the slots.
-#[derive(Debug, Default)]
-struct Incidence {
-    /// `pairs[as_j_start[k]..as_j_start[k + 1]]` have j = k.
-    as_j_start: Vec<u32>,
-    /// `as_i[as_i_start[k]..as_i_start[k + 1]]` index the pairs with i = k.
-    as_i_start: Vec<u32>,
-    as_i: Vec<u32>,
-    /// `walls[wall_start[k]..wall_start[k + 1]]` belong to particle k.
-    wall_start: Vec<u32>,
-    fill: Vec<u32>,
-    current: bool,
-}
-
-/// Fewest moving particles for which the parallel gather beats the serial sweep
-/// at 2 threads (measured: slower with 2,500 and 7,500, 6 % faster with 11,000).
-const GATHER_MIN_PARTICLES: usize = 8192;
-
-/// `start[k]..start[k + 1]` = the items with `owner == k`, from the counts.
-fn prefix_from_owners(start: &mut Vec<u32>, n: usize, owners: impl Iterator<Item = u32>) {
-    start.clear();
-    start.resize(n + 1, 0);
-    for k in owners {
-        start[k as usize + 1] += 1;
-    }
-    for k in 0..n {
-        start[k + 1] += start[k];
-    }
-}
-
-impl Incidence {
-    fn build(&mut self, n: usize, pairs: &[(u32, u32)], walls: &[(u32, u32)]) {
-        prefix_from_owners(&mut self.as_j_start, n, pairs.iter().map(|b| b.1));
-        prefix_from_owners(&mut self.wall_start, n, walls.iter().map(|b| b.0));
-        prefix_from_owners(&mut self.as_i_start, n, pairs.iter().map(|b| b.0));
-        self.as_i.resize(pairs.len(), 0);
-        self.fill.clear();
-        self.fill.extend_from_slice(&self.as_i_start[..n]);
-        for (index, &(i, _)) in pairs.iter().enumerate() {
-            self.as_i[self.fill[i as usize] as usize] = index as u32;
-            self.fill[i as usize] += 1;
-        }
-        self.current = true;
-    }
+    /// Per share, the forces it owes to earlier shares this step.
+    owed: Vec<Vec<Owed>>,
 }
 
 /// Fills `out` with one slot per candidate `bodies` (sorted by key, as `old` is):
@@ -307,7 +266,6 @@ impl ContactSlots {
             |(i, _)| wall_coefficients(i, p, scene),
         );
         self.coefficients_current = true;
-        self.incidence.current = false;
     }
 
     /// Slots for the candidates appended to `list` after `pairs_from` / `walls_from`
@@ -322,7 +280,6 @@ impl ContactSlots {
             let key = (p.id[i as usize], w);
             self.walls.push((i, w as u32), key, false, wall_coefficients(i, p, scene), ContactHistory::default());
         }
-        self.incidence.current = false;
     }
 
     /// Drops the slots of removed particles and renumbers the rest (see
@@ -331,102 +288,64 @@ impl ContactSlots {
         let (kept, renumbered) = (|i: u32| keep[i as usize], |i: u32| new_index[i as usize]);
         self.pairs.retain(|(i, j)| kept(i) && kept(j), |(i, j)| (renumbered(i), renumbered(j)));
         self.walls.retain(|(i, _)| kept(i), |(i, w)| (renumbered(i), w));
-        self.incidence.current = false;
     }
 
-    /// Evaluates the contact law on every slot and sums the forces into the
-    /// particles from `first_moving` on (the leading fixed particles' sums are
-    /// not needed). Each particle adds its contacts in slot order (pairs, then
-    /// walls), so the bits are those of one serial sweep whatever the threads:
-    /// one thread sweeps once, computing and adding; more compute in parallel,
-    /// then sweep the stored forces, or gather them per particle in parallel when
-    /// there are many particles.
-    pub fn step(&mut self, particles: &Particles, scene: &Scene, dt_s: f64, sums: &mut ContactSums, with_magnitudes: bool, first_moving: usize) {
+    /// The pair and wall slots' bodies (pairs sorted by j, walls by particle), from
+    /// which the step's shares are planned.
+    pub fn bodies(&self) -> (&[(u32, u32)], &[(u32, u32)]) {
+        (&self.pairs.body, &self.walls.body)
+    }
+
+    /// Evaluates the contact law on every slot and sums the forces into the moving
+    /// particles (the leading fixed particles' sums are not kept), each share on
+    /// its own thread: first its pairs, then the forces later shares owe it and its
+    /// walls. Each particle adds its contacts in slot order, pairs then walls: the
+    /// bits of one serial sweep whatever the threads.
+    pub fn step(&mut self, particles: &Particles, scene: &Scene, dt_s: f64, sums: &mut ContactSums, with_magnitudes: bool, shares: &Shares) {
         let p = particles;
-        let pair = |b, c: &_, h: &mut _, t: &mut _| pair_force(p, b, c, h, t, dt_s);
-        let wall = |b, c: &_, h: &mut _, t: &mut _| wall_force(p, &scene.walls, b, c, h, t, dt_s);
-        if rayon::current_num_threads() == 1 {
-            sums.zero_from(first_moving);
-            let t = &mut self.pairs;
-            for k in 0..t.len() {
-                if let Some(f) = pair(t.body[k], &t.coefficients[k], &mut t.history[k], &mut t.touching[k]) {
-                    sums.add_pair(t.body[k], &f, with_magnitudes, first_moving);
+        let first_moving = shares.first_moving();
+        let magnitude = |f: &SlotForce| with_magnitudes.then(|| f.force_on_i_n.norm());
+        self.owed.resize_with(shares.list().len(), Vec::new);
+        let sums = sums.disjoint();
+        let t = &mut self.pairs;
+        let (body, coefficients) = (&t.body, &t.coefficients);
+        let (history, touching, owed) = (Disjoint::new(&mut t.history), Disjoint::new(&mut t.touching), Disjoint::new(&mut self.owed));
+        shares.run(|s, share| {
+            let slots = share.pair_slots.clone();
+            // SAFETY: the shares' particles, slots and indices do not overlap.
+            let (mut own, history, touching, owed) = unsafe {
+                (sums.share(share.particles.clone()), history.range(slots.clone()), touching.range(slots.clone()), &mut owed.range(s..s + 1)[0])
+            };
+            own.zero();
+            owed.clear();
+            for (k, slot) in slots.enumerate() {
+                let Some(f) = pair_force(p, body[slot], &coefficients[slot], &mut history[k], &mut touching[k], dt_s) else { continue };
+                let (i, j) = (body[slot].0 as usize, body[slot].1 as usize);
+                let m = magnitude(&f);
+                if i >= share.particles.start {
+                    own.add(i, f.force_on_i_n, f.torque_on_i_n_m, m);
+                } else if i >= first_moving {
+                    owed.push(Owed { particle: i as u32, force_n: f.force_on_i_n, torque_n_m: f.torque_on_i_n_m, magnitude_n: m });
                 }
+                own.add(j, -f.force_on_i_n, f.torque_on_j_n_m, m);
             }
-            let t = &mut self.walls;
-            for k in 0..t.len() {
-                if let Some(f) = wall(t.body[k], &t.coefficients[k], &mut t.history[k], &mut t.touching[k]) {
-                    sums.add_wall(t.body[k].0, &f, with_magnitudes);
-                }
+        });
+        let t = &mut self.walls;
+        let (body, coefficients) = (&t.body, &t.coefficients);
+        let (history, touching, owed) = (Disjoint::new(&mut t.history), Disjoint::new(&mut t.touching), &self.owed);
+        shares.run(|s, share| {
+            let slots = share.wall_slots.clone();
+            // SAFETY: as above.
+            let (mut own, history, touching) =
+                unsafe { (sums.share(share.particles.clone()), history.range(slots.clone()), touching.range(slots.clone())) };
+            for o in owed[s + 1..].iter().flatten().filter(|o| share.particles.contains(&(o.particle as usize))) {
+                own.add(o.particle as usize, o.force_n, o.torque_n_m, o.magnitude_n);
             }
-            return;
-        }
-        self.pairs.compute_parallel(pair);
-        self.walls.compute_parallel(wall);
-        if sums.force_n.len() - first_moving < GATHER_MIN_PARTICLES {
-            self.scatter(sums, with_magnitudes, first_moving);
-        } else {
-            self.gather(sums, with_magnitudes, first_moving);
-        }
-    }
-
-    /// One sweep over the stored forces, adding each into both bodies.
-    fn scatter(&self, sums: &mut ContactSums, with_magnitudes: bool, first_moving: usize) {
-        sums.zero_from(first_moving);
-        let t = &self.pairs;
-        for k in t.touching_slots() {
-            sums.add_pair(t.body[k], &t.force[k], with_magnitudes, first_moving);
-        }
-        let t = &self.walls;
-        for k in t.touching_slots() {
-            sums.add_wall(t.body[k].0, &t.force[k], with_magnitudes);
-        }
-    }
-
-    /// Per particle, in parallel: its stored pair forces as body j, as body i,
-    /// then its walls.
-    fn gather(&mut self, sums: &mut ContactSums, with_magnitudes: bool, first_moving: usize) {
-        let n = sums.force_n.len();
-        if !self.incidence.current || self.incidence.as_j_start.len() != n + 1 {
-            self.incidence.build(n, &self.pairs.body, &self.walls.body);
-        }
-        let (pairs, walls, at) = (&self.pairs, &self.walls, &self.incidence);
-        let run = |start: &[u32], k: usize| start[k] as usize..start[k + 1] as usize;
-        (
-            sums.force_n[first_moving..].par_iter_mut(),
-            sums.torque_n_m[first_moving..].par_iter_mut(),
-            sums.magnitude_sum_n[first_moving..].par_iter_mut(),
-        )
-            .into_par_iter()
-            .with_min_len(MIN_CHUNK)
-            .enumerate()
-            .for_each(|(offset, (force, torque, magnitude))| {
-                let k = first_moving + offset;
-                let (mut f, mut t, mut m) = (Vec3::ZERO, Vec3::ZERO, 0.0);
-                for s in run(&at.as_j_start, k).filter(|&s| pairs.touching[s]).map(|s| &pairs.force[s]) {
-                    f -= s.force_on_i_n;
-                    t += s.torque_on_j_n_m;
-                    if with_magnitudes {
-                        m += s.force_on_i_n.norm();
-                    }
-                }
-                let as_i = at.as_i[run(&at.as_i_start, k)].iter().map(|&s| s as usize);
-                for s in as_i.filter(|&s| pairs.touching[s]).map(|s| &pairs.force[s]) {
-                    f += s.force_on_i_n;
-                    t += s.torque_on_i_n_m;
-                    if with_magnitudes {
-                        m += s.force_on_i_n.norm();
-                    }
-                }
-                for s in run(&at.wall_start, k).filter(|&s| walls.touching[s]).map(|s| &walls.force[s]) {
-                    f += s.force_on_i_n;
-                    t += s.torque_on_i_n_m;
-                    if with_magnitudes {
-                        m += s.force_on_i_n.norm();
-                    }
-                }
-                (*force, *torque, *magnitude) = (f, t, m);
-            });
+            for (k, slot) in slots.enumerate() {
+                let Some(f) = wall_force(p, &scene.walls, body[slot], &coefficients[slot], &mut history[k], &mut touching[k], dt_s) else { continue };
+                own.add(body[slot].0 as usize, f.force_on_i_n, f.torque_on_i_n_m, magnitude(&f));
+            }
+        });
     }
 
     /// History of the touching contacts, by id.
@@ -572,7 +491,7 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     #[test]
-    fn every_way_of_summing_gives_the_bits_of_one_serial_sweep() {
+    fn every_split_into_shares_gives_the_bits_of_one_serial_sweep() {
         // Fixed grains first, then a crowd of moving bubbles touching them, each
         // other and the walls: every role of a particle in a slot occurs.
         let config = Config::default();
@@ -590,23 +509,54 @@ mod tests {
         let mut list = NeighbourList::default();
         list.rebuild(&p, &scene.walls, scene.skin_m);
         let first_moving = p.fixed_prefix_len();
-        let sums_by = |threads: usize, gather: bool| {
+        let dt = 1e-6;
+        let bits = |f: &[Vec3], t: &[Vec3], m: &[f64]| {
+            let v = |v: &[Vec3]| v[first_moving..].iter().flat_map(|x| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()]).collect::<Vec<_>>();
+            (v(f), v(t), m[first_moving..].iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+        };
+
+        // The definition: one sweep over the slots in order, pairs then walls.
+        let mut slots = ContactSlots::default();
+        slots.rebuild(&list, &p, &scene);
+        let n = p.len();
+        let (mut f, mut t, mut m) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], vec![0.0; n]);
+        let pairs = &mut slots.pairs;
+        for k in 0..pairs.len() {
+            let (i, j) = pairs.body[k];
+            if let Some(s) = pair_force(&p, (i, j), &pairs.coefficients[k], &mut pairs.history[k], &mut pairs.touching[k], dt) {
+                let (i, j) = (i as usize, j as usize);
+                if i >= first_moving {
+                    (f[i], t[i], m[i]) = (f[i] + s.force_on_i_n, t[i] + s.torque_on_i_n_m, m[i] + s.force_on_i_n.norm());
+                }
+                (f[j], t[j], m[j]) = (f[j] - s.force_on_i_n, t[j] + s.torque_on_j_n_m, m[j] + s.force_on_i_n.norm());
+            }
+        }
+        let walls = &mut slots.walls;
+        for k in 0..walls.len() {
+            let (i, w) = walls.body[k];
+            if let Some(s) = wall_force(&p, &scene.walls, (i, w), &walls.coefficients[k], &mut walls.history[k], &mut walls.touching[k], dt) {
+                let i = i as usize;
+                (f[i], t[i], m[i]) = (f[i] + s.force_on_i_n, t[i] + s.torque_on_i_n_m, m[i] + s.force_on_i_n.norm());
+            }
+        }
+        assert!(slots.walls.touching.iter().any(|&t| t) && slots.pair_counts().1 > 1000);
+        let serial = bits(&f, &t, &m);
+
+        for threads in [1, 2, 3, 4] {
             let mut slots = ContactSlots::default();
             slots.rebuild(&list, &p, &scene);
+            let mut shares = Shares::default();
+            let (pair_bodies, wall_bodies) = slots.bodies();
+            shares.plan_with(first_moving, n, pair_bodies, wall_bodies, threads, 1);
+            assert_eq!(shares.list().len(), threads);
             let mut sums = ContactSums::default();
-            sums.resize(p.len());
+            sums.resize(n);
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            pool.install(|| slots.step(&p, &scene, 1e-6, &mut sums, true, first_moving));
-            if gather {
-                slots.gather(&mut sums, true, first_moving);
+            pool.install(|| slots.step(&p, &scene, dt, &mut sums, true, &shares));
+            if threads > 1 {
+                assert!(slots.owed[1..].iter().any(|o| !o.is_empty()), "some forces cross shares");
             }
-            assert!(slots.walls.touching.iter().any(|&t| t) && slots.pair_counts().1 > 1000);
-            let bits = |v: &[Vec3]| v[first_moving..].iter().flat_map(|x| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()]).collect::<Vec<_>>();
-            let m = sums.magnitude_sum_n[first_moving..].iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            (bits(&sums.force_n), bits(&sums.torque_n_m), m)
-        };
-        let fused = sums_by(1, false);
-        assert_eq!(fused, sums_by(2, false), "parallel compute, serial sweep");
-        assert_eq!(fused, sums_by(2, true), "parallel compute, gather per particle");
+            assert_eq!(serial, bits(&sums.force_n, &sums.torque_n_m, &sums.magnitude_sum_n), "{threads} shares");
+        }
     }
 }

@@ -12,9 +12,8 @@ use crate::physics::fluid::{
     fully_immersed, gravity_and_buoyancy_n, sphere_inertia_kg_m2, stokes_drag_coefficient_n_s_m,
     LinearDragStep,
 };
+use super::shares::{Disjoint, Shares};
 use crate::scene::Scene;
-use rayon::prelude::*;
-use super::MIN_CHUNK;
 
 /// Per-step buffers, reused.
 #[derive(Debug, Default)]
@@ -23,17 +22,17 @@ pub struct Workspace {
     pub contact: ContactSums,
     unbalanced_n: Vec<f64>,
     applied_n: Vec<f64>,
+    /// Per share, its first particle that went unstable this step.
+    first_unstable: Vec<Option<usize>>,
 }
 
 impl Workspace {
-    /// Sizes every buffer for `n` particles and zeroes the entries of the moving
-    /// ones (from `first_moving` on).
-    pub fn reset(&mut self, n: usize, first_moving: usize) {
+    /// Sizes every buffer for `n` particles (each step writes the entries of the
+    /// moving ones before reading them).
+    pub fn resize(&mut self, n: usize) {
         self.contact.resize(n);
-        for v in [&mut self.unbalanced_n, &mut self.applied_n] {
-            v.resize(n, 0.0);
-            v[first_moving..].fill(0.0);
-        }
+        self.unbalanced_n.resize(n, 0.0);
+        self.applied_n.resize(n, 0.0);
     }
 }
 
@@ -101,77 +100,74 @@ impl BodyTerms {
     }
 }
 
-/// Integrates every moving particle over one step (those from `start` on: the
-/// particles before it are fixed). Returns the force balance when asked for.
-pub fn advance(state: &mut State, scene: &Scene, work: &mut Workspace, measure: bool, start: usize) -> Option<ForceBalance> {
+/// Integrates every moving particle over one step, each share its own particles,
+/// then checks them. Returns the force balance when asked for, and the first
+/// particle that is not finite or moved more than the allowed fraction of its
+/// radius (see [`instability`]).
+pub fn advance(state: &mut State, scene: &Scene, work: &mut Workspace, measure: bool, shares: &Shares) -> (Option<ForceBalance>, Option<usize>) {
     let dt = state.dt_s;
     let alpha = scene.local_damping;
+    let limit = scene.max_step_displacement_fraction;
     let p = &mut state.particles;
+    let (mass, radius, fixed) = (&p.mass_kg, &p.radius_m, &p.fixed);
     let c = &work.contact;
-    (
-        p.position_m[start..].par_iter_mut(),
-        p.velocity_m_s[start..].par_iter_mut(),
-        p.angular_velocity_rad_s[start..].par_iter_mut(),
-        work.unbalanced_n[start..].par_iter_mut(),
-        work.applied_n[start..].par_iter_mut(),
-    )
-        .into_par_iter()
-        .with_min_len(MIN_CHUNK)
-        .enumerate()
-        .for_each_init(|| None, |last, (k, (x, v, w, unbalanced, applied))| {
-            let i = start + k;
-            if p.fixed[i] {
-                return;
+    work.first_unstable.resize(shares.list().len(), None);
+    let (position, velocity, spin) =
+        (Disjoint::new(&mut p.position_m), Disjoint::new(&mut p.velocity_m_s), Disjoint::new(&mut p.angular_velocity_rad_s));
+    let (unbalanced, applied) = (Disjoint::new(&mut work.unbalanced_n), Disjoint::new(&mut work.applied_n));
+    let first_unstable = Disjoint::new(&mut work.first_unstable);
+    shares.run(|s, share| {
+        let range = share.particles.clone();
+        // SAFETY: the shares' particles and indices do not overlap.
+        let (x, v, w, unbalanced, applied, first_unstable) = unsafe {
+            let r = range.clone();
+            (position.range(r.clone()), velocity.range(r.clone()), spin.range(r.clone()), unbalanced.range(r.clone()), applied.range(r), &mut first_unstable.range(s..s + 1)[0])
+        };
+        let mut last = None;
+        for (k, i) in range.clone().enumerate() {
+            if fixed[i] {
+                (unbalanced[k], applied[k]) = (0.0, 0.0);
+                continue;
             }
-            let terms = BodyTerms::of(last, p.mass_kg[i], p.radius_m[i], x.z, scene, dt);
+            let terms = BodyTerms::of(&mut last, mass[i], radius[i], x[k].z, scene, dt);
             let force = c.force_n[i] + terms.body_force_n;
             if measure {
                 let drag = terms.drag_coefficient_n_s_m;
-                *unbalanced = (force - *v * drag).norm();
-                *applied = c.magnitude_sum_n[i] + terms.body_force_n.norm() + drag * v.norm();
+                unbalanced[k] = (force - v[k] * drag).norm();
+                applied[k] = c.magnitude_sum_n[i] + terms.body_force_n.norm() + drag * v[k].norm();
             }
             let (force, torque) = if alpha > 0.0 {
-                (local_damping(force, *v, alpha), local_damping(c.torque_n_m[i], *w, alpha))
+                (local_damping(force, v[k], alpha), local_damping(c.torque_n_m[i], w[k], alpha))
             } else {
                 (force, c.torque_n_m[i])
             };
-            *v = terms.drag_step.velocity_after(*v, force);
-            *w += torque * terms.spin_gain;
-            *x += *v * dt;
-        });
+            v[k] = terms.drag_step.velocity_after(v[k], force);
+            w[k] += torque * terms.spin_gain;
+            x[k] += v[k] * dt;
+        }
+        // Squared norms and no early exit: a plain loop the compiler streams through.
+        let good = |k: usize| {
+            let reach = limit * radius[range.start + k];
+            x[k].is_finite() && w[k].is_finite() && v[k].norm_sq() * (dt * dt) <= reach * reach
+        };
+        *first_unstable = (0..range.len()).find(|&k| !(fixed[range.start + k] || good(k))).map(|k| range.start + k);
+    });
+    let unstable = work.first_unstable.iter().find_map(|&i| i);
     if !measure {
-        return None;
+        return (None, unstable);
     }
+    let start = shares.first_moving();
     let moving = p.moving_count().max(1) as f64;
     // Serial sums: the same bits whatever the thread count.
     let unbalanced: f64 = work.unbalanced_n[start..].iter().sum();
     let applied: f64 = work.applied_n[start..].iter().sum();
-    Some(ForceBalance { mean_unbalanced_n: unbalanced / moving, mean_applied_n: applied / moving })
+    (Some(ForceBalance { mean_unbalanced_n: unbalanced / moving, mean_applied_n: applied / moving }), unstable)
 }
 
-/// Finds the first moving particle whose state is not finite or that moved more
-/// than the allowed fraction of its radius in the last step (from `start` on: the
-/// particles before it are fixed).
-pub fn check_stability(state: &State, scene: &Scene, start: usize) -> Result<(), Instability> {
+/// What went wrong with particle `i` (found by [`advance`]) after the step.
+pub fn instability(state: &State, scene: &Scene, i: usize) -> Instability {
     let p = &state.particles;
     let dt = state.dt_s;
-    let limit = scene.max_step_displacement_fraction;
-    // Squared norms and no early exit inside a chunk: a plain loop the compiler
-    // streams through (a per-item parallel search costs more than the test).
-    let bad = |i: usize| {
-        let (x, v, w) = (p.position_m[i], p.velocity_m_s[i], p.angular_velocity_rad_s[i]);
-        let reach = limit * p.radius_m[i];
-        let good = x.is_finite() && w.is_finite() && v.norm_sq() * (dt * dt) <= reach * reach;
-        !(p.fixed[i] || good)
-    };
-    let chunks = (p.len() - start).div_ceil(MIN_CHUNK);
-    let first_bad = (0..chunks).into_par_iter().find_map_first(|c| {
-        let lo = start + c * MIN_CHUNK;
-        (lo..(lo + MIN_CHUNK).min(p.len())).find(|&i| bad(i))
-    });
-    let Some(i) = first_bad else {
-        return Ok(());
-    };
     let what = if !p.position_m[i].is_finite() || !p.velocity_m_s[i].is_finite() || !p.angular_velocity_rad_s[i].is_finite() {
         "has a non-finite position or velocity".to_string()
     } else {
@@ -179,17 +175,17 @@ pub fn check_stability(state: &State, scene: &Scene, start: usize) -> Result<(),
         format!(
             "moved {:.3e} m in one step, more than {} of its radius {:.3e} m (speed {:.3e} m/s)",
             moved,
-            limit,
+            scene.max_step_displacement_fraction,
             p.radius_m[i],
             p.velocity_m_s[i].norm()
         )
     };
-    Err(Instability {
+    Instability {
         step: state.step,
         time_s: state.time_s,
         dt_s: dt,
         particle_id: p.id[i],
         kind: p.kind[i].name(),
         what,
-    })
+    }
 }

@@ -5,13 +5,16 @@
 //! state (`State`, contact history) kept apart from the workspace (neighbour lists,
 //! force buffers), which is rebuilt after a restore.
 //!
-//! Determinism: pair forces are computed in parallel into per-pair slots and summed
-//! into particles serially in (i, j) order; per-particle updates are independent.
-//! So the result is the same, bit for bit, for any thread count, and a run restored
-//! from a checkpoint continues exactly as if uninterrupted.
+//! Parallelism: the moving particles and their contact slots are split into fixed
+//! shares, one per thread, kept by the same thread in every phase (`shares`).
+//! Determinism: every particle adds its contact forces in slot order, as one serial
+//! sweep would, and per-particle updates are independent. So the result is the
+//! same, bit for bit, for any thread count, and a run restored from a checkpoint
+//! continues exactly as if uninterrupted.
 
 mod contacts;
 mod integrate;
+mod shares;
 mod timestep;
 
 pub use contacts::ContactState;
@@ -20,14 +23,16 @@ pub use timestep::critical_time_step_s;
 use crate::particles::Particles;
 use crate::scene::Scene;
 use contacts::ContactSlots;
+use shares::Shares;
 use crate::neighbour::{NeighbourList, Refresh};
 use std::time::{Duration, Instant};
 
-/// Smallest number of items a parallel loop hands to one task: below this the
-/// cost of sharing work exceeds the work (a contact or a particle update takes
-/// tens of nanoseconds, waking a worker on the 2-core machine tens of
-/// microseconds; 4096 ran the 2,500-bubble bench scene 12 % faster at 2 threads
-/// than 1024, and made no difference with 11,000 bubbles: BENCHMARKS.md).
+/// Smallest number of items (contact slots or particles) a parallel loop or a
+/// share of the step hands to one thread: below this the cost of sharing work
+/// exceeds the work (a contact or a particle update takes tens of nanoseconds,
+/// waking a worker on the 2-core machine tens of microseconds; 4096 ran the
+/// 2,500-bubble bench scene 12 % faster at 2 threads than 1024, and made no
+/// difference with 11,000 bubbles: BENCHMARKS.md).
 pub const MIN_CHUNK: usize = 4096;
 
 /// The persistent state of a run: what a checkpoint must hold to continue exactly.
@@ -111,6 +116,7 @@ pub struct Engine {
     pub state: State,
     neighbours: NeighbourList,
     slots: ContactSlots,
+    shares: Shares,
     work: integrate::Workspace,
     /// Index of each particle after a removal (workspace of `remove_particles`).
     new_index: Vec<u32>,
@@ -126,6 +132,7 @@ impl Engine {
             state,
             neighbours: NeighbourList::default(),
             slots: ContactSlots::from_history(history),
+            shares: Shares::default(),
             work: integrate::Workspace::default(),
             new_index: Vec::new(),
             timers: PhaseTimers::default(),
@@ -146,21 +153,23 @@ impl Engine {
             }
         }
         let t1 = Instant::now();
-        let first_moving = self.state.particles.fixed_prefix_len();
-        self.work.reset(self.state.particles.len(), first_moving);
         let p = &self.state.particles;
-        self.slots.step(p, &self.scene, self.state.dt_s, &mut self.work.contact, measure_balance, first_moving);
+        let (pairs, walls) = self.slots.bodies();
+        self.shares.plan(p.fixed_prefix_len(), p.len(), pairs, walls, rayon::current_num_threads());
+        self.work.resize(p.len());
+        self.slots.step(p, &self.scene, self.state.dt_s, &mut self.work.contact, measure_balance, &self.shares);
         let t2 = Instant::now();
-        let balance = integrate::advance(&mut self.state, &self.scene, &mut self.work, measure_balance, first_moving);
+        let (balance, unstable) = integrate::advance(&mut self.state, &self.scene, &mut self.work, measure_balance, &self.shares);
         self.state.step += 1;
         self.state.time_s = self.state.step as f64 * self.state.dt_s;
-        let check = integrate::check_stability(&self.state, &self.scene, first_moving);
         let t3 = Instant::now();
         self.timers.neighbour += t1 - t0;
         self.timers.contacts += t2 - t1;
         self.timers.integration += t3 - t2;
-        check?;
-        Ok(balance)
+        match unstable {
+            Some(i) => Err(integrate::instability(&self.state, &self.scene, i)),
+            None => Ok(balance),
+        }
     }
 
     /// The contact history to checkpoint (touching contacts only).
