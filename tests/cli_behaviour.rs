@@ -231,3 +231,21 @@ fn inspect_prints_stage_counts_porosity_and_provenance() {
     let out = sparge(dir, &["inspect", "out/settle.h5"]).expect_ok("inspect after repack").stdout;
     assert!(out.contains("MISMATCH"), "a changed parent must be reported:\n{out}");
 }
+
+/// A bad `SPARGE_MIN_SHARE_WORK` (the least work a thread gets per step) is a
+/// clear error naming the variable and what it takes, before anything runs.
+#[test]
+fn a_bad_share_size_in_the_environment_is_a_clear_error() {
+    let tmp = support::tempdir();
+    for bad in ["0", "many", "-5"] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_sparge-pipe"))
+            .args(["inspect", "missing.h5"])
+            .current_dir(tmp.path())
+            .env("SPARGE_MIN_SHARE_WORK", bad)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "SPARGE_MIN_SHARE_WORK={bad} must fail");
+        assert!(stderr.contains("SPARGE_MIN_SHARE_WORK") && stderr.contains("at least 1"), "{bad}: {stderr}");
+    }
+}

@@ -5,11 +5,12 @@
 //! Scene (`tests/sparge_support`, enlarged here): 200 soil grains of 5 mm
 //! diameter, a 2 × 2 × 1 cm nozzle (so that more than a thousand bubbles get in),
 //! one injection due every 1.5e-5 s, 0.02 s of sparging at the automatic step with
-//! safety 0.5 (≈ 1,330 injections due, ≈ 1,100 injected, a few dozen vented; more
-//! than 1,024 particles and many more contact pairs by the end, so the engine's
-//! parallel loops really split). The runs go through the binary, each in a fresh
-//! process: uninterrupted with `--threads 2`, the same split by `--stop-at-step`
-//! and `--resume`, and uninterrupted with `--threads 1`.
+//! safety 0.5 (≈ 1,330 injections due, ≈ 1,100 injected, a few dozen vented). The
+//! runs go through the binary, each in a fresh process: uninterrupted with
+//! `--threads 2`, the same split by `--stop-at-step` and `--resume`, and
+//! uninterrupted with `--threads 1`. `SPARGE_MIN_SHARE_WORK=64` (set by
+//! `sparge_support::binary`) makes the 2-thread runs split every step between the
+//! two threads, which their timers confirm.
 //!
 //! Reference: the uninterrupted 2-thread run. Tolerance: none: the exits table, the
 //! trajectories, the counters, the injection bookkeeping, the final particles, the
@@ -50,9 +51,10 @@ fn reference() -> &'static Reference {
         let settled = make_settled(&dir, &determinism_config());
         let out = dir.join("uninterrupted-2.h5");
         let stdout = timed("uninterrupted, 2 threads", || {
-            run_binary(&["--threads", "2", "sparge", s(&settled), "-o", s(&out)])
+            run_binary(&["--threads", "2", "sparge", s(&settled), "-o", s(&out), "--report-timers"])
         });
         println!("{}", stdout.trim());
+        assert!(stdout.contains("threads at work: up to 2"), "the 2-thread run must split its steps:\n{stdout}");
         let result = read_sparge(&out);
         assert!(result.record.exits.len() >= 10, "the reference run must vent bubbles: {}", result.record.exits.len());
         assert!(result.ckpt.measurements["injected"] >= 1000.0, "the reference run must inject a thousand bubbles");

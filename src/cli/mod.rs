@@ -7,6 +7,7 @@ mod run;
 mod settle;
 mod sparge;
 
+use anyhow::Context;
 use clap::{Parser, Subcommand};
 
 /// Discrete element simulation of air sparging in saturated granular soil.
@@ -42,6 +43,11 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     // start on a worker thread instead of waking the pool from outside at every
     // call, which dominated the cost of a step for small scenes.
     sparge_pipe::stages::interrupt::install_handler()?;
+    if let Some(value) = std::env::var_os("SPARGE_MIN_SHARE_WORK") {
+        let items = value.to_str().and_then(|v| v.parse::<usize>().ok()).filter(|&n| n >= 1);
+        let items = items.with_context(|| format!("SPARGE_MIN_SHARE_WORK = {value:?}: expected a whole number of items, at least 1"))?;
+        sparge_pipe::engine::set_min_share_work(items);
+    }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(cli.threads.unwrap_or(0)).build()?;
     pool.install(|| dispatch(cli.command))
 }
@@ -184,7 +190,7 @@ pub fn describe_phases(t: &sparge_pipe::engine::PhaseTimers, wall_s: f64) -> Str
     let pct = |x: f64| 100.0 * x / wall_s;
     format!(
         "neighbour {n:.2} s ({:.1} %, {} builds, {} re-listings), contacts {c:.2} s ({:.1} %; {} candidate pairs, {} touching), \
-         integration {i:.2} s ({:.1} %)",
+         integration {i:.2} s ({:.1} %); threads at work: up to {}",
         pct(n),
         t.neighbour_builds,
         t.neighbour_relists,
@@ -192,5 +198,6 @@ pub fn describe_phases(t: &sparge_pipe::engine::PhaseTimers, wall_s: f64) -> Str
         t.candidate_pairs,
         t.touching_pairs,
         pct(i),
+        t.most_shares,
     )
 }

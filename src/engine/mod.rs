@@ -18,6 +18,7 @@ mod shares;
 mod timestep;
 
 pub use contacts::ContactState;
+pub use shares::set_min_share_work;
 pub use timestep::critical_time_step_s;
 
 use crate::particles::Particles;
@@ -65,6 +66,8 @@ pub struct PhaseTimers {
     pub candidate_pairs: usize,
     /// Of those, the ones touching.
     pub touching_pairs: usize,
+    /// Most shares (threads at work) in one step.
+    pub most_shares: usize,
 }
 
 /// A run that went unstable: which step, which particle, and what was seen.
@@ -166,6 +169,7 @@ impl Engine {
         self.timers.neighbour += t1 - t0;
         self.timers.contacts += t2 - t1;
         self.timers.integration += t3 - t2;
+        self.timers.most_shares = self.timers.most_shares.max(self.shares.list().len());
         match unstable {
             Some(i) => Err(integrate::instability(&self.state, &self.scene, i)),
             None => Ok(balance),

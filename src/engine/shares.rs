@@ -11,6 +11,18 @@
 use super::MIN_CHUNK;
 use std::marker::PhantomData;
 use std::ops::Range;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The least work per share, in items (see [`Shares::plan`]).
+static MIN_SHARE_WORK: AtomicUsize = AtomicUsize::new(MIN_CHUNK);
+
+/// Sets the least work a share of a step gets, in items (contact slots and
+/// particles; default [`MIN_CHUNK`]). Small values split small scenes across the
+/// threads: for tests of the parallel path, and for tuning on other machines.
+/// The results do not depend on it.
+pub fn set_min_share_work(items: usize) {
+    MIN_SHARE_WORK.store(items.max(1), Ordering::Relaxed);
+}
 
 /// One thread's part of a step.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -33,15 +45,14 @@ pub struct Shares {
 impl Shares {
     /// Splits the particles `first_moving..n` into at most `threads` shares of about
     /// equal work (a pair slot and a particle update counted alike), with at least
-    /// [`MIN_CHUNK`] of work each: below that, waking a thread costs more than the
-    /// work. `pairs` are the pair slots' bodies (sorted by j), `walls` the wall
-    /// slots' (sorted by particle).
+    /// the [`set_min_share_work`] of work each (by default [`MIN_CHUNK`]: below
+    /// that, waking a thread costs more than the work). `pairs` are the pair slots'
+    /// bodies (sorted by j), `walls` the wall slots' (sorted by particle).
     pub fn plan(&mut self, first_moving: usize, n: usize, pairs: &[(u32, u32)], walls: &[(u32, u32)], threads: usize) {
-        self.plan_with(first_moving, n, pairs, walls, threads, MIN_CHUNK);
+        self.plan_with(first_moving, n, pairs, walls, threads, MIN_SHARE_WORK.load(Ordering::Relaxed));
     }
 
-    /// [`Shares::plan`] with `min_work` in place of [`MIN_CHUNK`] (tests split
-    /// small scenes).
+    /// [`Shares::plan`] with at least `min_work` per share.
     pub fn plan_with(&mut self, first_moving: usize, n: usize, pairs: &[(u32, u32)], walls: &[(u32, u32)], threads: usize, min_work: usize) {
         self.first_moving = first_moving;
         self.list.clear();

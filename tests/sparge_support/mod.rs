@@ -193,6 +193,8 @@ pub fn non_finite_floats(path: &Path) -> (Vec<String>, usize) {
 pub fn binary() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_sparge-pipe"));
     c.env("HDF5_USE_FILE_LOCKING", "FALSE");
+    // Small scenes split across the threads too, so the parallel path is what runs.
+    c.env("SPARGE_MIN_SHARE_WORK", "64");
     c
 }
 
