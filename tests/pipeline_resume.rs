@@ -94,14 +94,17 @@ fn settle_split_inside_preparation_gives_the_same_bits_as_one_run() {
 }
 
 /// `--threads 1` and `--threads 2` settle the same packing to the same bits
-/// (particle state and contact history). Tolerance: zero (bit equality).
+/// (particle state and contact history), the 2-thread run with every step split
+/// between the threads. Tolerance: zero (bit equality).
 #[test]
 fn settle_with_one_and_two_threads_gives_the_same_bits() {
     let tmp = support::tempdir();
     let dir = tmp.path();
     falling_scene(dir);
     sparge(dir, &["--threads", "1", "settle", "pack.h5", "-o", "t1.h5"]).expect_ok("settle, 1 thread");
-    sparge(dir, &["--threads", "2", "settle", "pack.h5", "-o", "t2.h5"]).expect_ok("settle, 2 threads");
+    let two = sparge(dir, &["--threads", "2", "settle", "pack.h5", "-o", "t2.h5", "--report-timers"]).expect_ok("settle, 2 threads");
+    // SPARGE_MIN_SHARE_WORK=64 (support::sparge) splits even these 100 grains.
+    assert!(two.stdout.contains("threads at work: up to 2"), "the 2-thread settle must split its steps:\n{}", two.stdout);
     let (a, b) = (read(&dir.join("t1.h5")), read(&dir.join("t2.h5")));
     assert!(!a.contacts.pairs.is_empty());
     assert_same_state(&a, &b, "1 thread vs 2 threads");

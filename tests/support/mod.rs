@@ -69,6 +69,8 @@ pub fn sparge(dir: &Path, args: &[&str]) -> Run {
         .args(args)
         .current_dir(dir)
         .env("HDF5_USE_FILE_LOCKING", "FALSE")
+        // Small scenes split across the threads too, so the parallel path is what runs.
+        .env("SPARGE_MIN_SHARE_WORK", "64")
         .output()
         .unwrap_or_else(|e| panic!("starting {BIN}: {e}"));
     Run {
