@@ -321,7 +321,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         }
         let config = super::resumed_config(config::load_str(&input.config_yaml, &source, &[])?, options.config.as_ref())?;
         let file = hdf5::File::open(&options.input).with_context(|| format!("opening {source}"))?;
-        let record = record::read_record(&file).with_context(|| format!("reading the sparge record of {source}"))?;
+        let record = record::read_record_to_resume(&file, &options.input).with_context(|| format!("reading the sparge record of {source}"))?;
         let rng = input.rng.with_context(|| format!("{source} has no generator state"))?;
         (config, input.state.clone(), input.contacts.clone(), record, rng, super::resumed_provenance(&input.provenance))
     } else {
@@ -405,6 +405,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     if !options.resume {
         // A last good checkpoint exists from the first step on.
         write(&periodic, &engine, &run, Status::Periodic, true)?;
+        run.record.snapshots_written_to(&periodic);
     }
 
     let s = run.config.sparge.clone();
@@ -451,6 +452,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
                 run.snapshot(&engine);
             }
             write(&periodic, &engine, &run, Status::Periodic, true)?;
+            run.record.snapshots_written_to(&periodic);
         }
         output_time += t_out.elapsed();
         if pause {
@@ -468,7 +470,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     if run.record.counters.last().is_none_or(|row| row.0 != now) {
         run.record.counters.push((now, c));
     }
-    if run.record.snapshots.last().is_none_or(|s| s.time_s != now) {
+    if run.record.last_snapshot_time_s().is_none_or(|t| t != now) {
         run.snapshot(&engine);
     }
     write(&options.output, &engine, &run, Status::Final, options.force)?;

@@ -3,11 +3,18 @@
 //! their HDF5 groups (the layout `analyze` reads; documented in docs/ANALYZE.md §1
 //! and docs/CHECKPOINT.md). The tables (exits, trajectories, counters) have an
 //! unlimited first dimension: chunked, compressed, appendable with h5py.
+//!
+//! Snapshots already written to a checkpoint are not held in memory: each new
+//! checkpoint copies them from the last one as stored (compressed chunks, not
+//! decoded), so a long run neither grows in memory nor compresses its whole history
+//! again at every checkpoint.
 
 use crate::checkpoint::{dataset, scalar_attr, str_attr, vec3_dataset};
 use crate::math::Vec3;
 use hdf5::{File, Group};
 use ndarray::{Array1, Array2};
+use std::ffi::CString;
+use std::path::{Path, PathBuf};
 
 /// One vented bubble.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -90,12 +97,42 @@ pub struct Record {
     pub track: Vec<TrackPoint>,
     /// Counter history: (time, counts).
     pub counters: Vec<(f64, Counts)>,
-    /// Bubble snapshots at checkpoints.
+    /// Bubble snapshots at checkpoints, those taken since `earlier_snapshots`.
     pub snapshots: Vec<Snapshot>,
+    /// The snapshots before those, in a checkpoint file.
+    pub earlier_snapshots: Option<SnapshotFile>,
     /// Injection bookkeeping.
     pub injection: Injection,
     /// Bubbles lost through a wall (a bug or an instability if ever non-zero).
     pub lost: u64,
+}
+
+/// Snapshots held by a checkpoint file, `/snapshots/0000` on.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SnapshotFile {
+    /// The file.
+    pub path: PathBuf,
+    /// How many.
+    pub count: usize,
+    /// Time of the last, s.
+    pub last_time_s: f64,
+}
+
+impl Record {
+    /// Time of the last snapshot, s.
+    pub fn last_snapshot_time_s(&self) -> Option<f64> {
+        self.snapshots.last().map(|s| s.time_s).or(self.earlier_snapshots.as_ref().map(|e| e.last_time_s))
+    }
+
+    /// After a checkpoint with this record was written to `path`: its snapshots are
+    /// read from there from now on.
+    pub fn snapshots_written_to(&mut self, path: &Path) {
+        let count = self.earlier_snapshots.as_ref().map_or(0, |e| e.count) + self.snapshots.len();
+        if let Some(last_time_s) = self.last_snapshot_time_s() {
+            self.earlier_snapshots = Some(SnapshotFile { path: path.to_path_buf(), count, last_time_s });
+        }
+        self.snapshots.clear();
+    }
 }
 
 /// Group names.
@@ -172,8 +209,12 @@ pub fn write_record(file: &File, r: &Record, nozzle_center_m: Vec3, nozzle_size_
     u64_column(&g, "lost", r.counters.iter().map(|c| c.1.lost))?;
 
     let g = file.create_group(SNAPSHOTS)?;
+    let earlier = r.earlier_snapshots.as_ref().map_or(0, |e| e.count);
+    if let Some(e) = &r.earlier_snapshots {
+        copy_snapshots(e, &g)?;
+    }
     for (k, s) in r.snapshots.iter().enumerate() {
-        let sg = g.create_group(&format!("{k:04}"))?;
+        let sg = g.create_group(&format!("{:04}", earlier + k))?;
         scalar_attr(&sg, "time_s", s.time_s)?;
         dataset(&sg, "id", Array1::from_vec(s.id.clone()).view(), None)?;
         dataset(&sg, "kind", Array1::from_elem(s.id.len(), 1u8).view(), None)?;
@@ -195,6 +236,26 @@ pub fn write_record(file: &File, r: &Record, nozzle_center_m: Vec3, nozzle_size_
     Ok(())
 }
 
+/// Copies the snapshot groups of `from` into `to` as stored (H5Ocopy: chunks are
+/// copied without decoding).
+fn copy_snapshots(from: &SnapshotFile, to: &Group) -> hdf5::Result<()> {
+    let source = File::open(&from.path)?;
+    for k in 0..from.count {
+        let (src, dst) = (format!("{SNAPSHOTS}/{k:04}"), format!("{k:04}"));
+        let (src_c, dst_c) = (CString::new(src.as_str()).expect("no NUL"), CString::new(dst).expect("no NUL"));
+        let default = hdf5_sys::h5p::H5P_DEFAULT;
+        // SAFETY: both ids are open (held by `source` and `to`), the names are
+        // NUL-terminated and live across the call; the library lock serialises it.
+        let status = hdf5::sync::sync(|| unsafe {
+            hdf5_sys::h5o::H5Ocopy(source.id(), src_c.as_ptr(), to.id(), dst_c.as_ptr(), default, default)
+        });
+        if status < 0 {
+            return Err(format!("copying {src} from {}", from.path.display()).into());
+        }
+    }
+    Ok(())
+}
+
 fn read_f64(g: &Group, name: &str) -> hdf5::Result<Vec<f64>> {
     Ok(g.dataset(name)?.read_1d::<f64>()?.to_vec())
 }
@@ -208,8 +269,18 @@ fn read_vec3(g: &Group, name: &str) -> hdf5::Result<Vec<Vec3>> {
     Ok(a.rows().into_iter().map(|r| Vec3::new(r[0], r[1], r[2])).collect())
 }
 
-/// Reads the record of a sparge checkpoint (to resume it).
+/// Reads the record of a sparge checkpoint, every snapshot included.
 pub fn read_record(file: &File) -> hdf5::Result<Record> {
+    read_record_parts(file, None)
+}
+
+/// Reads the record of the sparge checkpoint at `path` to resume it: the
+/// snapshots stay in the file (to be copied into the next checkpoint).
+pub fn read_record_to_resume(file: &File, path: &Path) -> hdf5::Result<Record> {
+    read_record_parts(file, Some(path))
+}
+
+fn read_record_parts(file: &File, snapshots_left_in: Option<&Path>) -> hdf5::Result<Record> {
     let g = file.group(EXITS)?;
     let (id, x, y, t, ti) = (read_u64(&g, "id")?, read_f64(&g, "x_m")?, read_f64(&g, "y_m")?, read_f64(&g, "time_s")?, read_f64(&g, "injection_time_s")?);
     let exits = (0..id.len())
@@ -228,6 +299,12 @@ pub fn read_record(file: &File) -> hdf5::Result<Record> {
     let mut names = g.member_names()?;
     names.sort();
     let mut snapshots = Vec::new();
+    let mut earlier_snapshots = None;
+    if let (Some(path), Some(last)) = (snapshots_left_in, names.last()) {
+        let last_time_s = g.group(last)?.attr("time_s")?.read_scalar()?;
+        earlier_snapshots = Some(SnapshotFile { path: path.to_path_buf(), count: names.len(), last_time_s });
+        names.clear();
+    }
     for name in names {
         let sg = g.group(&name)?;
         snapshots.push(Snapshot {
@@ -250,5 +327,5 @@ pub fn read_record(file: &File) -> hdf5::Result<Record> {
         injection_time_s: ids.into_iter().zip(times).collect(),
     };
     let lost = g.attr("lost")?.read_scalar()?;
-    Ok(Record { exits, track, counters, snapshots, injection, lost })
+    Ok(Record { exits, track, counters, snapshots, earlier_snapshots, injection, lost })
 }
