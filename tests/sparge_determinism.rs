@@ -1,5 +1,5 @@
 //! A small sparge run resumes bit for bit and gives the same bits for 1 and 2
-//! threads (issue 3; STYLE.md: rapier's snapshot round trip and thread-count
+//! threads and for any neighbour skin (issue 3; STYLE.md: rapier's snapshot round trip and thread-count
 //! determinism tests).
 //!
 //! Scene (`tests/sparge_support`, enlarged here): 200 soil grains of 5 mm
@@ -161,4 +161,22 @@ fn a_resume_may_extend_the_run_time_and_nothing_else() {
     let extended = read_sparge(&out);
     assert_same_bits("run extended on resume vs uninterrupted", &r.result, &extended);
     assert!(extended.ckpt.provenance.resumed_by[0].contains("sparge.max_time_s=0.02"), "{:?}", extended.ckpt.provenance.resumed_by);
+}
+
+/// The neighbour lists' skin changes how often they are rebuilt, never the bits:
+/// a touching pair is always listed, and the force sums run in slot order whatever
+/// the apart candidates. A thinner skin (many more re-listings and rebuilds) and a
+/// thicker one (many more candidates) give the reference's bits; a pair missed by
+/// the lists would change them.
+#[test]
+fn the_neighbour_skin_changes_the_speed_and_not_the_bits() {
+    let r = reference();
+    for skin in ["0.15", "1.0"] {
+        let out = r.dir.join(format!("skin-{skin}.h5"));
+        let stdout = run_binary(&[
+            "--threads", "2", "sparge", s(&r.settled), "-o", s(&out), "--set", &format!("numerics.skin_fraction={skin}"), "--report-timers",
+        ]);
+        println!("skin {skin}: {}", stdout.lines().last().unwrap_or(""));
+        assert_same_bits(&format!("skin fraction {skin} vs 0.4"), &r.result, &read_sparge(&out));
+    }
 }
