@@ -1,6 +1,6 @@
 //! A small sparge run resumes bit for bit and gives the same bits for 1 and 2
-//! threads and for any neighbour skin (issue 3; STYLE.md: rapier's snapshot round trip and thread-count
-//! determinism tests).
+//! threads and for any neighbour skin (issue 3; STYLE.md: rapier's snapshot round
+//! trip and thread-count determinism tests).
 //!
 //! Scene (`tests/sparge_support`, enlarged here): 200 soil grains of 5 mm
 //! diameter, a 2 × 2 × 1 cm nozzle (so that more than a thousand bubbles get in),
