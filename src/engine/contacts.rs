@@ -290,10 +290,15 @@ impl ContactSlots {
         self.walls.retain(|(i, _)| kept(i), |(i, w)| (renumbered(i), w));
     }
 
-    /// The pair and wall slots' bodies (pairs sorted by j, walls by particle), from
-    /// which the step's shares are planned.
-    pub fn bodies(&self) -> (&[(u32, u32)], &[(u32, u32)]) {
-        (&self.pairs.body, &self.walls.body)
+    /// The pair slots' bodies (i, j), sorted by j, from which the step's shares
+    /// are planned.
+    pub fn pair_bodies(&self) -> &[(u32, u32)] {
+        &self.pairs.body
+    }
+
+    /// The wall slots' bodies (particle, wall), sorted by particle.
+    pub fn wall_bodies(&self) -> &[(u32, u32)] {
+        &self.walls.body
     }
 
     /// Evaluates the contact law on every slot and sums the forces into the moving
@@ -546,8 +551,7 @@ mod tests {
             let mut slots = ContactSlots::default();
             slots.rebuild(&list, &p, &scene);
             let mut shares = Shares::default();
-            let (pair_bodies, wall_bodies) = slots.bodies();
-            shares.plan_with(first_moving, n, pair_bodies, wall_bodies, threads, 1);
+            shares.plan_with(first_moving, n, slots.pair_bodies(), slots.wall_bodies(), threads, 1);
             assert_eq!(shares.list().len(), threads);
             let mut sums = ContactSums::default();
             sums.resize(n);

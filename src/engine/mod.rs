@@ -157,7 +157,7 @@ impl Engine {
         }
         let t1 = Instant::now();
         let p = &self.state.particles;
-        let (pairs, walls) = self.slots.bodies();
+        let (pairs, walls) = (self.slots.pair_bodies(), self.slots.wall_bodies());
         self.shares.plan(p.fixed_prefix_len(), p.len(), pairs, walls, rayon::current_num_threads());
         self.work.resize(p.len());
         self.slots.step(p, &self.scene, self.state.dt_s, &mut self.work.contact, measure_balance, &self.shares);
