@@ -85,7 +85,9 @@ impl BodyTerms {
     }
 
     /// The terms of a particle, from `last` when that was an equal particle and
-    /// both are wholly under water.
+    /// both are wholly under water. A particle partly or wholly out of the water
+    /// leaves `last` as it was: in a freshly packed sample such particles alternate
+    /// with immersed ones along the arrays.
     #[inline]
     fn of(last: &mut Option<BodyTerms>, mass_kg: f64, radius_m: f64, z_m: f64, scene: &Scene, dt_s: f64) -> BodyTerms {
         let immersed = fully_immersed(radius_m, z_m, scene.water.surface_z_m);
@@ -93,7 +95,9 @@ impl BodyTerms {
             Some(t) if immersed && t.mass_kg == mass_kg && t.radius_m == radius_m => t,
             _ => {
                 let t = BodyTerms::new(mass_kg, radius_m, z_m, scene, dt_s);
-                *last = immersed.then_some(t);
+                if immersed {
+                    *last = Some(t);
+                }
                 t
             }
         }
