@@ -37,10 +37,10 @@ pub fn sphere_inertia_kg_m2(mass_kg: f64, radius_m: f64) -> f64 {
 /// assert!((immersed_volume_m3(r, 1.0, 1.0) - sphere_volume_m3(r) / 2.0).abs() < 1e-18);
 /// ```
 pub fn immersed_volume_m3(radius_m: f64, z_m: f64, surface_z_m: f64) -> f64 {
-    let depth_of_bottom = surface_z_m - (z_m - radius_m);
+    let depth_of_bottom = bottom_depth_m(radius_m, z_m, surface_z_m);
     if depth_of_bottom <= 0.0 {
         0.0
-    } else if fully_immersed(radius_m, z_m, surface_z_m) {
+    } else if depth_of_bottom >= 2.0 * radius_m {
         sphere_volume_m3(radius_m)
     } else {
         let h = depth_of_bottom;
@@ -52,7 +52,13 @@ pub fn immersed_volume_m3(radius_m: f64, z_m: f64, surface_z_m: f64) -> f64 {
 /// do not depend on its depth.
 #[inline]
 pub fn fully_immersed(radius_m: f64, z_m: f64, surface_z_m: f64) -> bool {
-    surface_z_m - (z_m - radius_m) >= 2.0 * radius_m
+    bottom_depth_m(radius_m, z_m, surface_z_m) >= 2.0 * radius_m
+}
+
+/// Depth of a sphere's lowest point below the water surface, m (negative above it).
+#[inline]
+fn bottom_depth_m(radius_m: f64, z_m: f64, surface_z_m: f64) -> f64 {
+    surface_z_m - (z_m - radius_m)
 }
 
 /// Gravity plus buoyancy on one sphere (MODEL.md §3: `m g` down, `ρ_w V g` up), N.
