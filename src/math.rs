@@ -19,7 +19,11 @@ pub struct Vec3 {
 
 impl Vec3 {
     /// The zero vector.
-    pub const ZERO: Vec3 = Vec3 { x: 0.0, y: 0.0, z: 0.0 };
+    pub const ZERO: Vec3 = Vec3 {
+        x: 0.0,
+        y: 0.0,
+        z: 0.0,
+    };
 
     /// Builds a vector from its components.
     pub const fn new(x: f64, y: f64, z: f64) -> Self {
@@ -157,7 +161,10 @@ impl Aabb {
 
     /// Volume shared with `other`, m³.
     pub fn overlap_volume_m3(&self, other: &Aabb) -> f64 {
-        let side = |k: usize| (self.max_m.axis(k).min(other.max_m.axis(k)) - self.min_m.axis(k).max(other.min_m.axis(k))).max(0.0);
+        let side = |k: usize| {
+            (self.max_m.axis(k).min(other.max_m.axis(k)) - self.min_m.axis(k).max(other.min_m.axis(k)))
+                .max(0.0)
+        };
         side(0) * side(1) * side(2)
     }
 
@@ -186,6 +193,9 @@ mod tests {
     #[test]
     fn reject_removes_normal_component() {
         let n = Vec3::new(0.0, 0.0, 1.0);
-        assert_eq!(Vec3::new(1.0, 2.0, 3.0).reject_from_unit(n), Vec3::new(1.0, 2.0, 0.0));
+        assert_eq!(
+            Vec3::new(1.0, 2.0, 3.0).reject_from_unit(n),
+            Vec3::new(1.0, 2.0, 0.0)
+        );
     }
 }

@@ -29,7 +29,10 @@ pub fn bed_height_m(particles: &Particles, footprint: &Aabb) -> Option<f64> {
     let r_max = particles.radius_m.iter().cloned().fold(0.0, f64::max);
     let cell = 2.0 * r_max;
     let d = footprint.max_m - footprint.min_m;
-    let (nx, ny) = (((d.x / cell).ceil() as usize).max(1), ((d.y / cell).ceil() as usize).max(1));
+    let (nx, ny) = (
+        ((d.x / cell).ceil() as usize).max(1),
+        ((d.y / cell).ceil() as usize).max(1),
+    );
     let mut top = vec![f64::NEG_INFINITY; nx * ny];
     for (p, r) in particles.position_m.iter().zip(&particles.radius_m) {
         let ix = (((p.x - footprint.min_m.x) / cell).floor().max(0.0) as usize).min(nx - 1);
@@ -46,7 +49,11 @@ pub fn bed_height_m(particles: &Particles, footprint: &Aabb) -> Option<f64> {
 pub fn sampling_box(inner: &Aabb, bed_height_m: f64, margin_m: f64) -> Option<Aabb> {
     let s = Aabb {
         min_m: inner.min_m + Vec3::new(margin_m, margin_m, margin_m),
-        max_m: Vec3::new(inner.max_m.x - margin_m, inner.max_m.y - margin_m, bed_height_m - margin_m),
+        max_m: Vec3::new(
+            inner.max_m.x - margin_m,
+            inner.max_m.y - margin_m,
+            bed_height_m - margin_m,
+        ),
     };
     let d = s.max_m - s.min_m;
     (d.x > 0.0 && d.y > 0.0 && d.z > 0.0).then_some(s)
@@ -72,7 +79,12 @@ fn sphere_volume_in_box_m3(c: Vec3, r: f64, b: &Aabb) -> f64 {
     for iz in 0..n {
         for iy in 0..n {
             for ix in 0..n {
-                let p = lo + Vec3::new((ix as f64 + 0.5) * h, (iy as f64 + 0.5) * h, (iz as f64 + 0.5) * h);
+                let p = lo
+                    + Vec3::new(
+                        (ix as f64 + 0.5) * h,
+                        (iy as f64 + 0.5) * h,
+                        (iz as f64 + 0.5) * h,
+                    );
                 if (p - c).norm_sq() <= r * r && inside(p, b) {
                     count += 1;
                 }
@@ -103,7 +115,11 @@ pub fn coordination_number(particles: &Particles, contacts_per_particle: &[u32],
             n += 1;
         }
     }
-    if n == 0 { 0.0 } else { sum as f64 / n as f64 }
+    if n == 0 {
+        0.0
+    } else {
+        sum as f64 / n as f64
+    }
 }
 
 #[cfg(test)]
@@ -112,7 +128,10 @@ mod tests {
     use crate::particles::ParticleKind;
 
     fn unit_box() -> Aabb {
-        Aabb { min_m: Vec3::ZERO, max_m: Vec3::new(1.0, 1.0, 1.0) }
+        Aabb {
+            min_m: Vec3::ZERO,
+            max_m: Vec3::new(1.0, 1.0, 1.0),
+        }
     }
 
     #[test]
@@ -129,16 +148,26 @@ mod tests {
         let mut p = Particles::default();
         for i in 0..n * n * n {
             let (x, y, z) = (i % n, (i / n) % n, i / (n * n));
-            let c = Vec3::new(r + 2.0 * r * x as f64, r + 2.0 * r * y as f64, r + 2.0 * r * z as f64);
+            let c = Vec3::new(
+                r + 2.0 * r * x as f64,
+                r + 2.0 * r * y as f64,
+                r + 2.0 * r * z as f64,
+            );
             p.push(i as u64, ParticleKind::Soil, r, 1.0, c, Vec3::ZERO, false);
         }
         // A box offset from the lattice, cutting many spheres; its sides are whole
         // lattice periods, so the exact solid fraction does not depend on the offset.
-        let s = Aabb { min_m: Vec3::new(0.13, 0.17, 0.21), max_m: Vec3::new(0.83, 0.77, 0.71) };
+        let s = Aabb {
+            min_m: Vec3::new(0.13, 0.17, 0.21),
+            max_m: Vec3::new(0.83, 0.77, 0.71),
+        };
         let phi = porosity_in(&p, &s);
         let exact = 1.0 - std::f64::consts::PI / 6.0;
         assert!((phi - exact).abs() < 0.01, "{phi} vs {exact}");
-        let footprint = Aabb { min_m: Vec3::ZERO, max_m: Vec3::new(1.0, 1.0, 1.0) };
+        let footprint = Aabb {
+            min_m: Vec3::ZERO,
+            max_m: Vec3::new(1.0, 1.0, 1.0),
+        };
         assert!((bed_height_m(&p, &footprint).unwrap() - 1.0).abs() < 1e-12);
     }
 }

@@ -73,7 +73,10 @@ impl CellGrid {
 
     /// Bins the particles `members` (indices into `positions`).
     fn build(&mut self, positions: &[Vec3], members: &[u32], cell_size_m: f64) {
-        let (mut lo, mut hi) = (Vec3::new(f64::MAX, f64::MAX, f64::MAX), Vec3::new(f64::MIN, f64::MIN, f64::MIN));
+        let (mut lo, mut hi) = (
+            Vec3::new(f64::MAX, f64::MAX, f64::MAX),
+            Vec3::new(f64::MIN, f64::MIN, f64::MIN),
+        );
         for &i in members {
             let p = positions[i as usize];
             lo = Vec3::new(lo.x.min(p.x), lo.y.min(p.y), lo.z.min(p.z));
@@ -129,7 +132,10 @@ impl CellGrid {
             for y in range(1) {
                 let row = self.linear([0, y, z]);
                 let (x0, x1) = (c[0].saturating_sub(w), (c[0] + w).min(self.dims[0] - 1));
-                let (a, b) = (self.cell_start[row + x0] as usize, self.cell_start[row + x1 + 1] as usize);
+                let (a, b) = (
+                    self.cell_start[row + x0] as usize,
+                    self.cell_start[row + x1 + 1] as usize,
+                );
                 for &j in &self.cell_particles[a..b] {
                     f(j);
                 }
@@ -200,8 +206,13 @@ impl NeighbourList {
             return Refresh::Rebuilt;
         }
         let start = p.fixed_prefix_len();
-        let displacement_sq =
-            |i: usize| if p.fixed[i] { 0.0 } else { (p.position_m[i] - self.reference_positions_m[i]).norm_sq() };
+        let displacement_sq = |i: usize| {
+            if p.fixed[i] {
+                0.0
+            } else {
+                (p.position_m[i] - self.reference_positions_m[i]).norm_sq()
+            }
+        };
         // Whole chunks without an early exit: cheaper than a per-item parallel search.
         let chunk = crate::engine::MIN_CHUNK;
         let chunks = (p.len() - start).div_ceil(chunk);
@@ -209,7 +220,8 @@ impl NeighbourList {
             .into_par_iter()
             .map(|c| {
                 let lo = start + c * chunk;
-                (lo..(lo + chunk).min(p.len())).fold([0.0, 0.0], |top, i| two_largest(top, displacement_sq(i)))
+                (lo..(lo + chunk).min(p.len()))
+                    .fold([0.0, 0.0], |top, i| two_largest(top, displacement_sq(i)))
             })
             .reduce(|| [0.0, 0.0], |a, b| two_largest(two_largest(a, b[0]), b[1]));
         if first_sq.sqrt() + second_sq.sqrt() <= skin_m {
@@ -217,7 +229,11 @@ impl NeighbourList {
         }
         let threshold_sq = (RELIST_FRACTION * skin_m).powi(2);
         self.relisted.clear();
-        self.relisted.extend((start..p.len()).filter(|&i| displacement_sq(i) > threshold_sq).map(|i| i as u32));
+        self.relisted.extend(
+            (start..p.len())
+                .filter(|&i| displacement_sq(i) > threshold_sq)
+                .map(|i| i as u32),
+        );
         if self.relisted.len() > RELIST_LIMIT {
             self.rebuild(p, walls, skin_m);
             return Refresh::Rebuilt;
@@ -240,12 +256,13 @@ impl NeighbourList {
         new.clear();
         for &f in &self.relisted {
             let (pf, rf) = (p.position_m[f as usize], p.radius_m[f as usize]);
-            self.static_grid.for_each_near(pf, rf + self.fixed_radius_max_m + skin, |i| {
-                let reach = rf + p.radius_m[i as usize] + skin;
-                if (p.position_m[i as usize] - pf).norm_sq() < reach * reach {
-                    new.push((i.min(f), i.max(f)));
-                }
-            });
+            self.static_grid
+                .for_each_near(pf, rf + self.fixed_radius_max_m + skin, |i| {
+                    let reach = rf + p.radius_m[i as usize] + skin;
+                    if (p.position_m[i as usize] - pf).norm_sq() < reach * reach {
+                        new.push((i.min(f), i.max(f)));
+                    }
+                });
         }
         for &j in &self.moving {
             let (pj, rj) = (p.position_m[j as usize], p.radius_m[j as usize]);
@@ -261,7 +278,11 @@ impl NeighbourList {
             }
         }
         new.sort_unstable_by_key(|&(i, j)| (j, i));
-        let kept = self.pairs.iter().copied().filter(|&(i, j)| !mark[i as usize] && !mark[j as usize]);
+        let kept = self
+            .pairs
+            .iter()
+            .copied()
+            .filter(|&(i, j)| !mark[i as usize] && !mark[j as usize]);
         self.merged_pairs.clear();
         let mut new_iter = new.iter().copied().peekable();
         for pair in kept {
@@ -306,12 +327,13 @@ impl NeighbourList {
         let (pj, rj) = (p.position_m[j], p.radius_m[j]);
         let start = self.pairs.len();
         if !p.fixed[j] {
-            self.static_grid.for_each_near(pj, rj + self.fixed_radius_max_m + skin_m, |i| {
-                let reach = rj + p.radius_m[i as usize] + skin_m;
-                if (p.position_m[i as usize] - pj).norm_sq() < reach * reach {
-                    self.pairs.push((i, j as u32));
-                }
-            });
+            self.static_grid
+                .for_each_near(pj, rj + self.fixed_radius_max_m + skin_m, |i| {
+                    let reach = rj + p.radius_m[i as usize] + skin_m;
+                    if (p.position_m[i as usize] - pj).norm_sq() < reach * reach {
+                        self.pairs.push((i, j as u32));
+                    }
+                });
         }
         for &i in &self.moving {
             let reach = rj + p.radius_m[i as usize] + 2.0 * skin_m;
@@ -361,7 +383,8 @@ impl NeighbourList {
             *i = new_index[*i as usize];
         }
         let mut k = keep.iter();
-        self.reference_positions_m.retain(|_| *k.next().expect("one flag per particle"));
+        self.reference_positions_m
+            .retain(|_| *k.next().expect("one flag per particle"));
         true
     }
 
@@ -390,18 +413,28 @@ impl NeighbourList {
         self.fixed_radius_max_m = r_fixed;
         let static_same = self.static_builds > 0
             && self.static_ids.len() == self.fixed.len()
-            && self.fixed.iter().zip(&self.static_ids).all(|(&i, &id)| p.id[i as usize] == id);
+            && self
+                .fixed
+                .iter()
+                .zip(&self.static_ids)
+                .all(|(&i, &id)| p.id[i as usize] == id);
         if !static_same {
             // Cells as wide as the reach of a query, so that a query reads 3³ cells:
             // a bubble among grains searches a cube of about 3 (R_grain + R_bubble),
             // not of 6 R_grain. Without moving particles yet, size for equal radii.
-            let reach = if self.moving.is_empty() { 2.0 * r_fixed } else { r_moving + r_fixed };
+            let reach = if self.moving.is_empty() {
+                2.0 * r_fixed
+            } else {
+                r_moving + r_fixed
+            };
             self.static_grid.build(&p.position_m, &self.fixed, reach + skin_m);
             self.static_ids.clear();
-            self.static_ids.extend(self.fixed.iter().map(|&i| p.id[i as usize]));
+            self.static_ids
+                .extend(self.fixed.iter().map(|&i| p.id[i as usize]));
             self.static_builds += 1;
         }
-        self.moving_grid.build(&p.position_m, &self.moving, 2.0 * r_moving + skin_m);
+        self.moving_grid
+            .build(&p.position_m, &self.moving, 2.0 * r_moving + skin_m);
         self.reference_positions_m.clear();
         self.reference_positions_m.extend_from_slice(&p.position_m);
         let first_moving = self.moving.first().map_or(u32::MAX, |&i| i);
@@ -411,32 +444,35 @@ impl NeighbourList {
             self.chunk_pairs.resize_with(n_chunks, Vec::new);
         }
         let (moving_grid, static_grid) = (&self.moving_grid, &self.static_grid);
-        self.chunk_pairs[..n_chunks].par_iter_mut().enumerate().for_each(|(chunk, out)| {
-            out.clear();
-            for j in chunk * CHUNK..((chunk + 1) * CHUNK).min(n) {
-                let (pj, rj, fj) = (p.position_m[j], p.radius_m[j], p.fixed[j]);
-                let start = out.len();
-                let mut consider = |i: u32| {
-                    let iu = i as usize;
-                    if iu >= j {
-                        return;
+        self.chunk_pairs[..n_chunks]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(chunk, out)| {
+                out.clear();
+                for j in chunk * CHUNK..((chunk + 1) * CHUNK).min(n) {
+                    let (pj, rj, fj) = (p.position_m[j], p.radius_m[j], p.fixed[j]);
+                    let start = out.len();
+                    let mut consider = |i: u32| {
+                        let iu = i as usize;
+                        if iu >= j {
+                            return;
+                        }
+                        let reach = rj + p.radius_m[iu] + skin_m;
+                        if (p.position_m[iu] - pj).norm_sq() < reach * reach {
+                            out.push((i, j as u32));
+                        }
+                    };
+                    // Moving partners with a smaller index (none for a fixed particle
+                    // that precedes every moving one, the usual case in sparge).
+                    if (j as u32) > first_moving {
+                        moving_grid.for_each_near(pj, rj + r_moving + skin_m, &mut consider);
                     }
-                    let reach = rj + p.radius_m[iu] + skin_m;
-                    if (p.position_m[iu] - pj).norm_sq() < reach * reach {
-                        out.push((i, j as u32));
+                    if !fj {
+                        static_grid.for_each_near(pj, rj + r_fixed + skin_m, &mut consider);
                     }
-                };
-                // Moving partners with a smaller index (none for a fixed particle
-                // that precedes every moving one, the usual case in sparge).
-                if (j as u32) > first_moving {
-                    moving_grid.for_each_near(pj, rj + r_moving + skin_m, &mut consider);
+                    out[start..].sort_unstable();
                 }
-                if !fj {
-                    static_grid.for_each_near(pj, rj + r_fixed + skin_m, &mut consider);
-                }
-                out[start..].sort_unstable();
-            }
-        });
+            });
         self.pairs.clear();
         for chunk in &self.chunk_pairs[..n_chunks] {
             self.pairs.extend_from_slice(chunk);
@@ -478,7 +514,11 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let mut p = Particles::default();
         for id in 0..n {
-            let pos = Vec3::new(rng.random::<f64>() * 0.3, rng.random::<f64>() * 0.1, rng.random::<f64>() * 0.2);
+            let pos = Vec3::new(
+                rng.random::<f64>() * 0.3,
+                rng.random::<f64>() * 0.1,
+                rng.random::<f64>() * 0.2,
+            );
             let r = radius(id, rng.random::<f64>());
             p.push(id, ParticleKind::Soil, r, 1.0, pos, Vec3::ZERO, fixed(id));
         }
@@ -499,14 +539,25 @@ mod tests {
         let mut p = scene(1300, |id| id < 300, |id, _| if id < 300 { 0.01 } else { 0.001 });
         let mut list = NeighbourList::default();
         list.rebuild(&p, &[], 0.0004);
-        p.push(1300, ParticleKind::Bubble, 0.001, 1.0, Vec3::new(0.15, 0.05, 0.1), Vec3::ZERO, false);
+        p.push(
+            1300,
+            ParticleKind::Bubble,
+            0.001,
+            1.0,
+            Vec3::new(0.15, 0.05, 0.1),
+            Vec3::ZERO,
+            false,
+        );
         assert!(list.append_last(&p, &[], 0.0004));
         let exact = brute(&p, 0.0004);
         let appended: Vec<_> = list.pairs.iter().filter(|&&(_, j)| j == 1300).copied().collect();
         for pair in exact.iter().filter(|&&(_, j)| j == 1300) {
             assert!(appended.contains(pair), "missing {pair:?}");
         }
-        assert!(list.pairs.windows(2).all(|w| (w[0].1, w[0].0) < (w[1].1, w[1].0)), "order stays (j, i)");
+        assert!(
+            list.pairs.windows(2).all(|w| (w[0].1, w[0].0) < (w[1].1, w[1].0)),
+            "order stays (j, i)"
+        );
     }
 
     #[test]
@@ -516,7 +567,14 @@ mod tests {
         list.rebuild(&p, &[], 0.0004);
         let keep: Vec<bool> = (0..p.len()).map(|i| i < 300 || i % 7 != 0).collect();
         let mut next = 0;
-        let new_index: Vec<u32> = keep.iter().map(|&k| { let i = next; next += k as u32; i }).collect();
+        let new_index: Vec<u32> = keep
+            .iter()
+            .map(|&k| {
+                let i = next;
+                next += k as u32;
+                i
+            })
+            .collect();
         assert!(list.remove(&keep, &new_index));
         p.retain_mask(&keep);
         assert_eq!(list.pairs, brute(&p, 0.0004));
@@ -533,15 +591,31 @@ mod tests {
         let mut list = NeighbourList::default();
         list.rebuild(&p, &[], skin);
         p.position_m[120].x += 0.9 * skin;
-        assert_eq!(list.refresh(&p, &[], skin), Refresh::Kept, "one particle 0.9 skin away: every pair is still covered");
+        assert_eq!(
+            list.refresh(&p, &[], skin),
+            Refresh::Kept,
+            "one particle 0.9 skin away: every pair is still covered"
+        );
         p.position_m[130].y -= 0.2 * skin;
-        assert_eq!(list.refresh(&p, &[], skin), Refresh::Relisted, "0.9 + 0.2 skin: particle 120 is re-listed");
+        assert_eq!(
+            list.refresh(&p, &[], skin),
+            Refresh::Relisted,
+            "0.9 + 0.2 skin: particle 120 is re-listed"
+        );
         assert_eq!(list.relisted, [120]);
-        assert_eq!(list.refresh(&p, &[], skin), Refresh::Kept, "120 starts again from zero, 130 is 0.2 skin away");
+        assert_eq!(
+            list.refresh(&p, &[], skin),
+            Refresh::Kept,
+            "120 starts again from zero, 130 is 0.2 skin away"
+        );
         for i in 50..200 {
             p.position_m[i].z += 0.6 * skin;
         }
-        assert_eq!(list.refresh(&p, &[], skin), Refresh::Rebuilt, "150 particles past a quarter of the skin: a full rebuild");
+        assert_eq!(
+            list.refresh(&p, &[], skin),
+            Refresh::Rebuilt,
+            "150 particles past a quarter of the skin: a full rebuild"
+        );
         assert_eq!(list.pairs, brute(&p, skin));
     }
 
@@ -553,13 +627,21 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         let mut p = Particles::default();
         for id in 0..1300u64 {
-            let (fixed, r, side) = if id < 300 { (true, 0.003, 0.06) } else { (false, 0.001, 0.03) };
+            let (fixed, r, side) = if id < 300 {
+                (true, 0.003, 0.06)
+            } else {
+                (false, 0.001, 0.03)
+            };
             let pos = Vec3::new(rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()) * side;
             p.push(id, ParticleKind::Bubble, r, 1.0, pos, Vec3::ZERO, fixed);
         }
         let heading: Vec<Vec3> = (0..p.len())
             .map(|_| {
-                let d = Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
+                let d = Vec3::new(
+                    rng.random::<f64>() - 0.5,
+                    rng.random::<f64>() - 0.5,
+                    rng.random::<f64>() - 0.5,
+                );
                 d / d.norm()
             })
             .collect();
@@ -576,11 +658,26 @@ mod tests {
                 Refresh::Relisted => relisted += 1,
                 Refresh::Rebuilt => {}
             }
-            assert!(list.pairs.windows(2).all(|w| (w[0].1, w[0].0) < (w[1].1, w[1].0)), "order stays (j, i), no duplicates");
+            assert!(
+                list.pairs.windows(2).all(|w| (w[0].1, w[0].0) < (w[1].1, w[1].0)),
+                "order stays (j, i), no duplicates"
+            );
             let touching = brute(&p, 0.0);
-            new_contacts += touching.iter().filter(|pair| touching_before.binary_search_by_key(&(pair.1, pair.0), |&(i, j)| (j, i)).is_err()).count();
+            new_contacts += touching
+                .iter()
+                .filter(|pair| {
+                    touching_before
+                        .binary_search_by_key(&(pair.1, pair.0), |&(i, j)| (j, i))
+                        .is_err()
+                })
+                .count();
             for pair in &touching {
-                assert!(list.pairs.binary_search_by_key(&(pair.1, pair.0), |&(i, j)| (j, i)).is_ok(), "touching pair {pair:?} not listed");
+                assert!(
+                    list.pairs
+                        .binary_search_by_key(&(pair.1, pair.0), |&(i, j)| (j, i))
+                        .is_ok(),
+                    "touching pair {pair:?} not listed"
+                );
             }
             touching_before = touching;
         }

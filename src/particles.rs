@@ -135,7 +135,15 @@ mod tests {
     fn retain_mask_keeps_order_and_all_fields_aligned() {
         let mut p = Particles::default();
         for i in 0..4 {
-            p.push(i, ParticleKind::Bubble, 1.0 + i as f64, 1.0, Vec3::new(i as f64, 0.0, 0.0), Vec3::ZERO, false);
+            p.push(
+                i,
+                ParticleKind::Bubble,
+                1.0 + i as f64,
+                1.0,
+                Vec3::new(i as f64, 0.0, 0.0),
+                Vec3::ZERO,
+                false,
+            );
         }
         p.retain_mask(&[true, false, true, false]);
         assert_eq!(p.id, vec![0, 2]);

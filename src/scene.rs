@@ -38,12 +38,21 @@ pub enum WallShape {
 impl Wall {
     /// A plane wall through `point_m` with inward normal `normal` (normalised here).
     pub fn new(name: &str, point_m: Vec3, normal: Vec3) -> Self {
-        Wall { name: name.to_string(), shape: WallShape::Plane { point_m, normal: normal / normal.norm() } }
+        Wall {
+            name: name.to_string(),
+            shape: WallShape::Plane {
+                point_m,
+                normal: normal / normal.norm(),
+            },
+        }
     }
 
     /// A solid box wall.
     pub fn solid_box(name: &str, b: Aabb) -> Self {
-        Wall { name: name.to_string(), shape: WallShape::Box(b) }
+        Wall {
+            name: name.to_string(),
+            shape: WallShape::Box(b),
+        }
     }
 
     /// Signed distance of a point from the wall, positive inside the domain, m.
@@ -68,7 +77,10 @@ impl Wall {
                 let mut best = (f64::INFINITY, Vec3::ZERO);
                 for k in 0..3 {
                     let unit = Vec3::from_array(std::array::from_fn(|a| if a == k { 1.0 } else { 0.0 }));
-                    for (depth, normal) in [(p.axis(k) - b.min_m.axis(k), unit * -1.0), (b.max_m.axis(k) - p.axis(k), unit)] {
+                    for (depth, normal) in [
+                        (p.axis(k) - b.min_m.axis(k), unit * -1.0),
+                        (b.max_m.axis(k) - p.axis(k), unit),
+                    ] {
                         if depth < best.0 {
                             best = (depth, normal);
                         }
@@ -217,13 +229,17 @@ pub fn nozzle_box(config: &Config) -> Aabb {
     let s = &config.sparge;
     let [sx, sy, sz] = s.nozzle_size_m;
     let [cx, cy] = s.nozzle_center_xy_m;
-    Aabb { min_m: Vec3::new(cx - sx / 2.0, cy - sy / 2.0, 0.0), max_m: Vec3::new(cx + sx / 2.0, cy + sy / 2.0, sz) }
+    Aabb {
+        min_m: Vec3::new(cx - sx / 2.0, cy - sy / 2.0, 0.0),
+        max_m: Vec3::new(cx + sx / 2.0, cy + sy / 2.0, sz),
+    }
 }
 
 /// The nozzle as a solid box wall when `sparge.nozzle_mode` is `kept_free`: `pack`
 /// keeps grains out of it and `settle` holds the bed off it (MODEL.md §5).
 pub fn kept_free_nozzle(config: &Config) -> Option<Wall> {
-    (config.sparge.nozzle_mode == crate::config::NozzleMode::KeptFree).then(|| Wall::solid_box("nozzle", nozzle_box(config)))
+    (config.sparge.nozzle_mode == crate::config::NozzleMode::KeptFree)
+        .then(|| Wall::solid_box("nozzle", nozzle_box(config)))
 }
 
 /// The floor and four side walls of the box (MODEL.md §4). The top is open for the
@@ -245,19 +261,36 @@ mod tests {
 
     #[test]
     fn box_wall_distance_and_normal_on_faces_edges_corners_and_inside() {
-        let w = Wall::solid_box("b", Aabb { min_m: Vec3::new(-1.0, -1.0, 0.0), max_m: Vec3::new(1.0, 1.0, 2.0) });
+        let w = Wall::solid_box(
+            "b",
+            Aabb {
+                min_m: Vec3::new(-1.0, -1.0, 0.0),
+                max_m: Vec3::new(1.0, 1.0, 2.0),
+            },
+        );
         let s = std::f64::consts::FRAC_1_SQRT_2;
         let cases = [
             (Vec3::new(0.2, 0.3, 2.5), 0.5, Vec3::new(0.0, 0.0, 1.0)),
             (Vec3::new(-1.25, 0.0, 1.0), 0.25, Vec3::new(-1.0, 0.0, 0.0)),
-            (Vec3::new(1.3, 0.5, 2.3), 0.3 * std::f64::consts::SQRT_2, Vec3::new(s, 0.0, s)),
-            (Vec3::new(2.0, 2.0, 3.0), 3f64.sqrt(), Vec3::new(1.0, 1.0, 1.0) / 3f64.sqrt()),
+            (
+                Vec3::new(1.3, 0.5, 2.3),
+                0.3 * std::f64::consts::SQRT_2,
+                Vec3::new(s, 0.0, s),
+            ),
+            (
+                Vec3::new(2.0, 2.0, 3.0),
+                3f64.sqrt(),
+                Vec3::new(1.0, 1.0, 1.0) / 3f64.sqrt(),
+            ),
             // Inside: the nearest face is the top (0.1 away), the way out is +z.
             (Vec3::new(0.0, 0.5, 1.9), -0.1, Vec3::new(0.0, 0.0, 1.0)),
         ];
         for (p, distance, normal) in cases {
             let (d, n) = w.distance_and_normal(p);
-            assert!((d - distance).abs() < 1e-12 && (n - normal).norm() < 1e-12, "at {p:?}: {d} {n:?}");
+            assert!(
+                (d - distance).abs() < 1e-12 && (n - normal).norm() < 1e-12,
+                "at {p:?}: {d} {n:?}"
+            );
             assert_eq!(w.signed_distance_m(p), d);
         }
     }
@@ -265,6 +298,9 @@ mod tests {
     #[test]
     fn plane_wall_keeps_its_normal_and_distance() {
         let w = Wall::new("floor", Vec3::ZERO, Vec3::new(0.0, 0.0, 2.0));
-        assert_eq!(w.distance_and_normal(Vec3::new(3.0, -1.0, 0.25)), (0.25, Vec3::new(0.0, 0.0, 1.0)));
+        assert_eq!(
+            w.distance_and_normal(Vec3::new(3.0, -1.0, 0.25)),
+            (0.25, Vec3::new(0.0, 0.0, 1.0))
+        );
     }
 }

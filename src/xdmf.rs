@@ -15,8 +15,13 @@ use std::path::{Path, PathBuf};
 
 /// Per-particle datasets shown as point data when present: name and whether it is a
 /// 3-vector.
-pub const POINT_DATA: [(&str, bool); 5] =
-    [("radius_m", false), ("kind", false), ("velocity_m_s", true), ("id", false), ("angular_velocity_rad_s", true)];
+pub const POINT_DATA: [(&str, bool); 5] = [
+    ("radius_m", false),
+    ("kind", false),
+    ("velocity_m_s", true),
+    ("id", false),
+    ("angular_velocity_rad_s", true),
+];
 
 /// Positions dataset name inside a particle group.
 pub const POSITION: &str = "position_m";
@@ -54,27 +59,46 @@ pub fn xdmf_text(h5_path: &Path) -> Result<String> {
     }
     let mut grids = Vec::new();
     if let Ok(snaps) = file.group("snapshots") {
-        let mut names = snaps.member_names().map_err(|e| anyhow!("listing /snapshots: {e}"))?;
+        let mut names = snaps
+            .member_names()
+            .map_err(|e| anyhow!("listing /snapshots: {e}"))?;
         names.sort();
         for n in names {
             let g = snaps.group(&n).map_err(|e| anyhow!("/snapshots/{n}: {e}"))?;
             let t = g.attr("time_s").ok().and_then(|a| a.read_scalar::<f64>().ok());
-            grids.push(GridSpec { name: format!("snapshot {n}"), group: format!("/snapshots/{n}"), time_s: t });
+            grids.push(GridSpec {
+                name: format!("snapshot {n}"),
+                group: format!("/snapshots/{n}"),
+                time_s: t,
+            });
         }
     }
-    let last_snapshot_time = grids.iter().filter_map(|g| g.time_s).fold(f64::NEG_INFINITY, f64::max);
+    let last_snapshot_time = grids
+        .iter()
+        .filter_map(|g| g.time_s)
+        .fold(f64::NEG_INFINITY, f64::max);
     let add_final = grids.is_empty() || final_time.is_none_or(|t| t > last_snapshot_time);
     if add_final {
-        grids.push(GridSpec { name: "particles".into(), group: "/particles".into(), time_s: final_time });
+        grids.push(GridSpec {
+            name: "particles".into(),
+            group: "/particles".into(),
+            time_s: final_time,
+        });
     }
 
     let mut x = String::new();
     let _ = writeln!(x, "<?xml version=\"1.0\" encoding=\"utf-8\"?>");
-    let _ = writeln!(x, "<Xdmf xmlns:xi=\"http://www.w3.org/2001/XInclude\" Version=\"3.0\">");
+    let _ = writeln!(
+        x,
+        "<Xdmf xmlns:xi=\"http://www.w3.org/2001/XInclude\" Version=\"3.0\">"
+    );
     let _ = writeln!(x, "  <Domain>");
     let temporal = grids.len() > 1;
     if temporal {
-        let _ = writeln!(x, "    <Grid Name=\"series\" GridType=\"Collection\" CollectionType=\"Temporal\">");
+        let _ = writeln!(
+            x,
+            "    <Grid Name=\"series\" GridType=\"Collection\" CollectionType=\"Temporal\">"
+        );
     }
     for (i, g) in grids.iter().enumerate() {
         grid_xml(&mut x, &file, fname, g, i, if temporal { 6 } else { 4 })?;
@@ -88,12 +112,18 @@ pub fn xdmf_text(h5_path: &Path) -> Result<String> {
 }
 
 fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 /// XDMF number type and precision of a dataset.
 fn number_type(ds: &hdf5::Dataset) -> Result<(&'static str, usize)> {
-    let d = ds.dtype().and_then(|t| t.to_descriptor()).map_err(|e| anyhow!("{}: {e}", ds.name()))?;
+    let d = ds
+        .dtype()
+        .and_then(|t| t.to_descriptor())
+        .map_err(|e| anyhow!("{}: {e}", ds.name()))?;
     let size = |s: IntSize| s as usize;
     Ok(match d {
         TypeDescriptor::Float(FloatSize::U4) => ("Float", 4),
@@ -121,9 +151,18 @@ fn data_item(x: &mut String, ds: &hdf5::Dataset, fname: &str, path: &str, pad: u
     Ok(())
 }
 
-fn grid_xml(x: &mut String, file: &hdf5::File, fname: &str, g: &GridSpec, index: usize, pad: usize) -> Result<()> {
+fn grid_xml(
+    x: &mut String,
+    file: &hdf5::File,
+    fname: &str,
+    g: &GridSpec,
+    index: usize,
+    pad: usize,
+) -> Result<()> {
     let group = file.group(&g.group).map_err(|e| anyhow!("{}: {e}", g.group))?;
-    let pos = group.dataset(POSITION).map_err(|_| anyhow!("no dataset {}/{POSITION}", g.group))?;
+    let pos = group
+        .dataset(POSITION)
+        .map_err(|_| anyhow!("no dataset {}/{POSITION}", g.group))?;
     let shape = pos.shape();
     if shape.len() != 2 || shape[1] != 3 {
         bail!("{}/{POSITION} has shape {shape:?}, expected (N, 3)", g.group);
@@ -131,22 +170,39 @@ fn grid_xml(x: &mut String, file: &hdf5::File, fname: &str, g: &GridSpec, index:
     let n = shape[0];
     let p2 = pad + 2;
     let p4 = pad + 4;
-    let _ = writeln!(x, "{:pad$}<Grid Name=\"{}\" GridType=\"Uniform\">", "", escape(&g.name));
+    let _ = writeln!(
+        x,
+        "{:pad$}<Grid Name=\"{}\" GridType=\"Uniform\">",
+        "",
+        escape(&g.name)
+    );
     let t = g.time_s.unwrap_or(index as f64);
     let _ = writeln!(x, "{:p2$}<Time Value=\"{t:e}\"/>", "");
-    let _ = writeln!(x, "{:p2$}<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{n}\" NodesPerElement=\"1\"/>", "");
+    let _ = writeln!(
+        x,
+        "{:p2$}<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{n}\" NodesPerElement=\"1\"/>",
+        ""
+    );
     let _ = writeln!(x, "{:p2$}<Geometry GeometryType=\"XYZ\">", "");
     data_item(x, &pos, fname, &format!("{}/{POSITION}", g.group), p4)?;
     let _ = writeln!(x, "{:p2$}</Geometry>", "");
     for (name, vector) in POINT_DATA {
         let Ok(ds) = group.dataset(name) else { continue };
         let s = ds.shape();
-        let ok = if vector { s.len() == 2 && s[0] == n && s[1] == 3 } else { s.len() == 1 && s[0] == n };
+        let ok = if vector {
+            s.len() == 2 && s[0] == n && s[1] == 3
+        } else {
+            s.len() == 1 && s[0] == n
+        };
         if !ok {
             continue;
         }
         let kind = if vector { "Vector" } else { "Scalar" };
-        let _ = writeln!(x, "{:p2$}<Attribute Name=\"{name}\" AttributeType=\"{kind}\" Center=\"Node\">", "");
+        let _ = writeln!(
+            x,
+            "{:p2$}<Attribute Name=\"{name}\" AttributeType=\"{kind}\" Center=\"Node\">",
+            ""
+        );
         data_item(x, &ds, fname, &format!("{}/{name}", g.group), p4)?;
         let _ = writeln!(x, "{:p2$}</Attribute>", "");
     }

@@ -12,7 +12,10 @@ use sparge_pipe::analyze::{self, AnalyzeOptions, SpargeResult};
 
 fn bubbles(slopes: Vec<f64>, x0: Vec<f64>) -> Synthetic {
     let n = slopes.len();
-    let mut s = Synthetic { time_s: 2.0, ..Default::default() };
+    let mut s = Synthetic {
+        time_s: 2.0,
+        ..Default::default()
+    };
     let t0: Vec<f64> = (0..n).map(|i| 1.5 * i as f64 / n as f64).collect();
     s.rising_bubbles(&x0, &slopes, &t0, 1.7, 0.01);
     s.counters_from_exits(n as f64 / 1.5, 20);
@@ -45,11 +48,19 @@ fn cone_of_known_half_angle_is_recovered() {
     for (alpha, seed) in [(10.0, 1), (20.0, 2)] {
         let a = run(&cone(alpha, 1500, seed), &opts());
         let f = a.angle.fit.expect("fit");
-        assert!((f.alpha_deg - alpha).abs() < 0.5, "α = {} for {alpha}", f.alpha_deg);
+        assert!(
+            (f.alpha_deg - alpha).abs() < 0.5,
+            "α = {} for {alpha}",
+            f.alpha_deg
+        );
         let err = a.angle.alpha_err_deg.unwrap();
         assert!(err > 0.0 && err < 0.5, "bootstrap error {err}");
         // Apex at the nozzle (within a few mm).
-        assert!(f.apex_height_m.unwrap().abs() < 0.01, "apex {:?}", f.apex_height_m);
+        assert!(
+            f.apex_height_m.unwrap().abs() < 0.01,
+            "apex {:?}",
+            f.apex_height_m
+        );
         assert_eq!(a.angle.bubbles, 1500);
         if alpha == 20.0 {
             // tan 20° · 0.795 m > 0.9 · 0.3 m: the top planes are wall-confined and left out.

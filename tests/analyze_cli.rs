@@ -21,7 +21,12 @@ fn sweep_over_three_results_through_the_cli() {
     let mut files = Vec::new();
     for (i, (por, spread)) in [(0.45, 0.2), (0.35, 0.1), (0.40, 0.15)].iter().enumerate() {
         let p = tmp.path().join(format!("run{i}.h5"));
-        plume(10 + i as u64, *spread, &format!("pack:\n  amount:\n    porosity: {por}\n")).write(&p);
+        plume(
+            10 + i as u64,
+            *spread,
+            &format!("pack:\n  amount:\n    porosity: {por}\n"),
+        )
+        .write(&p);
         files.push(p);
     }
     let out = tmp.path().join("sweep");
@@ -30,10 +35,20 @@ fn sweep_over_three_results_through_the_cli() {
         .args(&files)
         .arg("-o")
         .arg(&out)
-        .args(["--sweep-key", "pack.amount.porosity", "--bootstrap", "20", "--no-svg"])
+        .args([
+            "--sweep-key",
+            "pack.amount.porosity",
+            "--bootstrap",
+            "20",
+            "--no-svg",
+        ])
         .output()
         .unwrap();
-    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
     let stdout = String::from_utf8_lossy(&status.stdout);
     assert!(stdout.contains("pack.amount.porosity"), "{stdout}");
     let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
@@ -41,7 +56,10 @@ fn sweep_over_three_results_through_the_cli() {
     assert_eq!(lines.len(), 4, "{csv}");
     assert!(lines[0].starts_with("pack.amount.porosity,"));
     // Sorted by the swept value.
-    assert!(lines[1].starts_with("0.35,") && lines[3].starts_with("0.45,"), "{csv}");
+    assert!(
+        lines[1].starts_with("0.35,") && lines[3].starts_with("0.45,"),
+        "{csv}"
+    );
     check_figures(&out, &["sweep_alpha", "sweep_width"]);
     for i in 0..3 {
         check_figures(&out.join(format!("run{i}")), &plot::FIGURES);
@@ -66,6 +84,8 @@ fn sweep_key_missing_is_an_error_naming_file_and_key() {
         .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("pack.amount.porosity") && err.contains("a.h5"), "{err}");
+    assert!(
+        err.contains("pack.amount.porosity") && err.contains("a.h5"),
+        "{err}"
+    );
 }
-

@@ -13,7 +13,10 @@ fn one_result_writes_tables_hdf5_and_valid_pngs() {
     let input = tmp.path().join("r.h5");
     plume(1, 0.15, "").write(&input);
     let out = tmp.path().join("out");
-    let opt = AnalyzeOptions { svg: true, ..Default::default() };
+    let opt = AnalyzeOptions {
+        svg: true,
+        ..Default::default()
+    };
     let a = analyze::analyze_file(&input, &out, &opt).unwrap();
     check_figures(&out, &plot::FIGURES);
     for name in ["exit_histogram", "lateral_extent", "rise_time", "exit_rate"] {
@@ -26,7 +29,10 @@ fn one_result_writes_tables_hdf5_and_valid_pngs() {
     assert!(csv.lines().any(|l| l.starts_with("steady_reached,")));
     let h5 = hdf5::File::open(out.join("analysis.h5")).unwrap();
     let counts: Vec<u64> = h5.dataset("roi/counts_x").unwrap().read_raw().unwrap();
-    assert_eq!(counts.iter().sum::<u64>() as usize, a.roi.exits_used - a.roi.exits_outside);
+    assert_eq!(
+        counts.iter().sum::<u64>() as usize,
+        a.roi.exits_used - a.roi.exits_outside
+    );
     let w: Vec<f64> = h5.dataset("angle/half_width_m").unwrap().read_raw().unwrap();
     assert_eq!(w.len(), 40);
     let alpha: f64 = h5.attr("alpha_deg").unwrap().read_scalar().unwrap();
@@ -52,7 +58,12 @@ fn missing_dataset_is_a_clear_error() {
     let q = tmp.path().join("settle.h5");
     let f = hdf5::File::create(&q).unwrap();
     let v: hdf5::types::VarLenUnicode = "settle".parse().unwrap();
-    f.new_attr::<hdf5::types::VarLenUnicode>().shape(()).create("stage").unwrap().write_scalar(&v).unwrap();
+    f.new_attr::<hdf5::types::VarLenUnicode>()
+        .shape(())
+        .create("stage")
+        .unwrap()
+        .write_scalar(&v)
+        .unwrap();
     drop(f);
     let msg = format!("{:#}", analyze::SpargeResult::open(&q).unwrap_err());
     assert!(msg.contains("\"settle\""), "{msg}");

@@ -43,8 +43,18 @@ fn normal_exits_give_back_mu_sigma_and_pass_the_tests() {
     let n = a.roi.normal.as_ref().unwrap();
     assert_eq!(n.n, 4000);
     // 3 standard errors: fails by chance with probability 0.3 % (the seed is fixed).
-    assert!((n.mean_m - mu).abs() < 3.0 * n.mean_err_m, "mean {} vs {mu} ± {}", n.mean_m, n.mean_err_m);
-    assert!((n.sigma_m - sigma).abs() < 3.0 * n.sigma_err_m, "sigma {} vs {sigma} ± {}", n.sigma_m, n.sigma_err_m);
+    assert!(
+        (n.mean_m - mu).abs() < 3.0 * n.mean_err_m,
+        "mean {} vs {mu} ± {}",
+        n.mean_m,
+        n.mean_err_m
+    );
+    assert!(
+        (n.sigma_m - sigma).abs() < 3.0 * n.sigma_err_m,
+        "sigma {} vs {sigma} ± {}",
+        n.sigma_m,
+        n.sigma_err_m
+    );
     assert!(n.ks_p > 0.05, "KS p = {}", n.ks_p);
     let (_, _, ad_p) = n.ad.unwrap();
     assert!(ad_p > 0.05, "AD p = {ad_p}");
@@ -82,7 +92,10 @@ fn histogram_counts_sum_to_the_vented_count() {
 /// deep: flux = 10 / (0.004 m · 0.12 m · 2 s) = 10416.67 1/(m² s), and half that.
 #[test]
 fn flux_per_area_per_time_by_hand() {
-    let mut s = Synthetic { time_s: 2.0, ..Default::default() };
+    let mut s = Synthetic {
+        time_s: 2.0,
+        ..Default::default()
+    };
     for i in 0..10 {
         s.exit(i, 0.001, 0.0, 0.5 + 0.1 * i as f64, 0.1);
     }

@@ -20,7 +20,10 @@ fn read(s: &Synthetic) -> SpargeResult {
 /// drawn by thinning a Poisson process.
 fn ramp_then_plateau(plateau: f64, t_ramp: f64, t_end: f64, seed: u64) -> Synthetic {
     let mut r = rng(seed);
-    let mut s = Synthetic { time_s: t_end, ..Default::default() };
+    let mut s = Synthetic {
+        time_s: t_end,
+        ..Default::default()
+    };
     let mut t = 0.0;
     let mut id = 0;
     loop {
@@ -46,7 +49,11 @@ fn window_starts_where_the_rate_levels_off() {
     assert_eq!(w.source, WindowSource::Auto);
     assert!(w.reached, "{}", w.reason);
     // Bins of 0.15 s; the tolerance lets the window start a little inside the ramp.
-    assert!(w.start_s > 0.5 && w.start_s < 1.35, "window starts at {}", w.start_s);
+    assert!(
+        w.start_s > 0.5 && w.start_s < 1.35,
+        "window starts at {}",
+        w.start_s
+    );
     assert!(w.balance.unwrap() > 0.9);
     let total: u64 = t.vented_per_bin.iter().sum();
     assert_eq!(total as usize, s.exit_t.len());
@@ -78,7 +85,10 @@ fn growing_rate_has_no_level_window() {
 fn user_window_and_rise_times() {
     let mut s = ramp_then_plateau(1000.0, 0.5, 2.0, 4);
     s.counters_from_exits(1000.0, 20);
-    let o = TimeOptions { steady_from_s: Some(1.0), ..Default::default() };
+    let o = TimeOptions {
+        steady_from_s: Some(1.0),
+        ..Default::default()
+    };
     let t = analyze_time(&read(&s), &o);
     assert_eq!(t.steady.source, WindowSource::User);
     assert_eq!(t.steady.start_s, 1.0);

@@ -6,12 +6,24 @@ use std::path::Path;
 
 fn write_particles(g: &hdf5::Group, n: usize, z: f64) {
     let pos = ndarray::Array2::from_shape_fn((n, 3), |(i, j)| if j == 2 { z } else { i as f64 * 0.01 });
-    g.new_dataset_builder().with_data(&pos).create("position_m").unwrap();
-    g.new_dataset_builder().with_data(&vec![0.001; n][..]).create("radius_m").unwrap();
+    g.new_dataset_builder()
+        .with_data(&pos)
+        .create("position_m")
+        .unwrap();
+    g.new_dataset_builder()
+        .with_data(&vec![0.001; n][..])
+        .create("radius_m")
+        .unwrap();
     let kind: Vec<u8> = (0..n).map(|i| (i % 2) as u8).collect();
-    g.new_dataset_builder().with_data(&kind[..]).create("kind").unwrap();
+    g.new_dataset_builder()
+        .with_data(&kind[..])
+        .create("kind")
+        .unwrap();
     let vel = ndarray::Array2::<f64>::zeros((n, 3));
-    g.new_dataset_builder().with_data(&vel).create("velocity_m_s").unwrap();
+    g.new_dataset_builder()
+        .with_data(&vel)
+        .create("velocity_m_s")
+        .unwrap();
 }
 
 /// Checks every DataItem against the HDF5 file; returns the number of grids.
@@ -24,9 +36,15 @@ fn check(xdmf: &Path, h5: &Path) -> usize {
         let t = node.text().unwrap().trim();
         let (fname, path) = t.split_once(':').unwrap();
         assert_eq!(fname, h5.file_name().unwrap().to_str().unwrap());
-        let ds = file.dataset(path).unwrap_or_else(|_| panic!("{path} not in the file"));
-        let dims: Vec<usize> =
-            node.attribute("Dimensions").unwrap().split_whitespace().map(|d| d.parse().unwrap()).collect();
+        let ds = file
+            .dataset(path)
+            .unwrap_or_else(|_| panic!("{path} not in the file"));
+        let dims: Vec<usize> = node
+            .attribute("Dimensions")
+            .unwrap()
+            .split_whitespace()
+            .map(|d| d.parse().unwrap())
+            .collect();
         assert_eq!(dims, ds.shape(), "{path}");
         items += 1;
     }
@@ -41,7 +59,9 @@ fn check(xdmf: &Path, h5: &Path) -> usize {
     }
     let topo = doc.descendants().find(|n| n.has_tag_name("Topology")).unwrap();
     assert_eq!(topo.attribute("TopologyType"), Some("Polyvertex"));
-    doc.descendants().filter(|n| n.has_tag_name("Grid") && n.attribute("GridType") == Some("Uniform")).count()
+    doc.descendants()
+        .filter(|n| n.has_tag_name("Grid") && n.attribute("GridType") == Some("Uniform"))
+        .count()
 }
 
 #[test]
@@ -50,14 +70,22 @@ fn sidecar_names_existing_datasets() {
     let h5 = tmp.path().join("settled.h5");
     {
         let f = hdf5::File::create(&h5).unwrap();
-        f.new_attr::<f64>().shape(()).create("time_s").unwrap().write_scalar(&1.5).unwrap();
+        f.new_attr::<f64>()
+            .shape(())
+            .create("time_s")
+            .unwrap()
+            .write_scalar(&1.5)
+            .unwrap();
         write_particles(&f.create_group("particles").unwrap(), 7, 0.1);
     }
     let x = write_xdmf_sidecar(&h5).unwrap();
     assert_eq!(x, tmp.path().join("settled.xdmf"));
     assert_eq!(check(&x, &h5), 1);
     let text = std::fs::read_to_string(&x).unwrap();
-    assert!(text.contains("NumberType=\"UChar\" Precision=\"1\""), "kind is u8");
+    assert!(
+        text.contains("NumberType=\"UChar\" Precision=\"1\""),
+        "kind is u8"
+    );
 }
 
 #[test]
@@ -66,12 +94,22 @@ fn snapshots_make_a_temporal_collection() {
     let h5 = tmp.path().join("sparge.h5");
     {
         let f = hdf5::File::create(&h5).unwrap();
-        f.new_attr::<f64>().shape(()).create("time_s").unwrap().write_scalar(&0.3).unwrap();
+        f.new_attr::<f64>()
+            .shape(())
+            .create("time_s")
+            .unwrap()
+            .write_scalar(&0.3)
+            .unwrap();
         write_particles(&f.create_group("particles").unwrap(), 5, 0.3);
         let s = f.create_group("snapshots").unwrap();
         for (i, t) in [0.0, 0.1, 0.2].iter().enumerate() {
             let g = s.create_group(&format!("{i:04}")).unwrap();
-            g.new_attr::<f64>().shape(()).create("time_s").unwrap().write_scalar(t).unwrap();
+            g.new_attr::<f64>()
+                .shape(())
+                .create("time_s")
+                .unwrap()
+                .write_scalar(t)
+                .unwrap();
             write_particles(&g, 3 + i, *t);
         }
     }

@@ -22,9 +22,21 @@ fn history(a: f64) -> ContactHistory {
 fn sample(stage: &str, parent: Option<(&str, &str, &str)>) -> Checkpoint {
     let mut particles = Particles::default();
     for i in 0..5u64 {
-        let kind = if i % 2 == 0 { ParticleKind::Soil } else { ParticleKind::Bubble };
+        let kind = if i % 2 == 0 {
+            ParticleKind::Soil
+        } else {
+            ParticleKind::Bubble
+        };
         let x = i as f64 / 3.0;
-        particles.push(i * 10 + 1, kind, 0.01 + x * 1e-3, 1e-3 / 7.0, Vec3::new(x, -x, 0.1 + x), Vec3::new(-0.0, 1e-310, x), i == 4);
+        particles.push(
+            i * 10 + 1,
+            kind,
+            0.01 + x * 1e-3,
+            1e-3 / 7.0,
+            Vec3::new(x, -x, 0.1 + x),
+            Vec3::new(-0.0, 1e-310, x),
+            i == 4,
+        );
         particles.angular_velocity_rad_s[i as usize] = Vec3::new(x * 2.0, std::f64::consts::PI, -x);
     }
     let walls = vec![
@@ -40,13 +52,26 @@ fn sample(stage: &str, parent: Option<(&str, &str, &str)>) -> Checkpoint {
         stage: stage.to_string(),
         status: Status::Final,
         config_yaml: "seed: 42\nbox:\n  x_m: 0.2  # µ-units ✓\n".to_string(),
-        state: State { particles, step: 123_456, time_s: 123_456.0 * 1.1e-5, dt_s: 1.1e-5 },
+        state: State {
+            particles,
+            step: 123_456,
+            time_s: 123_456.0 * 1.1e-5,
+            dt_s: 1.1e-5,
+        },
         contacts: ContactState {
-            pairs: vec![([1, 11], history(0.5)), ([11, 21], history(-2.0 / 3.0)), ([1, 31], history(1e-9))],
+            pairs: vec![
+                ([1, 11], history(0.5)),
+                ([11, 21], history(-2.0 / 3.0)),
+                ([1, 31], history(1e-9)),
+            ],
             walls: vec![((1, 0), history(0.25)), ((21, 2), history(7.0))],
         },
         walls,
-        rng: Some(RngState { seed: 42, stream: 3, word_pos: (5u128 << 64) | 12345 }),
+        rng: Some(RngState {
+            seed: 42,
+            stream: 3,
+            word_pos: (5u128 << 64) | 12345,
+        }),
         provenance: Provenance {
             program_version: "0.1.0".to_string(),
             seed: 42,
@@ -54,7 +79,9 @@ fn sample(stage: &str, parent: Option<(&str, &str, &str)>) -> Checkpoint {
             parent_sha256: parent.map(|p| p.1.to_string()),
             parent_stage: parent.map(|p| p.2.to_string()),
             command_line: "sparge-pipe settle --input pack.h5".to_string(),
-            resumed_by: vec!["sparge-pipe 0.1.0 (commit x): sparge-pipe settle --resume a.periodic.h5".to_string()],
+            resumed_by: vec![
+                "sparge-pipe 0.1.0 (commit x): sparge-pipe settle --resume a.periodic.h5".to_string(),
+            ],
         },
         measurements,
     }
@@ -62,8 +89,10 @@ fn sample(stage: &str, parent: Option<(&str, &str, &str)>) -> Checkpoint {
 
 /// Files in `dir` (to see that no temporary file is left).
 fn files_in(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> =
-        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
     names.sort();
     names
 }
@@ -79,7 +108,13 @@ fn round_trip_is_bit_exact() {
     // PartialEq on f64 treats -0.0 == 0.0; compare the bits where it matters.
     let bits = |c: &Checkpoint| -> Vec<u64> {
         let p = &c.state.particles;
-        p.position_m.iter().chain(&p.velocity_m_s).chain(&p.angular_velocity_rad_s).flat_map(|v| v.to_array()).map(f64::to_bits).collect()
+        p.position_m
+            .iter()
+            .chain(&p.velocity_m_s)
+            .chain(&p.angular_velocity_rad_s)
+            .flat_map(|v| v.to_array())
+            .map(f64::to_bits)
+            .collect()
     };
     assert_eq!(bits(&back), bits(&ckpt));
     assert_eq!(files_in(dir.path()), vec!["settle.h5"]);
@@ -112,10 +147,20 @@ fn large_arrays_are_compressed_and_round_trip() {
     let mut p = Particles::default();
     for i in 0..20_000u64 {
         let x = (i as f64).sqrt() / 7.0;
-        p.push(i, ParticleKind::Soil, 0.005, 1e-4, Vec3::new(x, x * 0.5, 1.0 / (1.0 + x)), Vec3::ZERO, false);
+        p.push(
+            i,
+            ParticleKind::Soil,
+            0.005,
+            1e-4,
+            Vec3::new(x, x * 0.5, 1.0 / (1.0 + x)),
+            Vec3::ZERO,
+            false,
+        );
     }
     ckpt.state.particles = p;
-    ckpt.contacts.pairs = (0..10_000u64).map(|i| ([i, i + 1], history(i as f64 / 9.0))).collect();
+    ckpt.contacts.pairs = (0..10_000u64)
+        .map(|i| ([i, i + 1], history(i as f64 / 9.0)))
+        .collect();
     ckpt.contacts.walls.clear();
     checkpoint::write(&path, &ckpt, false).unwrap();
     assert_eq!(checkpoint::read(&path).unwrap(), ckpt);
@@ -132,7 +177,10 @@ fn existing_file_is_kept_unless_forced() {
     let err = checkpoint::write(&path, &second, false).unwrap_err();
     assert!(matches!(err, CheckpointError::Exists { .. }), "{err}");
     let message = err.to_string();
-    assert!(message.contains("out.h5") && message.contains("--force"), "{message}");
+    assert!(
+        message.contains("out.h5") && message.contains("--force"),
+        "{message}"
+    );
     assert_eq!(checkpoint::read(&path).unwrap().state.step, first.state.step);
     assert_eq!(files_in(dir.path()), vec!["out.h5"]);
 
@@ -147,12 +195,30 @@ fn non_finite_values_are_refused_and_leave_no_file() {
     let path = dir.path().join("nan.h5");
     type Spoil = Box<dyn Fn(&mut Checkpoint)>;
     let cases: Vec<(&str, Spoil)> = vec![
-        ("position_m", Box::new(|c| c.state.particles.position_m[2].y = f64::NAN)),
-        ("velocity_m_s", Box::new(|c| c.state.particles.velocity_m_s[0].z = f64::INFINITY)),
-        ("angular_velocity_rad_s", Box::new(|c| c.state.particles.angular_velocity_rad_s[4].x = f64::NEG_INFINITY)),
-        ("shear force", Box::new(|c| c.contacts.pairs[1].1.shear_force_n.x = f64::NAN)),
-        ("rolling moment", Box::new(|c| c.contacts.walls[0].1.rolling_moment_n_m.y = f64::NAN)),
-        ("porosity", Box::new(|c| *c.measurements.get_mut("porosity").unwrap() = f64::NAN)),
+        (
+            "position_m",
+            Box::new(|c| c.state.particles.position_m[2].y = f64::NAN),
+        ),
+        (
+            "velocity_m_s",
+            Box::new(|c| c.state.particles.velocity_m_s[0].z = f64::INFINITY),
+        ),
+        (
+            "angular_velocity_rad_s",
+            Box::new(|c| c.state.particles.angular_velocity_rad_s[4].x = f64::NEG_INFINITY),
+        ),
+        (
+            "shear force",
+            Box::new(|c| c.contacts.pairs[1].1.shear_force_n.x = f64::NAN),
+        ),
+        (
+            "rolling moment",
+            Box::new(|c| c.contacts.walls[0].1.rolling_moment_n_m.y = f64::NAN),
+        ),
+        (
+            "porosity",
+            Box::new(|c| *c.measurements.get_mut("porosity").unwrap() = f64::NAN),
+        ),
         ("time_s", Box::new(|c| c.state.time_s = f64::INFINITY)),
     ];
     for (what, spoil) in cases {
@@ -162,7 +228,11 @@ fn non_finite_values_are_refused_and_leave_no_file() {
         assert!(matches!(err, CheckpointError::NonFinite { .. }), "{what}: {err}");
         let message = err.to_string();
         assert!(message.contains(what) && message.contains("nan.h5"), "{message}");
-        assert!(files_in(dir.path()).is_empty(), "{what}: left {:?}", files_in(dir.path()));
+        assert!(
+            files_in(dir.path()).is_empty(),
+            "{what}: left {:?}",
+            files_in(dir.path())
+        );
     }
 }
 
@@ -177,14 +247,21 @@ fn failing_extra_writer_leaves_no_file_and_a_good_one_adds_groups() {
 
     checkpoint::write_with(&path, &ckpt, false, |file| {
         let g = file.create_group("exits")?;
-        g.new_dataset_builder().with_data(&[1.0f64, 2.0, 3.0]).create("time_s")?;
+        g.new_dataset_builder()
+            .with_data(&[1.0f64, 2.0, 3.0])
+            .create("time_s")?;
         Ok(())
     })
     .unwrap();
     assert_eq!(checkpoint::read(&path).unwrap(), ckpt);
     let file = hdf5::File::open(&path).unwrap();
-    assert_eq!(file.dataset("exits/time_s").unwrap().read_raw::<f64>().unwrap(), vec![1.0, 2.0, 3.0]);
-    assert!(checkpoint::summary(&path).unwrap().contains("stage groups: exits"));
+    assert_eq!(
+        file.dataset("exits/time_s").unwrap().read_raw::<f64>().unwrap(),
+        vec![1.0, 2.0, 3.0]
+    );
+    assert!(checkpoint::summary(&path)
+        .unwrap()
+        .contains("stage groups: exits"));
 }
 
 #[test]
@@ -212,10 +289,18 @@ fn files_that_are_not_checkpoints_give_clear_errors() {
     {
         let file = hdf5::File::open_rw(&future).unwrap();
         file.delete_attr("schema_version").unwrap();
-        file.new_attr::<u32>().shape(()).create("schema_version").unwrap().write_scalar(&99u32).unwrap();
+        file.new_attr::<u32>()
+            .shape(())
+            .create("schema_version")
+            .unwrap()
+            .write_scalar(&99u32)
+            .unwrap();
     }
     let err = checkpoint::read(&future).unwrap_err();
-    assert!(matches!(err, CheckpointError::SchemaVersion { found: 99, .. }), "{err}");
+    assert!(
+        matches!(err, CheckpointError::SchemaVersion { found: 99, .. }),
+        "{err}"
+    );
     assert!(err.to_string().contains("99"), "{err}");
 }
 
@@ -228,12 +313,23 @@ fn summary_follows_the_provenance_chain() {
     assert_eq!(pack_sha.len(), 64);
 
     let settle = dir.path().join("settle.h5");
-    checkpoint::write(&settle, &sample("settle", Some(("pack.h5", &pack_sha, "pack"))), false).unwrap();
+    checkpoint::write(
+        &settle,
+        &sample("settle", Some(("pack.h5", &pack_sha, "pack"))),
+        false,
+    )
+    .unwrap();
     let text = checkpoint::summary(&settle).unwrap();
     assert!(text.contains("stage:        settle (final)"), "{text}");
-    assert!(text.contains("5 = 3 soil (1 fixed), 2 bubble (0 fixed)"), "{text}");
+    assert!(
+        text.contains("5 = 3 soil (1 fixed), 2 bubble (0 fixed)"),
+        "{text}"
+    );
     assert!(text.contains("porosity"), "{text}");
-    assert!(text.contains("1. pack.h5") && text.contains("stage pack (final), SHA-256 matches"), "{text}");
+    assert!(
+        text.contains("1. pack.h5") && text.contains("stage pack (final), SHA-256 matches"),
+        "{text}"
+    );
     assert!(text.contains("2. gone.h5") && text.contains("missing"), "{text}");
 
     // The parent changes after the child recorded its checksum.
@@ -242,7 +338,12 @@ fn summary_follows_the_provenance_chain() {
     assert!(text.contains("SHA-256 MISMATCH"), "{text}");
 
     let orphan = dir.path().join("orphan.h5");
-    checkpoint::write(&orphan, &sample("settle", Some(("nowhere/pack.h5", "00", "pack"))), false).unwrap();
+    checkpoint::write(
+        &orphan,
+        &sample("settle", Some(("nowhere/pack.h5", "00", "pack"))),
+        false,
+    )
+    .unwrap();
     let text = checkpoint::summary(&orphan).unwrap();
     assert!(text.contains("missing"), "{text}");
 }

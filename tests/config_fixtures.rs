@@ -38,8 +38,7 @@ fn relative(path: &Path) -> PathBuf {
 
 fn check_good(path: &Path) {
     let sets = directives(path, "set");
-    let config =
-        load(path, &sets).unwrap_or_else(|e| panic!("{} should load: {e}", path.display()));
+    let config = load(path, &sets).unwrap_or_else(|e| panic!("{} should load: {e}", path.display()));
     let back = load_str(&to_yaml(&config), "resolved", &[])
         .unwrap_or_else(|e| panic!("{}: resolved config does not load: {e}", path.display()));
     assert_eq!(back, config, "{}: to_yaml round trip", path.display());
@@ -95,10 +94,7 @@ fn bad_fixtures_fail_with_their_message() {
             ));
         }
         if message.contains('\n') {
-            failures.push(format!(
-                "{}: message is not one line: {message}",
-                name.display()
-            ));
+            failures.push(format!("{}: message is not one line: {message}", name.display()));
         }
         // A file error starts with the file (and line); an override error with the argument.
         let origin = if sets.is_empty() {
@@ -119,7 +115,10 @@ fn bad_fixtures_fail_with_their_message() {
 #[test]
 fn a_missing_file_is_named() {
     let err = load(Path::new("no/such/file.yaml"), &[]).unwrap_err().to_string();
-    assert!(err.starts_with("no/such/file.yaml: cannot read configuration:"), "{err}");
+    assert!(
+        err.starts_with("no/such/file.yaml: cannot read configuration:"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -127,5 +126,8 @@ fn validate_alone_names_key_value_and_rule() {
     let mut config = sparge_pipe::config::Config::default();
     config.pack.amount = sparge_pipe::config::PackAmount::Porosity(1.2);
     let err = sparge_pipe::config::validate(&config).unwrap_err().to_string();
-    assert!(err.starts_with("pack.amount.porosity = 1.2: must be in (0, 1)"), "{err}");
+    assert!(
+        err.starts_with("pack.amount.porosity = 1.2: must be in (0, 1)"),
+        "{err}"
+    );
 }

@@ -15,10 +15,15 @@ use std::process::Command;
 /// True when `python3 -c "import h5py, numpy"` works; otherwise fails the test
 /// (or returns false under `SPARGE_SKIP_H5PY=1`).
 fn h5py_available() -> bool {
-    let probe = Command::new("python3").args(["-c", "import h5py, numpy"]).output();
+    let probe = Command::new("python3")
+        .args(["-c", "import h5py, numpy"])
+        .output();
     let why = match probe {
         Ok(out) if out.status.success() => return true,
-        Ok(out) => format!("python3 cannot import h5py/numpy: {}", String::from_utf8_lossy(&out.stderr).trim()),
+        Ok(out) => format!(
+            "python3 cannot import h5py/numpy: {}",
+            String::from_utf8_lossy(&out.stderr).trim()
+        ),
         Err(e) => format!("python3 not found: {e}"),
     };
     if std::env::var("SPARGE_SKIP_H5PY").as_deref() == Ok("1") {
@@ -33,18 +38,40 @@ fn h5py_available() -> bool {
 fn sample(n: u64, with_parent: bool) -> Checkpoint {
     let mut particles = Particles::default();
     for i in 0..n {
-        let kind = if i % 5 == 0 { ParticleKind::Bubble } else { ParticleKind::Soil };
+        let kind = if i % 5 == 0 {
+            ParticleKind::Bubble
+        } else {
+            ParticleKind::Soil
+        };
         let x = i as f64 * 1e-3;
-        particles.push(i, kind, 0.004, 2e-4, Vec3::new(x, -x, 0.5 * x), Vec3::new(0.0, 0.0, -x), i < 10);
+        particles.push(
+            i,
+            kind,
+            0.004,
+            2e-4,
+            Vec3::new(x, -x, 0.5 * x),
+            Vec3::new(0.0, 0.0, -x),
+            i < 10,
+        );
     }
-    let h = |a: f64| ContactHistory { shear_force_n: Vec3::new(a, 0.0, -a), rolling_moment_n_m: Vec3::new(0.0, a, 0.0) };
+    let h = |a: f64| ContactHistory {
+        shear_force_n: Vec3::new(a, 0.0, -a),
+        rolling_moment_n_m: Vec3::new(0.0, a, 0.0),
+    };
     Checkpoint {
         stage: "settle".into(),
         status: Status::Periodic,
         config_yaml: "seed: 7\n".into(),
-        state: State { particles, step: 10, time_s: 1e-4, dt_s: 1e-5 },
+        state: State {
+            particles,
+            step: 10,
+            time_s: 1e-4,
+            dt_s: 1e-5,
+        },
         contacts: ContactState {
-            pairs: (0..n.saturating_sub(1)).map(|i| ([i, i + 1], h(i as f64))).collect(),
+            pairs: (0..n.saturating_sub(1))
+                .map(|i| ([i, i + 1], h(i as f64)))
+                .collect(),
             walls: (0..n.min(3)).map(|i| ((i, i as u16), h(1.0))).collect(),
         },
         walls: vec![
@@ -52,7 +79,11 @@ fn sample(n: u64, with_parent: bool) -> Checkpoint {
             Wall::new("x_min", Vec3::new(-0.1, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0)),
             Wall::new("x_max", Vec3::new(0.1, 0.0, 0.0), Vec3::new(-1.0, 0.0, 0.0)),
         ],
-        rng: Some(RngState { seed: 7, stream: 1, word_pos: u128::MAX - 5 }),
+        rng: Some(RngState {
+            seed: 7,
+            stream: 1,
+            word_pos: u128::MAX - 5,
+        }),
         provenance: Provenance {
             program_version: "0.1.0".into(),
             seed: 7,
@@ -62,7 +93,9 @@ fn sample(n: u64, with_parent: bool) -> Checkpoint {
             command_line: "sparge-pipe settle".into(),
             resumed_by: Vec::new(),
         },
-        measurements: [("porosity".to_string(), 0.39), ("bed_height_m".to_string(), 0.2)].into_iter().collect(),
+        measurements: [("porosity".to_string(), 0.39), ("bed_height_m".to_string(), 0.2)]
+            .into_iter()
+            .collect(),
     }
 }
 
@@ -80,8 +113,16 @@ fn run_check(path: &Path, ckpt: &Checkpoint) {
         .args(sizes.iter().map(|s| s.to_string()))
         .output()
         .expect("python3 runs");
-    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    assert!(out.status.success(), "h5py check failed for {}:\n{text}", path.display());
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        out.status.success(),
+        "h5py check failed for {}:\n{text}",
+        path.display()
+    );
 }
 
 #[test]
@@ -90,7 +131,11 @@ fn h5py_sees_the_documented_layout() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    for (name, ckpt) in [("big.h5", sample(5000, true)), ("small.h5", sample(4, false)), ("empty.h5", sample(0, false))] {
+    for (name, ckpt) in [
+        ("big.h5", sample(5000, true)),
+        ("small.h5", sample(4, false)),
+        ("empty.h5", sample(0, false)),
+    ] {
         let path = dir.path().join(name);
         checkpoint::write(&path, &ckpt, false).unwrap();
         run_check(&path, &ckpt);

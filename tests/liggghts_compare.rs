@@ -61,7 +61,9 @@ fn find_liggghts() -> Option<PathBuf> {
         return Some(path);
     }
     let path = std::env::var_os("PATH")?;
-    std::env::split_paths(&path).map(|dir| dir.join("liggghts")).find(|p| p.is_file())
+    std::env::split_paths(&path)
+        .map(|dir| dir.join("liggghts"))
+        .find(|p| p.is_file())
 }
 
 /// The binary, or `None` (after printing a skip notice) when it is missing and
@@ -88,7 +90,16 @@ enum RunDir {
 
 impl RunDir {
     fn new(scene: &str) -> RunDir {
-        let scene: String = scene.chars().map(|c| if c.is_ascii_alphanumeric() || c == '.' { c } else { '_' }).collect();
+        let scene: String = scene
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '.' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
         match std::env::var_os(KEEP_ENV) {
             Some(root) => {
                 let dir = PathBuf::from(root).join(scene);
@@ -96,7 +107,10 @@ impl RunDir {
                 RunDir::Kept(dir)
             }
             None => RunDir::Temp(
-                tempfile::Builder::new().prefix(&format!("liggghts-{scene}-")).tempdir().expect("temporary directory"),
+                tempfile::Builder::new()
+                    .prefix(&format!("liggghts-{scene}-"))
+                    .tempdir()
+                    .expect("temporary directory"),
             ),
         }
     }
@@ -139,13 +153,23 @@ fn start_with_files(
     for (name, content) in files {
         std::fs::write(dir.path().join(name), content).expect("write a LIGGGHTS input file");
     }
-    let input_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/liggghts").join(input);
+    let input_path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/liggghts")
+        .join(input);
     let mut cmd = Command::new(bin);
-    cmd.current_dir(dir.path()).arg("-in").arg(&input_path).args(["-log", "log.liggghts", "-screen", "none", "-nocite"]);
+    cmd.current_dir(dir.path()).arg("-in").arg(&input_path).args([
+        "-log",
+        "log.liggghts",
+        "-screen",
+        "none",
+        "-nocite",
+    ]);
     for (name, value) in vars {
         cmd.arg("-var").arg(name).arg(value);
     }
-    let child = cmd.spawn().unwrap_or_else(|e| panic!("cannot start {}: {e}", bin.display()));
+    let child = cmd
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot start {}: {e}", bin.display()));
     Run { dir, input, child }
 }
 
@@ -164,7 +188,11 @@ impl Run {
                 tail.into_iter().rev().collect::<Vec<_>>().join("\n")
             );
         }
-        log.lines().next().unwrap_or("LIGGGHTS (version unknown)").trim().to_string()
+        log.lines()
+            .next()
+            .unwrap_or("LIGGGHTS (version unknown)")
+            .trim()
+            .to_string()
     }
     /// The numeric rows of an output file (lines starting with `#` or a letter skipped).
     fn rows(&self, name: &str) -> Vec<Vec<f64>> {
@@ -172,7 +200,11 @@ impl Run {
             .unwrap_or_else(|e| panic!("LIGGGHTS output {name} of {}: {e}", self.input));
         text.lines()
             .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
-            .filter_map(|l| l.split_whitespace().map(|w| w.parse::<f64>().ok()).collect::<Option<Vec<f64>>>())
+            .filter_map(|l| {
+                l.split_whitespace()
+                    .map(|w| w.parse::<f64>().ok())
+                    .collect::<Option<Vec<f64>>>()
+            })
             .collect()
     }
 }
@@ -237,7 +269,14 @@ const APPROACH_M_S: f64 = 0.1;
 
 /// One head-on collision in both codes, compared and asserted; returns the LIGGGHTS version line.
 fn compare_pair(bin: &Path, case: &PairCase) -> String {
-    let pair = head_on_pair(case.radii_m, case.densities, case.beta, APPROACH_M_S, default_safety(), 10.5);
+    let pair = head_on_pair(
+        case.radii_m,
+        case.densities,
+        case.beta,
+        APPROACH_M_S,
+        default_safety(),
+        10.5,
+    );
     let p = &pair.config.contacts.soil_soil;
     let (modulus, kappa, friction) = (p.effective_modulus_pa, p.stiffness_ratio, p.friction);
     let ([r1, r2], [m1, m2], dt, gap) = (case.radii_m, pair.masses_kg, pair.dt_s, pair.gap_m);
@@ -267,23 +306,60 @@ fn compare_pair(bin: &Path, case: &PairCase) -> String {
         ],
     );
     let mut e = engine(pair.scene, pair.particles, dt);
-    let ours = with_threads(1, || observe_collision(&mut e, pair_gap, pair_opening_rate, 10 * nsteps));
+    let ours = with_threads(1, || {
+        observe_collision(&mut e, pair_gap, pair_opening_rate, 10 * nsteps)
+    });
     let version = run.finish();
-    let series: Vec<(f64, f64, f64)> = run.rows("pair.txt").iter().map(|r| (r[0] * dt, r[1], r[2])).collect();
+    let series: Vec<(f64, f64, f64)> = run
+        .rows("pair.txt")
+        .iter()
+        .map(|r| (r[0] * dt, r[1], r[2]))
+        .collect();
     let theirs = collision_from_series(&series, (0.0, gap, -APPROACH_M_S));
 
     let scene_name = format!("1 head-on {}", case.name);
     let restitution = restitution_coefficient(case.beta);
-    let d_e = row(&scene_name, "restitution e", ours.restitution(), theirs.restitution(), Some(restitution));
-    let d_t = row(&scene_name, "contact duration, s", ours.duration_s(), theirs.duration_s(), Some(duration));
-    row(&scene_name, "steps in contact", ours.steps_in_contact as f64, theirs.steps_in_contact as f64, None);
-    assert!(d_e < 1e-6, "{}: restitution differs from LIGGGHTS by {d_e:.3e}", case.name);
-    assert!(d_t < 1e-6, "{}: contact duration differs from LIGGGHTS by {d_t:.3e}", case.name);
+    let d_e = row(
+        &scene_name,
+        "restitution e",
+        ours.restitution(),
+        theirs.restitution(),
+        Some(restitution),
+    );
+    let d_t = row(
+        &scene_name,
+        "contact duration, s",
+        ours.duration_s(),
+        theirs.duration_s(),
+        Some(duration),
+    );
+    row(
+        &scene_name,
+        "steps in contact",
+        ours.steps_in_contact as f64,
+        theirs.steps_in_contact as f64,
+        None,
+    );
+    assert!(
+        d_e < 1e-6,
+        "{}: restitution differs from LIGGGHTS by {d_e:.3e}",
+        case.name
+    );
+    assert!(
+        d_t < 1e-6,
+        "{}: contact duration differs from LIGGGHTS by {d_t:.3e}",
+        case.name
+    );
     if case.check_analytic {
-        for (what, value, expected) in
-            [("restitution", ours.restitution(), restitution), ("duration", ours.duration_s(), duration)]
-        {
-            assert!(rel_err(value, expected) < 0.01, "{}: {what} off the analytic value by more than 1 %", case.name);
+        for (what, value, expected) in [
+            ("restitution", ours.restitution(), restitution),
+            ("duration", ours.duration_s(), duration),
+        ] {
+            assert!(
+                rel_err(value, expected) < 0.01,
+                "{}: {what} off the analytic value by more than 1 %",
+                case.name
+            );
         }
     }
     version
@@ -303,10 +379,24 @@ fn pair_opening_rate(p: &Particles) -> f64 {
 /// engine's default time step, against LIGGGHTS and the analytic values.
 #[test]
 fn head_on_collisions_match_liggghts() {
-    let Some(bin) = liggghts_or_skip("head-on collisions") else { return };
+    let Some(bin) = liggghts_or_skip("head-on collisions") else {
+        return;
+    };
     let cases = [
-        PairCase { name: "equal β=0.1", radii_m: [8e-4; 2], densities: [1650.0; 2], beta: 0.1, check_analytic: true },
-        PairCase { name: "equal β=0.3", radii_m: [8e-4; 2], densities: [1650.0; 2], beta: 0.3, check_analytic: false },
+        PairCase {
+            name: "equal β=0.1",
+            radii_m: [8e-4; 2],
+            densities: [1650.0; 2],
+            beta: 0.1,
+            check_analytic: true,
+        },
+        PairCase {
+            name: "equal β=0.3",
+            radii_m: [8e-4; 2],
+            densities: [1650.0; 2],
+            beta: 0.3,
+            check_analytic: false,
+        },
         PairCase {
             name: "unequal β=0.1",
             radii_m: [8e-4, 1.3e-3],
@@ -358,12 +448,18 @@ fn rolling_from_series(samples: &[(f64, f64, f64, f64)]) -> (f64, f64) {
 /// LIGGGHTS and against 2 v0 / (7 μ g) and 5/7 v0.
 #[test]
 fn sliding_sphere_matches_liggghts() {
-    let Some(bin) = liggghts_or_skip("sliding sphere") else { return };
+    let Some(bin) = liggghts_or_skip("sliding sphere") else {
+        return;
+    };
     let mut c = config(G, None);
     let wall = contact_mut(&mut c, ContactKind::SoilWall);
     wall.friction = SLIDE_FRICTION;
     wall.rolling_friction = 0.0;
-    let (modulus, kappa, beta) = (wall.effective_modulus_pa, wall.stiffness_ratio, wall.normal_damping_ratio);
+    let (modulus, kappa, beta) = (
+        wall.effective_modulus_pa,
+        wall.stiffness_ratio,
+        wall.normal_damping_ratio,
+    );
     assert_eq!(wall.shear_damping_ratio, beta, "the input uses one damping ratio");
     let mut particles = Particles::default();
     push_sphere(
@@ -405,25 +501,51 @@ fn sliding_sphere_matches_liggghts() {
             .map(|_| {
                 e.step(false).expect("stable step");
                 let p = &e.state.particles;
-                (e.state.time_s, p.position_m[0].z, p.velocity_m_s[0].x, p.angular_velocity_rad_s[0].y)
+                (
+                    e.state.time_s,
+                    p.position_m[0].z,
+                    p.velocity_m_s[0].x,
+                    p.angular_velocity_rad_s[0].y,
+                )
             })
             .collect()
     });
     let version = run.finish();
-    let theirs: Vec<(f64, f64, f64, f64)> =
-        run.rows("sliding.txt").iter().map(|r| (r[0] * dt, r[1], r[2], r[3])).collect();
+    let theirs: Vec<(f64, f64, f64, f64)> = run
+        .rows("sliding.txt")
+        .iter()
+        .map(|r| (r[0] * dt, r[1], r[2], r[3]))
+        .collect();
     assert_eq!(theirs.len() as u64, nsteps, "LIGGGHTS printed every step");
     let (ours_stick, ours_speed) = rolling_from_series(&ours);
     let (theirs_stick, theirs_speed) = rolling_from_series(&theirs);
 
     println!("(LIGGGHTS: {version})");
     let scene_name = "2 sliding to rolling";
-    let d_t = row(scene_name, "time to rolling, s", ours_stick, theirs_stick, Some(expected_time));
-    let d_v = row(scene_name, "rolling speed, m/s", ours_speed, theirs_speed, Some(5.0 / 7.0 * SLIDE_V0_M_S));
+    let d_t = row(
+        scene_name,
+        "time to rolling, s",
+        ours_stick,
+        theirs_stick,
+        Some(expected_time),
+    );
+    let d_v = row(
+        scene_name,
+        "rolling speed, m/s",
+        ours_speed,
+        theirs_speed,
+        Some(5.0 / 7.0 * SLIDE_V0_M_S),
+    );
     assert!(d_t < 1e-3, "time to rolling differs from LIGGGHTS by {d_t:.3e}");
     assert!(d_v < 1e-3, "rolling speed differs from LIGGGHTS by {d_v:.3e}");
-    assert!(rel_err(ours_stick, expected_time) < 0.03, "time to rolling off 2 v0 / (7 μ g) by more than 3 %");
-    assert!(rel_err(ours_speed, 5.0 / 7.0 * SLIDE_V0_M_S) < 0.01, "rolling speed off 5/7 v0 by more than 1 %");
+    assert!(
+        rel_err(ours_stick, expected_time) < 0.03,
+        "time to rolling off 2 v0 / (7 μ g) by more than 3 %"
+    );
+    assert!(
+        rel_err(ours_speed, 5.0 / 7.0 * SLIDE_V0_M_S) < 0.01,
+        "rolling speed off 5/7 v0 by more than 1 %"
+    );
 }
 
 // ---------------------------------------------------------------------------------
@@ -452,7 +574,8 @@ const PACK_TIME_S: f64 = 0.15;
 /// Seed of the lattice jitter and of the grain sizes: 7, or `SPARGE_LIGGGHTS_PACK_SEED`
 /// (to see how much two realizations of the same code differ).
 fn packing_seed() -> u64 {
-    std::env::var("SPARGE_LIGGGHTS_PACK_SEED").map_or(7, |s| s.parse().expect("SPARGE_LIGGGHTS_PACK_SEED: an integer"))
+    std::env::var("SPARGE_LIGGGHTS_PACK_SEED")
+        .map_or(7, |s| s.parse().expect("SPARGE_LIGGGHTS_PACK_SEED: an integer"))
 }
 
 /// The grains on a jittered lattice, half small and half large at random (seeded).
@@ -463,7 +586,11 @@ fn packing_grains() -> Vec<(f64, Vec3)> {
     for k in 0..PACK_LAYERS {
         for j in 0..sites {
             for i in 0..sites {
-                let radius = if rng.random::<bool>() { PACK_LARGE_M } else { PACK_SMALL_M };
+                let radius = if rng.random::<bool>() {
+                    PACK_LARGE_M
+                } else {
+                    PACK_SMALL_M
+                };
                 let mut jitter = || PACK_JITTER_M * (2.0 * rng.random::<f64>() - 1.0);
                 let site = |n: usize| PACK_SPACING_M * (n as f64 + 0.5);
                 let position = Vec3::new(site(i) + jitter(), site(j) + jitter(), site(k) + jitter());
@@ -485,7 +612,14 @@ fn packing_data(grains: &[(f64, Vec3)]) -> String {
     );
     for (i, (r, x)) in grains.iter().enumerate() {
         let t = if *r == PACK_SMALL_M { 1 } else { 2 };
-        s += &format!("{} {t} {:.17e} {PACK_DENSITY} {:.17e} {:.17e} {:.17e}\n", i + 1, 2.0 * r, x.x, x.y, x.z);
+        s += &format!(
+            "{} {t} {:.17e} {PACK_DENSITY} {:.17e} {:.17e} {:.17e}\n",
+            i + 1,
+            2.0 * r,
+            x.x,
+            x.y,
+            x.z
+        );
     }
     s
 }
@@ -581,7 +715,14 @@ fn compare_packing(bin: &Path, mur: f64) {
     let grains = packing_grains();
     let mut particles = Particles::default();
     for (r, x) in &grains {
-        push_sphere(&mut particles, ParticleKind::Soil, *r, PACK_DENSITY, *x, Vec3::ZERO);
+        push_sphere(
+            &mut particles,
+            ParticleKind::Soil,
+            *r,
+            PACK_DENSITY,
+            *x,
+            Vec3::ZERO,
+        );
     }
     let scene = scene(&packing_config(mur), box_walls(), &particles);
     let dt = dt_with_safety(&particles, &scene, PACK_SAFETY);
@@ -628,23 +769,70 @@ fn compare_packing(bin: &Path, mur: f64) {
     assert_eq!(dump.len(), grains.len(), "LIGGGHTS kept every grain");
     let theirs_grains: Vec<(f64, f64)> = dump.iter().map(|r| (r[2], r[5])).collect();
     let theirs_contacts: Vec<f64> = dump.iter().map(|r| r[9]).collect();
-    let theirs_kinetic = run.rows("packing_energy.txt").last().map(|r| r[1] + r[2]).expect("energy output");
+    let theirs_kinetic = run
+        .rows("packing_energy.txt")
+        .last()
+        .map(|r| r[1] + r[2])
+        .expect("energy output");
     let theirs = bed(&theirs_grains, &theirs_contacts);
 
     println!("(LIGGGHTS: {version}; {nsteps} steps of {dt:.4e} s; sparge-pipe took {ours_wall_s:.1} s)");
     let s = &format!("3 packing, 400 grains, μ_r = {mur}, seed {}", packing_seed());
-    let d_bulk = row(s, "bulk porosity (box up to 2 z̄)", ours.bulk_porosity, theirs.bulk_porosity, None);
-    let d_slab = row(s, "slab porosity (0.5–1.5 z̄)", ours.slab_porosity, theirs.slab_porosity, None);
+    let d_bulk = row(
+        s,
+        "bulk porosity (box up to 2 z̄)",
+        ours.bulk_porosity,
+        theirs.bulk_porosity,
+        None,
+    );
+    let d_slab = row(
+        s,
+        "slab porosity (0.5–1.5 z̄)",
+        ours.slab_porosity,
+        theirs.slab_porosity,
+        None,
+    );
     let d_z = row(s, "mean centre height z̄, m", ours.mean_z_m, theirs.mean_z_m, None);
     row(s, "highest grain top, m", ours.top_m, theirs.top_m, None);
-    let d_cn = row(s, "grain–grain contacts per grain", ours.coordination, theirs.coordination, None);
-    row(s, "kinetic energy at the end, J", ours_kinetic, theirs_kinetic, None);
-    assert!(d_bulk < 0.03, "bulk porosity differs from LIGGGHTS by {:.2} %", 100.0 * d_bulk);
-    assert!(d_slab < 0.03, "slab porosity differs from LIGGGHTS by {:.2} %", 100.0 * d_slab);
-    assert!(d_z < 0.03, "mean centre height differs from LIGGGHTS by {:.2} %", 100.0 * d_z);
-    assert!(d_cn < 0.10, "coordination differs from LIGGGHTS by {:.2} %", 100.0 * d_cn);
+    let d_cn = row(
+        s,
+        "grain–grain contacts per grain",
+        ours.coordination,
+        theirs.coordination,
+        None,
+    );
+    row(
+        s,
+        "kinetic energy at the end, J",
+        ours_kinetic,
+        theirs_kinetic,
+        None,
+    );
+    assert!(
+        d_bulk < 0.03,
+        "bulk porosity differs from LIGGGHTS by {:.2} %",
+        100.0 * d_bulk
+    );
+    assert!(
+        d_slab < 0.03,
+        "slab porosity differs from LIGGGHTS by {:.2} %",
+        100.0 * d_slab
+    );
+    assert!(
+        d_z < 0.03,
+        "mean centre height differs from LIGGGHTS by {:.2} %",
+        100.0 * d_z
+    );
+    assert!(
+        d_cn < 0.10,
+        "coordination differs from LIGGGHTS by {:.2} %",
+        100.0 * d_cn
+    );
     // settled: kinetic energy below 1 % of lifting every grain by one small diameter
     // (a few rattlers keep rolling: there is no rolling resistance)
     let scale = grains.len() as f64 * sphere_mass_kg(PACK_SMALL_M, PACK_DENSITY) * G * 2.0 * PACK_SMALL_M;
-    assert!(ours_kinetic < 1e-2 * scale && theirs_kinetic < 1e-2 * scale, "the bed has not settled");
+    assert!(
+        ours_kinetic < 1e-2 * scale && theirs_kinetic < 1e-2 * scale,
+        "the bed has not settled"
+    );
 }

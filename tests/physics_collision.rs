@@ -71,12 +71,26 @@ struct PairCase {
 /// `APPROACH_M_S` and zero total momentum; the gap closes after `10 + entry_phase`
 /// steps. Returns the engine and the expected (duration, restitution).
 fn pair_engine(case: &PairCase, entry_phase: f64, safety: f64) -> (Engine, f64, f64) {
-    let pair = head_on_pair(case.radii_m, case.densities, case.beta, APPROACH_M_S, safety, 10.0 + entry_phase);
+    let pair = head_on_pair(
+        case.radii_m,
+        case.densities,
+        case.beta,
+        APPROACH_M_S,
+        safety,
+        10.0 + entry_phase,
+    );
     let ([r1, r2], [m1, m2]) = (case.radii_m, pair.masses_kg);
     let k = analytic_stiffness(r1, Some(r2));
     let m_c = m1 * m2 / (m1 + m2);
-    let expected = (analytic_duration(k, m_c, case.beta), analytic_restitution(case.beta));
-    (engine(pair.scene, pair.particles, pair.dt_s), expected.0, expected.1)
+    let expected = (
+        analytic_duration(k, m_c, case.beta),
+        analytic_restitution(case.beta),
+    );
+    (
+        engine(pair.scene, pair.particles, pair.dt_s),
+        expected.0,
+        expected.1,
+    )
 }
 
 fn pair_gap(p: &Particles) -> f64 {
@@ -93,8 +107,13 @@ fn pair_errors(case: &PairCase, safety: f64) -> (f64, f64) {
     let mut worst = (0.0f64, 0.0f64);
     for phase in entry_phases() {
         let (mut e, duration, restitution) = pair_engine(case, phase, safety);
-        let hit = with_threads(1, || observe_collision(&mut e, pair_gap, pair_opening_rate, 100_000));
-        let errs = (rel_err(hit.duration_s(), duration), rel_err(hit.restitution(), restitution));
+        let hit = with_threads(1, || {
+            observe_collision(&mut e, pair_gap, pair_opening_rate, 100_000)
+        });
+        let errs = (
+            rel_err(hit.duration_s(), duration),
+            rel_err(hit.restitution(), restitution),
+        );
         println!(
             "safety {safety} β {} radii {:?} phase {phase}: duration {:.6e} s (analytic {:.6e}, err {:.3e}, \
              {} steps), e {:.6} (analytic {:.6}, err {:.3e})",
@@ -114,15 +133,27 @@ fn pair_errors(case: &PairCase, safety: f64) -> (f64, f64) {
 }
 
 fn assert_within_one_percent(what: &str, (duration_err, restitution_err): (f64, f64)) {
-    assert!(duration_err < 0.01, "{what}: contact duration off by {:.3} %", 100.0 * duration_err);
-    assert!(restitution_err < 0.01, "{what}: restitution off by {:.3} %", 100.0 * restitution_err);
+    assert!(
+        duration_err < 0.01,
+        "{what}: contact duration off by {:.3} %",
+        100.0 * duration_err
+    );
+    assert!(
+        restitution_err < 0.01,
+        "{what}: restitution off by {:.3} %",
+        100.0 * restitution_err
+    );
 }
 
 /// Equal soil spheres, default β = 0.1: duration and restitution within 1 % at the
 /// default time step, for every entry phase.
 #[test]
 fn equal_spheres_default_damping_match_analytic_collision() {
-    let case = PairCase { radii_m: [SOIL_RADIUS_M; 2], densities: [SOIL_DENSITY; 2], beta: 0.1 };
+    let case = PairCase {
+        radii_m: [SOIL_RADIUS_M; 2],
+        densities: [SOIL_DENSITY; 2],
+        beta: 0.1,
+    };
     assert_within_one_percent("β = 0.1", pair_errors(&case, default_safety()));
 }
 
@@ -130,9 +161,17 @@ fn equal_spheres_default_damping_match_analytic_collision() {
 /// default time step (measured: 0.70 % worst over the entry phases).
 #[test]
 fn equal_spheres_strong_damping_duration_at_default_step() {
-    let case = PairCase { radii_m: [SOIL_RADIUS_M; 2], densities: [SOIL_DENSITY; 2], beta: 0.3 };
+    let case = PairCase {
+        radii_m: [SOIL_RADIUS_M; 2],
+        densities: [SOIL_DENSITY; 2],
+        beta: 0.3,
+    };
     let (duration_err, _) = pair_errors(&case, default_safety());
-    assert!(duration_err < 0.01, "β = 0.3: contact duration off by {:.3} %", 100.0 * duration_err);
+    assert!(
+        duration_err < 0.01,
+        "β = 0.3: contact duration off by {:.3} %",
+        100.0 * duration_err
+    );
 }
 
 /// Equal soil spheres, β = 0.3: duration and restitution within 1 % at safety 0.01.
@@ -145,7 +184,11 @@ fn equal_spheres_strong_damping_duration_at_default_step() {
 /// gains a step). With the default β = 0.1 the same error is below 1 % at 0.05.
 #[test]
 fn equal_spheres_strong_damping_match_analytic_collision_at_safety_0_01() {
-    let case = PairCase { radii_m: [SOIL_RADIUS_M; 2], densities: [SOIL_DENSITY; 2], beta: 0.3 };
+    let case = PairCase {
+        radii_m: [SOIL_RADIUS_M; 2],
+        densities: [SOIL_DENSITY; 2],
+        beta: 0.3,
+    };
     assert_within_one_percent("β = 0.3, safety 0.01", pair_errors(&case, 0.01));
 }
 
@@ -154,7 +197,11 @@ fn equal_spheres_strong_damping_match_analytic_collision_at_safety_0_01() {
 /// default time step (which the lighter sphere sets).
 #[test]
 fn unequal_spheres_match_analytic_collision() {
-    let case = PairCase { radii_m: [SOIL_RADIUS_M, 1.3e-3], densities: [SOIL_DENSITY, 2650.0], beta: 0.1 };
+    let case = PairCase {
+        radii_m: [SOIL_RADIUS_M, 1.3e-3],
+        densities: [SOIL_DENSITY, 2650.0],
+        beta: 0.1,
+    };
     assert_within_one_percent("unequal", pair_errors(&case, default_safety()));
 }
 
@@ -164,7 +211,12 @@ fn library_collision_duration_matches_formula() {
     let k = analytic_stiffness(SOIL_RADIUS_M, Some(SOIL_RADIUS_M));
     let m_c = sphere_mass_kg(SOIL_RADIUS_M, SOIL_DENSITY) / 2.0;
     for beta in [0.0, 0.1, 0.3] {
-        assert!(rel_err(collision_duration_s(k, m_c, beta), analytic_duration(k, m_c, beta)) < 1e-14);
+        assert!(
+            rel_err(
+                collision_duration_s(k, m_c, beta),
+                analytic_duration(k, m_c, beta)
+            ) < 1e-14
+        );
     }
 }
 
@@ -184,18 +236,36 @@ fn wall_collision_errors(label: &str, wall: &Wall, at: Vec3, out: Vec3) -> (f64,
     let mut worst = (0.0f64, 0.0f64);
     for phase in entry_phases() {
         let mut particles = Particles::default();
-        push_sphere(&mut particles, ParticleKind::Soil, r, SOIL_DENSITY, Vec3::ZERO, out * -APPROACH_M_S);
+        push_sphere(
+            &mut particles,
+            ParticleKind::Soil,
+            r,
+            SOIL_DENSITY,
+            Vec3::ZERO,
+            out * -APPROACH_M_S,
+        );
         let scene = scene(&c, vec![wall.clone()], &particles);
         let dt = default_dt(&particles, &scene);
         particles.position_m[0] = at + out * (r + APPROACH_M_S * dt * (10.0 + phase));
         let mut e = engine(scene, particles, dt);
         let hit = with_threads(1, || {
-            observe_collision(&mut e, |p| wall.signed_distance_m(p.position_m[0]) - p.radius_m[0], |p| p.velocity_m_s[0].dot(out), 100_000)
+            observe_collision(
+                &mut e,
+                |p| wall.signed_distance_m(p.position_m[0]) - p.radius_m[0],
+                |p| p.velocity_m_s[0].dot(out),
+                100_000,
+            )
         });
         let v = e.state.particles.velocity_m_s[0];
         let sideways = (v - out * v.dot(out)).norm();
-        assert!(sideways < 1e-9 * APPROACH_M_S, "{label}: rebound has a sideways velocity of {sideways:e} m/s");
-        let errs = (rel_err(hit.duration_s(), duration), rel_err(hit.restitution(), restitution));
+        assert!(
+            sideways < 1e-9 * APPROACH_M_S,
+            "{label}: rebound has a sideways velocity of {sideways:e} m/s"
+        );
+        let errs = (
+            rel_err(hit.duration_s(), duration),
+            rel_err(hit.restitution(), restitution),
+        );
         println!(
             "{label} phase {phase}: duration err {:.3e} ({} steps), e {:.6} err {:.3e}",
             errs.0,
@@ -223,14 +293,36 @@ fn sphere_on_floor_wall_matches_analytic_collision() {
 /// centre), with no sideways velocity.
 #[test]
 fn sphere_on_box_wall_face_edge_and_corner_matches_analytic_collision() {
-    let wall = Wall::solid_box("nozzle", Aabb { min_m: Vec3::new(-0.005, -0.005, 0.0), max_m: Vec3::new(0.005, 0.005, 0.01) });
+    let wall = Wall::solid_box(
+        "nozzle",
+        Aabb {
+            min_m: Vec3::new(-0.005, -0.005, 0.0),
+            max_m: Vec3::new(0.005, 0.005, 0.01),
+        },
+    );
     let unit = |v: Vec3| v / v.norm();
     // (name, the point of the box it hits, outward direction of approach)
     let targets = [
-        ("top face", Vec3::new(0.001, -0.002, 0.01), Vec3::new(0.0, 0.0, 1.0)),
-        ("side face", Vec3::new(-0.005, 0.001, 0.004), Vec3::new(-1.0, 0.0, 0.0)),
-        ("top edge", Vec3::new(0.005, 0.002, 0.01), unit(Vec3::new(1.0, 0.0, 1.0))),
-        ("top corner", Vec3::new(0.005, 0.005, 0.01), unit(Vec3::new(1.0, 1.0, 1.0))),
+        (
+            "top face",
+            Vec3::new(0.001, -0.002, 0.01),
+            Vec3::new(0.0, 0.0, 1.0),
+        ),
+        (
+            "side face",
+            Vec3::new(-0.005, 0.001, 0.004),
+            Vec3::new(-1.0, 0.0, 0.0),
+        ),
+        (
+            "top edge",
+            Vec3::new(0.005, 0.002, 0.01),
+            unit(Vec3::new(1.0, 0.0, 1.0)),
+        ),
+        (
+            "top corner",
+            Vec3::new(0.005, 0.005, 0.01),
+            unit(Vec3::new(1.0, 1.0, 1.0)),
+        ),
     ];
     for (name, at, out) in targets {
         let label = format!("box wall, {name}");
@@ -250,15 +342,30 @@ fn sphere_dropped_on_floor_under_gravity_rebounds_with_analytic_restitution() {
     let r = SOIL_RADIUS_M;
     let m = sphere_mass_kg(r, SOIL_DENSITY);
     let mut particles = Particles::default();
-    push_sphere(&mut particles, ParticleKind::Soil, r, SOIL_DENSITY, Vec3::new(0.0, 0.0, r + 5e-4), Vec3::ZERO);
+    push_sphere(
+        &mut particles,
+        ParticleKind::Soil,
+        r,
+        SOIL_DENSITY,
+        Vec3::new(0.0, 0.0, r + 5e-4),
+        Vec3::ZERO,
+    );
     let scene = scene(&c, vec![floor()], &particles);
     let dt = default_dt(&particles, &scene);
     let mut e = engine(scene, particles, dt);
     let hit = with_threads(1, || {
-        observe_collision(&mut e, |p| p.position_m[0].z - p.radius_m[0], |p| p.velocity_m_s[0].z, 1_000_000)
+        observe_collision(
+            &mut e,
+            |p| p.position_m[0].z - p.radius_m[0],
+            |p| p.velocity_m_s[0].z,
+            1_000_000,
+        )
     });
     let errs = (
-        rel_err(hit.duration_s(), analytic_duration(analytic_stiffness(r, None), m, beta)),
+        rel_err(
+            hit.duration_s(),
+            analytic_duration(analytic_stiffness(r, None), m, beta),
+        ),
         rel_err(hit.restitution(), analytic_restitution(beta)),
     );
     println!(
@@ -269,7 +376,11 @@ fn sphere_dropped_on_floor_under_gravity_rebounds_with_analytic_restitution() {
         hit.restitution(),
         errs.1
     );
-    assert!((hit.approach_speed_m_s - (2.0 * G * 5e-4f64).sqrt()).abs() < 1e-3, "impact speed {}", hit.approach_speed_m_s);
+    assert!(
+        (hit.approach_speed_m_s - (2.0 * G * 5e-4f64).sqrt()).abs() < 1e-3,
+        "impact speed {}",
+        hit.approach_speed_m_s
+    );
     assert_within_one_percent("dropped on the floor", errs);
 }
 
@@ -291,16 +402,43 @@ fn bubble_on_fixed_grain_matches_analytic_collision() {
     let mut worst = (0.0f64, 0.0f64);
     for phase in entry_phases() {
         let mut particles = Particles::default();
-        particles.push(0, ParticleKind::Soil, r_soil, sphere_mass_kg(r_soil, SOIL_DENSITY), Vec3::ZERO, Vec3::ZERO, true);
-        push_sphere(&mut particles, ParticleKind::Bubble, r_bubble, 1.5, Vec3::ZERO, Vec3::new(-APPROACH_M_S, 0.0, 0.0));
+        particles.push(
+            0,
+            ParticleKind::Soil,
+            r_soil,
+            sphere_mass_kg(r_soil, SOIL_DENSITY),
+            Vec3::ZERO,
+            Vec3::ZERO,
+            true,
+        );
+        push_sphere(
+            &mut particles,
+            ParticleKind::Bubble,
+            r_bubble,
+            1.5,
+            Vec3::ZERO,
+            Vec3::new(-APPROACH_M_S, 0.0, 0.0),
+        );
         let scene = scene(&c, vec![], &particles);
         let dt = default_dt(&particles, &scene);
         particles.position_m[1].x = r_soil + r_bubble + APPROACH_M_S * dt * (10.0 + phase);
         let mut e = engine(scene, particles, dt);
-        let hit = with_threads(1, || observe_collision(&mut e, pair_gap, pair_opening_rate, 100_000));
-        assert_eq!(e.state.particles.position_m[0], Vec3::ZERO, "the fixed grain moved");
-        let errs = (rel_err(hit.duration_s(), duration), rel_err(hit.restitution(), restitution));
-        println!("bubble phase {phase}: duration err {:.3e} ({} steps), e err {:.3e}", errs.0, hit.steps_in_contact, errs.1);
+        let hit = with_threads(1, || {
+            observe_collision(&mut e, pair_gap, pair_opening_rate, 100_000)
+        });
+        assert_eq!(
+            e.state.particles.position_m[0],
+            Vec3::ZERO,
+            "the fixed grain moved"
+        );
+        let errs = (
+            rel_err(hit.duration_s(), duration),
+            rel_err(hit.restitution(), restitution),
+        );
+        println!(
+            "bubble phase {phase}: duration err {:.3e} ({} steps), e err {:.3e}",
+            errs.0, hit.steps_in_contact, errs.1
+        );
         worst = (worst.0.max(errs.0), worst.1.max(errs.1));
     }
     assert_within_one_percent("bubble on fixed grain", worst);
@@ -314,7 +452,11 @@ fn bubble_on_fixed_grain_matches_analytic_collision() {
 #[test]
 fn collision_error_converges_with_time_step() {
     for beta in [0.1, 0.3] {
-        let case = PairCase { radii_m: [SOIL_RADIUS_M; 2], densities: [SOIL_DENSITY; 2], beta };
+        let case = PairCase {
+            radii_m: [SOIL_RADIUS_M; 2],
+            densities: [SOIL_DENSITY; 2],
+            beta,
+        };
         let mut errors = vec![];
         for safety in [0.2, 0.1, 0.05, 0.01] {
             let (d, e) = pair_errors(&case, safety);
@@ -326,7 +468,10 @@ fn collision_error_converges_with_time_step() {
             errors.push((d, e));
         }
         let (coarse, fine) = (errors[0], errors[3]);
-        assert!(fine.0 < coarse.0 / 4.0 && fine.1 < coarse.1 / 4.0, "β {beta}: no convergence: {errors:?}");
+        assert!(
+            fine.0 < coarse.0 / 4.0 && fine.1 < coarse.1 / 4.0,
+            "β {beta}: no convergence: {errors:?}"
+        );
         assert_within_one_percent(&format!("β {beta} at safety 0.01"), fine);
     }
 }

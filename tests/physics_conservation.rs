@@ -82,7 +82,9 @@ fn collide(mut e: Engine) -> Balance {
         momentum_err: (p1 - p0).norm() / p0.norm(),
         angular_momentum_err: (l1 - l0).norm() / l0.norm(),
         energy_change: (e1 - e0) / e0,
-        spin_change: (0..2).map(|i| (after.angular_velocity_rad_s[i] - before.angular_velocity_rad_s[i]).norm()).sum(),
+        spin_change: (0..2)
+            .map(|i| (after.angular_velocity_rad_s[i] - before.angular_velocity_rad_s[i]).norm())
+            .sum(),
     };
     println!(
         "{} steps in contact: momentum err {:.3e}, angular momentum err {:.3e}, energy change {:.3e}, spin change {:.3e} rad/s",
@@ -96,9 +98,21 @@ fn collide(mut e: Engine) -> Balance {
 #[test]
 fn frictionless_elastic_oblique_collision_conserves_momentum_and_energy() {
     let b = collide(oblique_pair(0.0, 0.0));
-    assert!(b.momentum_err < 1e-12, "linear momentum changed by {:.3e}", b.momentum_err);
-    assert!(b.angular_momentum_err < 1e-10, "angular momentum changed by {:.3e}", b.angular_momentum_err);
-    assert!(b.energy_change.abs() < 0.01, "kinetic energy changed by {:.3} %", 100.0 * b.energy_change);
+    assert!(
+        b.momentum_err < 1e-12,
+        "linear momentum changed by {:.3e}",
+        b.momentum_err
+    );
+    assert!(
+        b.angular_momentum_err < 1e-10,
+        "angular momentum changed by {:.3e}",
+        b.angular_momentum_err
+    );
+    assert!(
+        b.energy_change.abs() < 0.01,
+        "kinetic energy changed by {:.3} %",
+        100.0 * b.energy_change
+    );
 }
 
 /// The same collision with friction μ = 0.4 and rolling resistance μ_r = 0.3 (still
@@ -108,10 +122,26 @@ fn frictionless_elastic_oblique_collision_conserves_momentum_and_energy() {
 #[test]
 fn frictional_oblique_collision_conserves_linear_and_angular_momentum() {
     let b = collide(oblique_pair(0.4, 0.3));
-    assert!(b.spin_change > 1.0, "friction should change the spins (changed by {} rad/s)", b.spin_change);
-    assert!(b.momentum_err < 1e-12, "linear momentum changed by {:.3e}", b.momentum_err);
-    assert!(b.angular_momentum_err < 1e-10, "angular momentum changed by {:.3e}", b.angular_momentum_err);
-    assert!(b.energy_change < 1e-3, "friction created kinetic energy: {:.3e}", b.energy_change);
+    assert!(
+        b.spin_change > 1.0,
+        "friction should change the spins (changed by {} rad/s)",
+        b.spin_change
+    );
+    assert!(
+        b.momentum_err < 1e-12,
+        "linear momentum changed by {:.3e}",
+        b.momentum_err
+    );
+    assert!(
+        b.angular_momentum_err < 1e-10,
+        "angular momentum changed by {:.3e}",
+        b.angular_momentum_err
+    );
+    assert!(
+        b.energy_change < 1e-3,
+        "friction created kinetic energy: {:.3e}",
+        b.energy_change
+    );
 }
 
 /// A soil sphere thrown at the floor with β = 0 and no gravity comes back with its
@@ -122,14 +152,31 @@ fn elastic_sphere_rebounds_from_the_floor_with_its_speed() {
     contact_mut(&mut c, ContactKind::SoilWall).normal_damping_ratio = 0.0;
     let (r, v0) = (8e-4, 0.1);
     let mut particles = Particles::default();
-    push_sphere(&mut particles, ParticleKind::Soil, r, 1650.0, Vec3::ZERO, Vec3::new(0.0, 0.0, -v0));
+    push_sphere(
+        &mut particles,
+        ParticleKind::Soil,
+        r,
+        1650.0,
+        Vec3::ZERO,
+        Vec3::new(0.0, 0.0, -v0),
+    );
     let scene = scene(&c, vec![floor()], &particles);
     let dt = default_dt(&particles, &scene);
     particles.position_m[0].z = r + v0 * dt * 10.4;
     let mut e = engine(scene, particles, dt);
-    let hit = with_threads(1, || observe_collision(&mut e, |p| p.position_m[0].z - p.radius_m[0], |p| p.velocity_m_s[0].z, 100_000));
+    let hit = with_threads(1, || {
+        observe_collision(
+            &mut e,
+            |p| p.position_m[0].z - p.radius_m[0],
+            |p| p.velocity_m_s[0].z,
+            100_000,
+        )
+    });
     let err = rel_err(hit.separation_speed_m_s, v0);
-    println!("rebound speed {:.8} m/s from {v0} m/s: err {err:.3e}", hit.separation_speed_m_s);
+    println!(
+        "rebound speed {:.8} m/s from {v0} m/s: err {err:.3e}",
+        hit.separation_speed_m_s
+    );
     assert!(err < 0.01, "rebound speed off by {:.3} %", 100.0 * err);
 }
 
@@ -161,7 +208,11 @@ fn crowded_box_run(threads: usize, n: usize, steps: u64) -> (Particles, u64, u32
             (iy as f64 - 2.5) * spacing + jitter(&mut rng),
             1e-3 + iz as f64 * spacing + jitter(&mut rng),
         );
-        let vel = Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5) * 2.0;
+        let vel = Vec3::new(
+            rng.random::<f64>() - 0.5,
+            rng.random::<f64>() - 0.5,
+            rng.random::<f64>() - 0.5,
+        ) * 2.0;
         let radius = 6e-4 + 1.5e-4 * rng.random::<f64>();
         push_sphere(&mut particles, ParticleKind::Soil, radius, 1650.0, pos, vel);
     }
@@ -190,9 +241,28 @@ fn one_and_two_threads_give_identical_bits() {
     let (one, builds, touching) = crowded_box_run(1, n, steps);
     let (two, _, _) = crowded_box_run(2, n, steps);
     println!("{n} spheres, {steps} steps: {builds} neighbour builds, {touching} touching contacts over the samples");
-    assert!(builds > 1 && touching > 1000, "the scene must rebuild its lists and be crowded ({builds}, {touching})");
-    let bits = |v: &[Vec3]| v.iter().flat_map(|x| x.to_array().map(f64::to_bits)).collect::<Vec<u64>>();
-    assert_eq!(bits(&one.position_m), bits(&two.position_m), "positions differ between 1 and 2 threads");
-    assert_eq!(bits(&one.velocity_m_s), bits(&two.velocity_m_s), "velocities differ");
-    assert_eq!(bits(&one.angular_velocity_rad_s), bits(&two.angular_velocity_rad_s), "spins differ");
+    assert!(
+        builds > 1 && touching > 1000,
+        "the scene must rebuild its lists and be crowded ({builds}, {touching})"
+    );
+    let bits = |v: &[Vec3]| {
+        v.iter()
+            .flat_map(|x| x.to_array().map(f64::to_bits))
+            .collect::<Vec<u64>>()
+    };
+    assert_eq!(
+        bits(&one.position_m),
+        bits(&two.position_m),
+        "positions differ between 1 and 2 threads"
+    );
+    assert_eq!(
+        bits(&one.velocity_m_s),
+        bits(&two.velocity_m_s),
+        "velocities differ"
+    );
+    assert_eq!(
+        bits(&one.angular_velocity_rad_s),
+        bits(&two.angular_velocity_rad_s),
+        "spins differ"
+    );
 }

@@ -35,12 +35,26 @@ fn analytic_terminal_velocity(radius_m: f64, density: f64, viscosity: f64) -> f6
 
 /// A single sphere in deep still water (surface 1 km above it, no walls) with the
 /// given viscosity, started with vertical velocity `v0`, stepped with `dt_s`.
-fn sphere_in_water(kind: ParticleKind, radius_m: f64, density: f64, viscosity: f64, v0: f64, dt_s: f64) -> sparge_pipe::engine::Engine {
+fn sphere_in_water(
+    kind: ParticleKind,
+    radius_m: f64,
+    density: f64,
+    viscosity: f64,
+    v0: f64,
+    dt_s: f64,
+) -> sparge_pipe::engine::Engine {
     let mut c = config(G, Some(1000.0));
     c.water.viscosity_pa_s = viscosity;
     c.water.density_kg_m3 = WATER_DENSITY;
     let mut particles = Particles::default();
-    push_sphere(&mut particles, kind, radius_m, density, Vec3::ZERO, Vec3::new(0.0, 0.0, v0));
+    push_sphere(
+        &mut particles,
+        kind,
+        radius_m,
+        density,
+        Vec3::ZERO,
+        Vec3::new(0.0, 0.0, v0),
+    );
     let scene = scene(&c, vec![], &particles);
     engine(scene, particles, dt_s)
 }
@@ -69,7 +83,11 @@ fn soil_grain_settles_at_stokes_velocity_along_exponential() {
         let err = rel_err(v.z, v_t);
         println!("v0 {v0}, dt {dt:.3e} s = τ/{:.0}: v after 10 τ {:.6} m/s, v_t {:.6} m/s, err {:.3e}; worst trajectory err {:.3e}", tau / dt, v.z, v_t, err, worst);
         assert!(err < 0.005, "terminal velocity off by {:.3} %", 100.0 * err);
-        assert!(worst < 0.005, "trajectory off the exponential by {:.3} % of |v0 − v_t|", 100.0 * worst);
+        assert!(
+            worst < 0.005,
+            "trajectory off the exponential by {:.3} % of |v0 − v_t|",
+            100.0 * worst
+        );
         assert!(v.x == 0.0 && v.y == 0.0, "sideways drift {v:?}");
     }
 }
@@ -83,7 +101,14 @@ fn grain_on_floor_under_water_carries_its_submerged_weight() {
     let (r, rho) = (8e-4, 1650.0);
     let c = config(G, Some(0.8));
     let mut particles = Particles::default();
-    push_sphere(&mut particles, ParticleKind::Soil, r, rho, Vec3::new(0.0, 0.0, r), Vec3::ZERO);
+    push_sphere(
+        &mut particles,
+        ParticleKind::Soil,
+        r,
+        rho,
+        Vec3::new(0.0, 0.0, r),
+        Vec3::ZERO,
+    );
     let scene = scene(&c, vec![floor()], &particles);
     let k_n = normal_stiffness_n_m(c.contacts.soil_wall.effective_modulus_pa, r, None);
     let dt = default_dt(&particles, &scene);
@@ -106,8 +131,16 @@ fn grain_on_floor_under_water_carries_its_submerged_weight() {
          residual speed {v:.3e} m/s, ratio {:.3e}",
         balance.ratio()
     );
-    assert!(rel_err(spring_force, submerged_weight) < 0.005, "floor force k_n δ off by {:.3} %", 100.0 * rel_err(spring_force, submerged_weight));
-    assert!(rel_err(from_balance, submerged_weight) < 0.005, "floor force from the balance off by {:.3} %", 100.0 * rel_err(from_balance, submerged_weight));
+    assert!(
+        rel_err(spring_force, submerged_weight) < 0.005,
+        "floor force k_n δ off by {:.3} %",
+        100.0 * rel_err(spring_force, submerged_weight)
+    );
+    assert!(
+        rel_err(from_balance, submerged_weight) < 0.005,
+        "floor force from the balance off by {:.3} %",
+        100.0 * rel_err(from_balance, submerged_weight)
+    );
 }
 
 /// A 1 mm bubble (1.5 kg/m³) in water of η = 1.3 Pa s, the viscosity the source
@@ -149,8 +182,16 @@ fn bubble_in_viscous_water_stays_finite_and_rises_at_terminal_velocity() {
             dt / tau,
             p.velocity_m_s[0].z
         );
-        assert!(v_err < 0.005, "dt {dt:.3e}: bubble velocity off by {:.3} %", 100.0 * v_err);
-        assert!(rise_err < 0.005, "dt {dt:.3e}: rise rate off by {:.3} %", 100.0 * rise_err);
+        assert!(
+            v_err < 0.005,
+            "dt {dt:.3e}: bubble velocity off by {:.3} %",
+            100.0 * v_err
+        );
+        assert!(
+            rise_err < 0.005,
+            "dt {dt:.3e}: rise rate off by {:.3} %",
+            100.0 * rise_err
+        );
     }
 }
 
@@ -160,12 +201,23 @@ fn bubble_in_viscous_water_stays_finite_and_rises_at_terminal_velocity() {
 fn sphere_above_the_surface_falls_freely() {
     let c = config(G, Some(0.0));
     let mut particles = Particles::default();
-    push_sphere(&mut particles, ParticleKind::Soil, 8e-4, 1650.0, Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO);
+    push_sphere(
+        &mut particles,
+        ParticleKind::Soil,
+        8e-4,
+        1650.0,
+        Vec3::new(0.0, 0.0, 10.0),
+        Vec3::ZERO,
+    );
     let scene = scene(&c, vec![], &particles);
     let mut e = engine(scene, particles, 1e-4);
     with_threads(1, || run_steps(&mut e, 1000));
     let v = e.state.particles.velocity_m_s[0].z;
-    assert!(rel_err(v, -G * e.state.time_s) < 1e-12, "v {v} after {} s", e.state.time_s);
+    assert!(
+        rel_err(v, -G * e.state.time_s) < 1e-12,
+        "v {v} after {} s",
+        e.state.time_s
+    );
 }
 
 /// Two soil grains stacked on the floor under water (0.8 and 1.0 mm, the lighter
@@ -177,8 +229,22 @@ fn stacked_grains_under_water_pass_their_submerged_weights_down() {
     let (r_bottom, r_top, rho) = (1e-3, 8e-4, 1650.0);
     let c = config(G, Some(0.8));
     let mut particles = Particles::default();
-    push_sphere(&mut particles, ParticleKind::Soil, r_bottom, rho, Vec3::new(0.0, 0.0, r_bottom), Vec3::ZERO);
-    push_sphere(&mut particles, ParticleKind::Soil, r_top, rho, Vec3::new(0.0, 0.0, 2.0 * r_bottom + r_top), Vec3::ZERO);
+    push_sphere(
+        &mut particles,
+        ParticleKind::Soil,
+        r_bottom,
+        rho,
+        Vec3::new(0.0, 0.0, r_bottom),
+        Vec3::ZERO,
+    );
+    push_sphere(
+        &mut particles,
+        ParticleKind::Soil,
+        r_top,
+        rho,
+        Vec3::new(0.0, 0.0, 2.0 * r_bottom + r_top),
+        Vec3::ZERO,
+    );
     let scene = scene(&c, vec![floor()], &particles);
     let dt = default_dt(&particles, &scene);
     let e_star = c.contacts.soil_soil.effective_modulus_pa;
@@ -199,8 +265,16 @@ fn stacked_grains_under_water_pass_their_submerged_weights_down() {
          lateral drift {:.3e} m",
         p.position_m[1].x.hypot(p.position_m[1].y)
     );
-    assert!(rel_err(wall_force, wall_expected) < 0.005, "floor force off by {:.3} %", 100.0 * rel_err(wall_force, wall_expected));
-    assert!(rel_err(pair_force, pair_expected) < 0.005, "pair force off by {:.3} %", 100.0 * rel_err(pair_force, pair_expected));
+    assert!(
+        rel_err(wall_force, wall_expected) < 0.005,
+        "floor force off by {:.3} %",
+        100.0 * rel_err(wall_force, wall_expected)
+    );
+    assert!(
+        rel_err(pair_force, pair_expected) < 0.005,
+        "pair force off by {:.3} %",
+        100.0 * rel_err(pair_force, pair_expected)
+    );
 }
 
 /// Partial immersion (exact cap buoyancy, drag scaled by the immersed fraction): a
@@ -214,7 +288,14 @@ fn half_density_sphere_floats_with_its_centre_at_the_surface() {
     let mut c = config(G, Some(surface));
     c.water.viscosity_pa_s = eta;
     let mut particles = Particles::default();
-    push_sphere(&mut particles, ParticleKind::Soil, r, rho, Vec3::new(0.0, 0.0, surface - 0.7 * r), Vec3::ZERO);
+    push_sphere(
+        &mut particles,
+        ParticleKind::Soil,
+        r,
+        rho,
+        Vec3::new(0.0, 0.0, surface - 0.7 * r),
+        Vec3::ZERO,
+    );
     let scene = scene(&c, vec![], &particles);
     let m = sphere_mass_kg(r, rho);
     let omega = (WATER_DENSITY * G * PI * r * r / m).sqrt();
@@ -224,6 +305,13 @@ fn half_density_sphere_floats_with_its_centre_at_the_surface() {
     let mut e = engine(scene, particles, dt);
     with_threads(1, || run_steps(&mut e, (40.0 * tau / dt) as u64));
     let z = e.state.particles.position_m[0].z;
-    println!("floating centre {:.6e} R from the surface (ω {omega:.1} rad/s, τ {tau:.3e} s)", (z - surface) / r);
-    assert!((z - surface).abs() < 0.005 * r, "floats at {:.4} R from the surface", (z - surface) / r);
+    println!(
+        "floating centre {:.6e} R from the surface (ω {omega:.1} rad/s, τ {tau:.3e} s)",
+        (z - surface) / r
+    );
+    assert!(
+        (z - surface).abs() < 0.005 * r,
+        "floats at {:.4} R from the surface",
+        (z - surface) / r
+    );
 }

@@ -44,14 +44,25 @@ fn slide_to_rolling(v0: f64, heading_rad: f64) -> Rolling {
     let mut particles = Particles::default();
     let m = sphere_mass_kg(RADIUS_M, DENSITY);
     let overlap = m * G / k_n;
-    push_sphere(&mut particles, ParticleKind::Soil, RADIUS_M, DENSITY, Vec3::new(0.0, 0.0, RADIUS_M - overlap), heading * v0);
+    push_sphere(
+        &mut particles,
+        ParticleKind::Soil,
+        RADIUS_M,
+        DENSITY,
+        Vec3::new(0.0, 0.0, RADIUS_M - overlap),
+        heading * v0,
+    );
     let scene = scene(&c, vec![floor()], &particles);
     let dt = default_dt(&particles, &scene);
     let mut e = engine(scene, particles, dt);
     // Slip velocity of the contact point along the heading: (v + ω × a) · heading,
     // with the contact arm a = −(R − δ/2) ẑ.
     let slip = |p: &Particles| {
-        let arm = Vec3::new(0.0, 0.0, -(p.radius_m[0] - 0.5 * (p.radius_m[0] - p.position_m[0].z)));
+        let arm = Vec3::new(
+            0.0,
+            0.0,
+            -(p.radius_m[0] - 0.5 * (p.radius_m[0] - p.position_m[0].z)),
+        );
         (p.velocity_m_s[0] + p.angular_velocity_rad_s[0].cross(arm)).dot(heading)
     };
     let expected_time = 2.0 * v0 / (7.0 * FRICTION * G);
@@ -74,7 +85,11 @@ fn slide_to_rolling(v0: f64, heading_rad: f64) -> Rolling {
             e.step(false).expect("stable step");
             worst_slip_after = worst_slip_after.max(slip(&e.state.particles).abs() / v0);
         }
-        Rolling { stick_time_s, rolling_speed_m_s: e.state.particles.velocity_m_s[0].dot(heading), worst_slip_after }
+        Rolling {
+            stick_time_s,
+            rolling_speed_m_s: e.state.particles.velocity_m_s[0].dot(heading),
+            worst_slip_after,
+        }
     })
 }
 
@@ -86,7 +101,10 @@ fn sliding_sphere_reaches_five_sevenths_of_launch_speed() {
     for (v0, heading) in [(0.1, 0.0), (0.05, 0.0), (0.1, 30f64.to_radians())] {
         let r = slide_to_rolling(v0, heading);
         let expected_time = 2.0 * v0 / (7.0 * FRICTION * G);
-        let (speed_err, time_err) = (rel_err(r.rolling_speed_m_s, 5.0 / 7.0 * v0), rel_err(r.stick_time_s, expected_time));
+        let (speed_err, time_err) = (
+            rel_err(r.rolling_speed_m_s, 5.0 / 7.0 * v0),
+            rel_err(r.stick_time_s, expected_time),
+        );
         println!(
             "v0 {v0} heading {heading:.3}: rolling speed {:.6} (5/7 v0 = {:.6}, err {:.3e}); stick time {:.6e} s \
              (analytic {:.6e}, err {:.3e}); worst slip after {:.3e} v0",
@@ -98,8 +116,20 @@ fn sliding_sphere_reaches_five_sevenths_of_launch_speed() {
             time_err,
             r.worst_slip_after
         );
-        assert!(speed_err < 0.01, "v0 {v0}: rolling speed off by {:.3} %", 100.0 * speed_err);
-        assert!(time_err < 0.03, "v0 {v0}: time to rolling off by {:.3} %", 100.0 * time_err);
-        assert!(r.worst_slip_after < 0.01, "v0 {v0}: slipped again ({} v0)", r.worst_slip_after);
+        assert!(
+            speed_err < 0.01,
+            "v0 {v0}: rolling speed off by {:.3} %",
+            100.0 * speed_err
+        );
+        assert!(
+            time_err < 0.03,
+            "v0 {v0}: time to rolling off by {:.3} %",
+            100.0 * time_err
+        );
+        assert!(
+            r.worst_slip_after < 0.01,
+            "v0 {v0}: slipped again ({} v0)",
+            r.worst_slip_after
+        );
     }
 }

@@ -53,7 +53,14 @@ fn leave_on_slope(theta_rad: f64) -> SlopeRun {
     let overlap = m * G * theta_rad.cos() / k_n;
     let start = normal * (RADIUS_M - overlap);
     let mut particles = Particles::default();
-    push_sphere(&mut particles, ParticleKind::Soil, RADIUS_M, DENSITY, start, Vec3::ZERO);
+    push_sphere(
+        &mut particles,
+        ParticleKind::Soil,
+        RADIUS_M,
+        DENSITY,
+        start,
+        Vec3::ZERO,
+    );
     let scene = scene(&c, vec![Wall::new("slope", Vec3::ZERO, normal)], &particles);
     let dt = default_dt(&particles, &scene);
     let mut e = engine(scene, particles, dt);
@@ -71,7 +78,11 @@ fn leave_on_slope(theta_rad: f64) -> SlopeRun {
         }
         let p = &e.state.particles;
         let late = (p.velocity_m_s[0].dot(downhill) - halfway_velocity) / (dt * (steps - steps / 2) as f64);
-        SlopeRun { downhill_m: (p.position_m[0] - start).dot(downhill), max_displacement_m, late_acceleration_m_s2: late }
+        SlopeRun {
+            downhill_m: (p.position_m[0] - start).dot(downhill),
+            max_displacement_m,
+            late_acceleration_m_s2: late,
+        }
     })
 }
 
@@ -87,7 +98,11 @@ fn rolling_resistance_holds_a_sphere_below_the_critical_slope() {
         r.max_displacement_m / RADIUS_M,
         r.downhill_m
     );
-    assert!(r.max_displacement_m < 1e-4 * RADIUS_M, "moved {:.3e} m on a slope it should hold", r.max_displacement_m);
+    assert!(
+        r.max_displacement_m < 1e-4 * RADIUS_M,
+        "moved {:.3e} m on a slope it should hold",
+        r.max_displacement_m
+    );
 }
 
 /// 3° above atan μ_r (about 19.7°): the sphere rolls down at `5/7 g (sin θ − μ_r cos θ)`.
@@ -106,6 +121,10 @@ fn sphere_rolls_down_above_the_critical_slope() {
         expected,
         err
     );
-    assert!(r.downhill_m > 0.5 * 0.5 * expected * DURATION_S * DURATION_S, "did not roll down: {:.3e} m", r.downhill_m);
+    assert!(
+        r.downhill_m > 0.5 * 0.5 * expected * DURATION_S * DURATION_S,
+        "did not roll down: {:.3e} m",
+        r.downhill_m
+    );
     assert!(err < 0.03, "rolling acceleration off by {:.3} %", 100.0 * err);
 }

@@ -51,8 +51,16 @@ fn pack_and_settle_2000_spheres_reach_equilibrium_and_random_packing_porosity() 
     write_config(dir, "settle2000.yaml", &scene_config(&scene, extra));
     let started = std::time::Instant::now();
     let run = sparge(dir, &["run", "--config", "settle2000.yaml"]).expect_ok("run");
-    eprintln!("pack + settle of 2000 grains: {:.1} s wall\n{}", started.elapsed().as_secs_f64(), run.stdout);
-    assert!(run.stdout.contains("Settle: settled 2000 grains"), "stdout: {}", run.stdout);
+    eprintln!(
+        "pack + settle of 2000 grains: {:.1} s wall\n{}",
+        started.elapsed().as_secs_f64(),
+        run.stdout
+    );
+    assert!(
+        run.stdout.contains("Settle: settled 2000 grains"),
+        "stdout: {}",
+        run.stdout
+    );
     assert!(run.stdout.contains("measured porosity"), "stdout: {}", run.stdout);
 
     let c = read(&dir.join("out/settle.h5"));
@@ -63,7 +71,10 @@ fn pack_and_settle_2000_spheres_reach_equilibrium_and_random_packing_porosity() 
     assert_eq!(m("ratio_limit"), 1.0e-5);
     assert!(m("mechanical_ratio") < 1.0e-5, "ratio {}", m("mechanical_ratio"));
     let porosity = m("porosity");
-    assert!((0.36..=0.47).contains(&porosity), "porosity {porosity} outside [0.36, 0.47]");
+    assert!(
+        (0.36..=0.47).contains(&porosity),
+        "porosity {porosity} outside [0.36, 0.47]"
+    );
     let z = m("coordination_number");
     assert!(z > 4.0 && z < 12.0, "coordination number {z}");
 
@@ -72,16 +83,29 @@ fn pack_and_settle_2000_spheres_reach_equilibrium_and_random_packing_porosity() 
     let half = BOX_XY_M / 2.0;
     let eps = 1e-12;
     for axis in ["x", "y"] {
-        let (lo, hi) = (m(&format!("sampling_box_{axis}_min_m")), m(&format!("sampling_box_{axis}_max_m")));
-        assert!(lo >= -half + margin - eps && hi <= half - margin + eps && lo < hi, "sampling box {axis}: {lo}..{hi}");
+        let (lo, hi) = (
+            m(&format!("sampling_box_{axis}_min_m")),
+            m(&format!("sampling_box_{axis}_max_m")),
+        );
+        assert!(
+            lo >= -half + margin - eps && hi <= half - margin + eps && lo < hi,
+            "sampling box {axis}: {lo}..{hi}"
+        );
     }
     let (lo, hi) = (m("sampling_box_z_min_m"), m("sampling_box_z_max_m"));
-    assert!(lo >= margin - eps && hi <= bed - margin + eps && lo < hi, "sampling box z: {lo}..{hi}, bed {bed}");
+    assert!(
+        lo >= margin - eps && hi <= bed - margin + eps && lo < hi,
+        "sampling box z: {lo}..{hi}, bed {bed}"
+    );
     assert!(bed > 0.25 && bed < 0.45, "bed height {bed} m");
 
     let p = &c.state.particles;
     for k in 0..p.len() {
         let (x, r) = (p.position_m[k], p.radius_m[k]);
-        assert!(x.x.abs() <= half - 0.99 * r && x.y.abs() <= half - 0.99 * r && x.z >= 0.99 * r, "grain {} at {x:?}", p.id[k]);
+        assert!(
+            x.x.abs() <= half - 0.99 * r && x.y.abs() <= half - 0.99 * r && x.z >= 0.99 * r,
+            "grain {} at {x:?}",
+            p.id[k]
+        );
     }
 }

@@ -51,13 +51,31 @@ fn reference() -> &'static Reference {
         let settled = make_settled(&dir, &determinism_config());
         let out = dir.join("uninterrupted-2.h5");
         let stdout = timed("uninterrupted, 2 threads", || {
-            run_binary(&["--threads", "2", "sparge", s(&settled), "-o", s(&out), "--report-timers"])
+            run_binary(&[
+                "--threads",
+                "2",
+                "sparge",
+                s(&settled),
+                "-o",
+                s(&out),
+                "--report-timers",
+            ])
         });
         println!("{}", stdout.trim());
-        assert!(stdout.contains("threads at work: up to 2"), "the 2-thread run must split its steps:\n{stdout}");
+        assert!(
+            stdout.contains("threads at work: up to 2"),
+            "the 2-thread run must split its steps:\n{stdout}"
+        );
         let result = read_sparge(&out);
-        assert!(result.record.exits.len() >= 10, "the reference run must vent bubbles: {}", result.record.exits.len());
-        assert!(result.ckpt.measurements["injected"] >= 1000.0, "the reference run must inject a thousand bubbles");
+        assert!(
+            result.record.exits.len() >= 10,
+            "the reference run must vent bubbles: {}",
+            result.record.exits.len()
+        );
+        assert!(
+            result.ckpt.measurements["injected"] >= 1000.0,
+            "the reference run must inject a thousand bubbles"
+        );
         Reference { dir, settled, result }
     })
 }
@@ -71,7 +89,11 @@ fn s(p: &Path) -> &str {
 fn assert_same_bits(what: &str, a: &SpargeFile, b: &SpargeFile) {
     let (ra, rb) = (&a.record, &b.record);
     if ra.exits != rb.exits || format!("{:?}", ra.exits) != format!("{:?}", rb.exits) {
-        let k = ra.exits.iter().zip(&rb.exits).position(|(x, y)| format!("{x:?}") != format!("{y:?}"));
+        let k = ra
+            .exits
+            .iter()
+            .zip(&rb.exits)
+            .position(|(x, y)| format!("{x:?}") != format!("{y:?}"));
         panic!(
             "{what}: /exits differ ({} vs {} rows; first difference at row {k:?}: {:?} vs {:?})",
             ra.exits.len(),
@@ -81,14 +103,46 @@ fn assert_same_bits(what: &str, a: &SpargeFile, b: &SpargeFile) {
         );
     }
     let same = |name: &str, x: String, y: String| assert!(x == y, "{what}: {name} differ");
-    same("final particles", format!("{:?}", a.ckpt.state), format!("{:?}", b.ckpt.state));
-    same("contact history", format!("{:?}", a.ckpt.contacts), format!("{:?}", b.ckpt.contacts));
-    same("generator state", format!("{:?}", a.ckpt.rng), format!("{:?}", b.ckpt.rng));
-    same("/trajectories", format!("{:?}", ra.track), format!("{:?}", rb.track));
-    same("/counters", format!("{:?}", ra.counters), format!("{:?}", rb.counters));
-    same("/injection", format!("{:?}", ra.injection), format!("{:?}", rb.injection));
-    same("/snapshots", format!("{:?}", ra.snapshots), format!("{:?}", rb.snapshots));
-    same("measurements", format!("{:?}", a.ckpt.measurements), format!("{:?}", b.ckpt.measurements));
+    same(
+        "final particles",
+        format!("{:?}", a.ckpt.state),
+        format!("{:?}", b.ckpt.state),
+    );
+    same(
+        "contact history",
+        format!("{:?}", a.ckpt.contacts),
+        format!("{:?}", b.ckpt.contacts),
+    );
+    same(
+        "generator state",
+        format!("{:?}", a.ckpt.rng),
+        format!("{:?}", b.ckpt.rng),
+    );
+    same(
+        "/trajectories",
+        format!("{:?}", ra.track),
+        format!("{:?}", rb.track),
+    );
+    same(
+        "/counters",
+        format!("{:?}", ra.counters),
+        format!("{:?}", rb.counters),
+    );
+    same(
+        "/injection",
+        format!("{:?}", ra.injection),
+        format!("{:?}", rb.injection),
+    );
+    same(
+        "/snapshots",
+        format!("{:?}", ra.snapshots),
+        format!("{:?}", rb.snapshots),
+    );
+    same(
+        "measurements",
+        format!("{:?}", a.ckpt.measurements),
+        format!("{:?}", b.ckpt.measurements),
+    );
 }
 
 /// `sparge --stop-at-step N` (N = 60 % of the run, not a checkpoint step) then
@@ -105,7 +159,16 @@ fn a_run_split_by_resume_gives_the_same_bits_as_one_run() {
     let n = steps * 3 / 5 + 7;
     let out = r.dir.join("split.h5");
     let paused = timed("first part", || {
-        run_binary(&["--threads", "2", "sparge", s(&r.settled), "-o", s(&out), "--stop-at-step", &n.to_string()])
+        run_binary(&[
+            "--threads",
+            "2",
+            "sparge",
+            s(&r.settled),
+            "-o",
+            s(&out),
+            "--stop-at-step",
+            &n.to_string(),
+        ])
     });
     assert!(paused.contains(&format!("paused at step {n}")), "{paused}");
     assert!(!out.exists(), "a paused run writes no result");
@@ -113,17 +176,37 @@ fn a_run_split_by_resume_gives_the_same_bits_as_one_run() {
     let part = read_sparge(&periodic);
     assert_eq!(part.ckpt.state.step, n);
     assert!(!part.record.exits.is_empty() || n < steps, "sanity");
-    timed("resumed part", || run_binary(&["--threads", "2", "sparge", "--resume", s(&periodic), "-o", s(&out)]));
-    assert!(!periodic.exists(), "the periodic checkpoint is removed when the run finishes");
+    timed("resumed part", || {
+        run_binary(&[
+            "--threads",
+            "2",
+            "sparge",
+            "--resume",
+            s(&periodic),
+            "-o",
+            s(&out),
+        ])
+    });
+    assert!(
+        !periodic.exists(),
+        "the periodic checkpoint is removed when the run finishes"
+    );
     let split = read_sparge(&out);
     println!("split at step {n} of {steps}; {} exits", split.record.exits.len());
     assert_same_bits("split run vs uninterrupted", &r.result, &split);
     // The provenance says the run was resumed, by which binary and command.
     let resumes = &split.ckpt.provenance.resumed_by;
     assert_eq!(resumes.len(), 1, "{resumes:?}");
-    assert!(resumes[0].starts_with(sparge_pipe::stages::PROGRAM_VERSION) && resumes[0].contains("--resume"), "{resumes:?}");
+    assert!(
+        resumes[0].starts_with(sparge_pipe::stages::PROGRAM_VERSION) && resumes[0].contains("--resume"),
+        "{resumes:?}"
+    );
     assert!(r.result.ckpt.provenance.resumed_by.is_empty());
-    assert!(split.ckpt.provenance.program_version.contains("(commit "), "{}", split.ckpt.provenance.program_version);
+    assert!(
+        split.ckpt.provenance.program_version.contains("(commit "),
+        "{}",
+        split.ckpt.provenance.program_version
+    );
 }
 
 /// `--threads 1` gives the same bits as `--threads 2`.
@@ -131,10 +214,16 @@ fn a_run_split_by_resume_gives_the_same_bits_as_one_run() {
 fn one_and_two_threads_give_the_same_bits() {
     let r = reference();
     let out = r.dir.join("uninterrupted-1.h5");
-    timed("uninterrupted, 1 thread", || run_binary(&["--threads", "1", "sparge", s(&r.settled), "-o", s(&out)]));
+    timed("uninterrupted, 1 thread", || {
+        run_binary(&["--threads", "1", "sparge", s(&r.settled), "-o", s(&out)])
+    });
     let one = read_sparge(&out);
     let p = &one.ckpt.state.particles;
-    println!("{} particles, {} contact pairs in the history at the end", p.len(), one.ckpt.contacts.pairs.len());
+    println!(
+        "{} particles, {} contact pairs in the history at the end",
+        p.len(),
+        one.ckpt.contacts.pairs.len()
+    );
     assert_same_bits("1 thread vs 2 threads", &r.result, &one);
 }
 
@@ -149,18 +238,54 @@ fn a_resume_may_extend_the_run_time_and_nothing_else() {
     let n = steps * 3 / 10 + 5;
     let out = r.dir.join("extended.h5");
     let short = "sparge.max_time_s=0.012";
-    run_binary(&["--threads", "2", "sparge", s(&r.settled), "-o", s(&out), "--set", short, "--stop-at-step", &n.to_string()]);
+    run_binary(&[
+        "--threads",
+        "2",
+        "sparge",
+        s(&r.settled),
+        "-o",
+        s(&out),
+        "--set",
+        short,
+        "--stop-at-step",
+        &n.to_string(),
+    ]);
     let periodic = sparge_pipe::stages::sparge::periodic_path(&out);
     let refused = binary()
-        .args(["sparge", "--resume", s(&periodic), "-o", s(&out), "--set", "sparge.injection_interval_s=2e-5"])
+        .args([
+            "sparge",
+            "--resume",
+            s(&periodic),
+            "-o",
+            s(&out),
+            "--set",
+            "sparge.injection_interval_s=2e-5",
+        ])
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&refused.stderr);
-    assert!(!refused.status.success() && stderr.contains("stop criteria") && stderr.contains("sparge.max_vented"), "{stderr}");
-    run_binary(&["--threads", "2", "sparge", "--resume", s(&periodic), "-o", s(&out), "--set", "sparge.max_time_s=0.02"]);
+    assert!(
+        !refused.status.success() && stderr.contains("stop criteria") && stderr.contains("sparge.max_vented"),
+        "{stderr}"
+    );
+    run_binary(&[
+        "--threads",
+        "2",
+        "sparge",
+        "--resume",
+        s(&periodic),
+        "-o",
+        s(&out),
+        "--set",
+        "sparge.max_time_s=0.02",
+    ]);
     let extended = read_sparge(&out);
     assert_same_bits("run extended on resume vs uninterrupted", &r.result, &extended);
-    assert!(extended.ckpt.provenance.resumed_by[0].contains("sparge.max_time_s=0.02"), "{:?}", extended.ckpt.provenance.resumed_by);
+    assert!(
+        extended.ckpt.provenance.resumed_by[0].contains("sparge.max_time_s=0.02"),
+        "{:?}",
+        extended.ckpt.provenance.resumed_by
+    );
 }
 
 /// The neighbour lists' skin changes how often they are rebuilt, never the bits:
@@ -174,9 +299,21 @@ fn the_neighbour_skin_changes_the_speed_and_not_the_bits() {
     for skin in ["0.15", "1.0"] {
         let out = r.dir.join(format!("skin-{skin}.h5"));
         let stdout = run_binary(&[
-            "--threads", "2", "sparge", s(&r.settled), "-o", s(&out), "--set", &format!("numerics.skin_fraction={skin}"), "--report-timers",
+            "--threads",
+            "2",
+            "sparge",
+            s(&r.settled),
+            "-o",
+            s(&out),
+            "--set",
+            &format!("numerics.skin_fraction={skin}"),
+            "--report-timers",
         ]);
         println!("skin {skin}: {}", stdout.lines().last().unwrap_or(""));
-        assert_same_bits(&format!("skin fraction {skin} vs 0.4"), &r.result, &read_sparge(&out));
+        assert_same_bits(
+            &format!("skin fraction {skin} vs 0.4"),
+            &r.result,
+            &read_sparge(&out),
+        );
     }
 }

@@ -48,9 +48,20 @@ fn config_with_viscosity(eta: f64) -> Config {
 /// (box walls, no soil), at the time step `choose_time_step_s` picks for it.
 fn free_bubble(c: &Config) -> Engine {
     let mut p = Particles::default();
-    p.push(0, ParticleKind::Bubble, R, bubble_mass_kg(), Vec3::new(0.0, 0.0, 0.05), Vec3::new(0.0, 0.0, V0), false);
+    p.push(
+        0,
+        ParticleKind::Bubble,
+        R,
+        bubble_mass_kg(),
+        Vec3::new(0.0, 0.0, 0.05),
+        Vec3::new(0.0, 0.0, V0),
+        false,
+    );
     let scene = Scene::from_config(c, c.sparge.local_damping, R);
-    let mut state = State { particles: p, ..Default::default() };
+    let mut state = State {
+        particles: p,
+        ..Default::default()
+    };
     state.dt_s = choose_time_step_s(c, &state, &scene).expect("time step");
     Engine::new(scene, state, ContactState::default())
 }
@@ -64,7 +75,11 @@ fn run_against_exponential(e: &mut Engine, v_t: f64, tau: f64, t_end: f64) -> f6
             e.step(false).expect("a free bubble never goes unstable");
             let exact = v_t + (V0 - v_t) * (-e.state.time_s / tau).exp();
             let v = e.state.particles.velocity_m_s[0];
-            assert!(v.is_finite() && e.state.particles.position_m[0].is_finite(), "non-finite at step {}", e.state.step);
+            assert!(
+                v.is_finite() && e.state.particles.position_m[0].is_finite(),
+                "non-finite at step {}",
+                e.state.step
+            );
             worst = worst.max((v.z - exact).abs() / (V0 - v_t).abs());
         }
     });
@@ -96,10 +111,18 @@ fn free_bubble_relaxes_to_the_stokes_velocity_along_the_exponential() {
         e.state.step,
         p.velocity_m_s[0].z
     );
-    assert!(worst < 0.005, "velocity off the exponential by {:.3} % of |v0 − v_t|", 100.0 * worst);
+    assert!(
+        worst < 0.005,
+        "velocity off the exponential by {:.3} % of |v0 − v_t|",
+        100.0 * worst
+    );
     assert!(v_err < 0.005, "terminal velocity off by {:.3} %", 100.0 * v_err);
     assert!(z_err < 0.005, "height off by {:.3} % of the rise", 100.0 * z_err);
-    assert!(p.velocity_m_s[0].x == 0.0 && p.velocity_m_s[0].y == 0.0, "sideways drift {:?}", p.velocity_m_s[0]);
+    assert!(
+        p.velocity_m_s[0].x == 0.0 && p.velocity_m_s[0].y == 0.0,
+        "sideways drift {:?}",
+        p.velocity_m_s[0]
+    );
 }
 
 /// η = 1.3 Pa s (the value printed in the source): τ ≈ 0.26 µs, about the default
@@ -135,9 +158,21 @@ fn viscous_bubble_stays_finite_and_correct_at_the_default_time_step() {
              rise rate err {rise_err:.2e} (v_t {v_t:.4e} m/s)",
             dt / tau
         );
-        assert!(worst < 0.005, "dt {dt:.3e}: velocity off the exponential by {:.3} %", 100.0 * worst);
-        assert!(worst_late < 0.005, "dt {dt:.3e}: terminal velocity off by {:.3} %", 100.0 * worst_late);
-        assert!(rise_err < 0.005, "dt {dt:.3e}: rise rate off by {:.3} %", 100.0 * rise_err);
+        assert!(
+            worst < 0.005,
+            "dt {dt:.3e}: velocity off the exponential by {:.3} %",
+            100.0 * worst
+        );
+        assert!(
+            worst_late < 0.005,
+            "dt {dt:.3e}: terminal velocity off by {:.3} %",
+            100.0 * worst_late
+        );
+        assert!(
+            rise_err < 0.005,
+            "dt {dt:.3e}: rise rate off by {:.3} %",
+            100.0 * rise_err
+        );
     }
 }
 
@@ -169,24 +204,38 @@ fn single_bubble_through_the_stage_vents_once_at_the_stokes_rise_time() {
         stage: "settle".into(),
         status: Status::Final,
         config_yaml: sparge_pipe::config::to_yaml(&c),
-        state: State { particles: Particles::default(), step: 0, time_s: 0.0, dt_s: 1e-6 },
+        state: State {
+            particles: Particles::default(),
+            step: 0,
+            time_s: 0.0,
+            dt_s: 1e-6,
+        },
         contacts: ContactState::default(),
         walls: box_walls(&c),
         rng: None,
-        provenance: Provenance { program_version: "test".into(), seed: c.seed, ..Default::default() },
+        provenance: Provenance {
+            program_version: "test".into(),
+            seed: c.seed,
+            ..Default::default()
+        },
         measurements: BTreeMap::new(),
     };
     checkpoint::write(&settled, &ckpt, false).expect("write the hand-made settled sample");
     let out = dir.path().join("sparge.h5");
     let report = sparge_support::timed("single-bubble sparge", || {
-        common::with_threads(1, || sparge_support::run_to_end(&sparge_support::options(&settled, &out, None)))
+        common::with_threads(1, || {
+            sparge_support::run_to_end(&sparge_support::options(&settled, &out, None))
+        })
     });
     let f = sparge_support::read_sparge(&out);
     let exits = &f.record.exits;
     assert_eq!(exits.len(), 1, "exactly one exit: {exits:?}");
     let ex = exits[0];
     let eta = c.water.viscosity_pa_s;
-    let (v_t, tau) = (stokes_terminal_velocity_m_s(R, RHO_B, 1000.0, eta, common::G), bubble_mass_kg() / (6.0 * PI * eta * R));
+    let (v_t, tau) = (
+        stokes_terminal_velocity_m_s(R, RHO_B, 1000.0, eta, common::G),
+        bubble_mass_kg() / (6.0 * PI * eta * R),
+    );
     // Solve z0 + R + v_t t + (v0 − v_t) τ (1 − e^{−t/τ}) = z_w for t (Newton; monotone).
     let (z0, mut t) = (R, (surface - 2.0 * R) / v_t);
     for _ in 0..50 {
@@ -194,11 +243,22 @@ fn single_bubble_through_the_stage_vents_once_at_the_stokes_rise_time() {
         t -= g / (v_t + (V0 - v_t) * (-t / tau).exp());
     }
     let dt = report.dt_s;
-    println!("exit at {:.9e} s, Stokes rise predicts {t:.9e} s (difference {:.2} steps of {dt:.3e} s)", ex.time_s, (ex.time_s - t) / dt);
+    println!(
+        "exit at {:.9e} s, Stokes rise predicts {t:.9e} s (difference {:.2} steps of {dt:.3e} s)",
+        ex.time_s,
+        (ex.time_s - t) / dt
+    );
     assert_eq!(ex.injection_time_s, 0.0);
-    assert!((ex.time_s - t).abs() <= 2.0 * dt, "exit at {} s, expected {t} s", ex.time_s);
+    assert!(
+        (ex.time_s - t).abs() <= 2.0 * dt,
+        "exit at {} s, expected {t} s",
+        ex.time_s
+    );
     let half = 0.005 - R;
-    assert!(ex.x_m.abs() <= half && ex.y_m.abs() <= half, "a vertical rise exits above the nozzle: {ex:?}");
+    assert!(
+        ex.x_m.abs() <= half && ex.y_m.abs() <= half,
+        "a vertical rise exits above the nozzle: {ex:?}"
+    );
     let last = f.record.counters.last().unwrap().1;
     assert_eq!((last.injected, last.vented, last.in_box, last.lost), (1, 1, 0, 0));
     assert_eq!(f.ckpt.state.particles.len(), 0, "the vented bubble is gone");

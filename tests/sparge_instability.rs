@@ -21,7 +21,10 @@ const DT_S: f64 = 5e-5;
 
 fn unstable_config(unchecked: bool) -> Config {
     let mut c = scene_config();
-    c.numerics.time_step = TimeStepConfig::Fixed { dt_s: DT_S, unchecked };
+    c.numerics.time_step = TimeStepConfig::Fixed {
+        dt_s: DT_S,
+        unchecked,
+    };
     // A checkpoint at every step, so the last good one is the step before the blow-up.
     c.sparge.checkpoint_interval_s = DT_S;
     c.sparge.max_time_s = 0.01;
@@ -31,8 +34,15 @@ fn unstable_config(unchecked: bool) -> Config {
 /// Step number and particle id named by an instability message.
 fn parse_instability(message: &str) -> (u64, u64) {
     let after = |key: &str| -> u64 {
-        let rest = &message[message.find(key).unwrap_or_else(|| panic!("no {key:?} in: {message}")) + key.len()..];
-        rest.split(|ch: char| !ch.is_ascii_digit()).next().unwrap().parse().unwrap()
+        let rest = &message[message
+            .find(key)
+            .unwrap_or_else(|| panic!("no {key:?} in: {message}"))
+            + key.len()..];
+        rest.split(|ch: char| !ch.is_ascii_digit())
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
     };
     (after("numerical instability at step "), after("particle "))
 }
@@ -52,27 +62,56 @@ fn a_run_at_a_step_far_above_the_limit_stops_with_the_message_and_a_clean_checkp
     let out = dir.path().join("sparge.h5");
     let err = match sparge(&options(&settled, &out, Some(unstable_config(true)))) {
         Err(e) => format!("{e:#}"),
-        Ok(SpargeEnd::Finished(r)) => panic!("a run at 11 × the stable step finished: {}", sparge_pipe::stages::sparge::describe(&r)),
+        Ok(SpargeEnd::Finished(r)) => panic!(
+            "a run at 11 × the stable step finished: {}",
+            sparge_pipe::stages::sparge::describe(&r)
+        ),
         Ok(SpargeEnd::Paused { step, .. }) => panic!("paused at {step}"),
     };
     println!("{err}");
     let (step, particle) = parse_instability(&err);
-    assert!(err.contains("likely cause") && err.contains("time step"), "the message names the likely cause: {err}");
-    assert!(err.contains(&format!("{DT_S:.3e}")), "the message gives the time step: {err}");
-    assert!(err.contains("(bubble)") || err.contains("(soil)"), "the message names the particle's kind: {err}");
+    assert!(
+        err.contains("likely cause") && err.contains("time step"),
+        "the message names the likely cause: {err}"
+    );
+    assert!(
+        err.contains(&format!("{DT_S:.3e}")),
+        "the message gives the time step: {err}"
+    );
+    assert!(
+        err.contains("(bubble)") || err.contains("(soil)"),
+        "the message names the particle's kind: {err}"
+    );
     let periodic = periodic_path(&out);
-    assert!(err.contains(&periodic.display().to_string()), "the message names the last good checkpoint: {err}");
+    assert!(
+        err.contains(&periodic.display().to_string()),
+        "the message names the last good checkpoint: {err}"
+    );
     assert!(!out.exists(), "no result may be written for an unstable run");
     assert!(!out.with_extension("xdmf").exists(), "no XDMF sidecar either");
 
     let last_good = checkpoint::read(&periodic).expect("the last good checkpoint reads back");
-    assert_eq!((last_good.stage.as_str(), last_good.status), ("sparge", Status::Periodic));
-    assert_eq!(last_good.state.step, step - 1, "the last good checkpoint is the step before the instability");
-    assert!(last_good.state.particles.id.contains(&particle) || step == 1, "the named particle was in the last good state");
+    assert_eq!(
+        (last_good.stage.as_str(), last_good.status),
+        ("sparge", Status::Periodic)
+    );
+    assert_eq!(
+        last_good.state.step,
+        step - 1,
+        "the last good checkpoint is the step before the instability"
+    );
+    assert!(
+        last_good.state.particles.id.contains(&particle) || step == 1,
+        "the named particle was in the last good state"
+    );
     let f = read_sparge(&periodic);
     assert!(f.record.injection.requested > 0);
     let (bad, scanned) = non_finite_floats(&periodic);
-    assert!(bad.is_empty(), "non-finite values in {}: {bad:?}", periodic.display());
+    assert!(
+        bad.is_empty(),
+        "non-finite values in {}: {bad:?}",
+        periodic.display()
+    );
     assert!(scanned > 1000, "the scan saw only {scanned} floats");
     let (bad, _) = non_finite_floats(&settled);
     assert!(bad.is_empty(), "non-finite values in the settled input: {bad:?}");
@@ -80,7 +119,10 @@ fn a_run_at_a_step_far_above_the_limit_stops_with_the_message_and_a_clean_checkp
 
     let mut resume = options(&periodic, &out, None);
     resume.resume = true;
-    let again = format!("{:#}", sparge(&resume).expect_err("the resumed run goes unstable again"));
+    let again = format!(
+        "{:#}",
+        sparge(&resume).expect_err("the resumed run goes unstable again")
+    );
     assert_eq!(parse_instability(&again), (step, particle), "resumed: {again}");
     assert!(!out.exists());
 }
@@ -92,8 +134,17 @@ fn the_same_step_is_refused_when_checked() {
     let dir = tempfile::tempdir().unwrap();
     let settled = make_settled(dir.path(), &scene_config());
     let out = dir.path().join("sparge.h5");
-    let err = format!("{:#}", sparge(&options(&settled, &out, Some(unstable_config(false)))).expect_err("refused"));
+    let err = format!(
+        "{:#}",
+        sparge(&options(&settled, &out, Some(unstable_config(false)))).expect_err("refused")
+    );
     println!("{err}");
-    assert!(err.contains("numerics.time_step.dt_s") && err.contains("stable limit"), "{err}");
-    assert!(!out.exists() && !periodic_path(&out).exists(), "nothing is written");
+    assert!(
+        err.contains("numerics.time_step.dt_s") && err.contains("stable limit"),
+        "{err}"
+    );
+    assert!(
+        !out.exists() && !periodic_path(&out).exists(),
+        "nothing is written"
+    );
 }

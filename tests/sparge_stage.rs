@@ -48,10 +48,20 @@ fn shared() -> &'static Shared {
         let settled_sha_before = checkpoint::file_sha256(&settled).unwrap();
         let settled_ckpt = checkpoint::read(&settled).unwrap();
         let output = dir.join("sparge.h5");
-        let report = timed("shared sparge run", || run_to_end(&options(&settled, &output, None)));
+        let report = timed("shared sparge run", || {
+            run_to_end(&options(&settled, &output, None))
+        });
         println!("{}", sparge_pipe::stages::sparge::describe(&report));
         let result = read_sparge(&output);
-        Shared { config, settled, settled_sha_before, settled_ckpt, output, report, result }
+        Shared {
+            config,
+            settled,
+            settled_sha_before,
+            settled_ckpt,
+            output,
+            report,
+            result,
+        }
     })
 }
 
@@ -64,30 +74,57 @@ fn shared() -> &'static Shared {
 fn a_bubble_is_removed_once_at_the_surface_and_its_exit_recorded() {
     let s = shared();
     let exits = &s.result.record.exits;
-    assert!(!exits.is_empty(), "the shared run must vent bubbles (raise its max_time_s)");
+    assert!(
+        !exits.is_empty(),
+        "the shared run must vent bubbles (raise its max_time_s)"
+    );
     let ids: BTreeSet<u64> = exits.iter().map(|e| e.id).collect();
     assert_eq!(ids.len(), exits.len(), "an exit id appears twice");
     let first_bubble = s.result.record.injection.first_bubble_id;
-    assert!(ids.iter().all(|&id| id >= first_bubble), "an exit id is not a bubble id");
+    assert!(
+        ids.iter().all(|&id| id >= first_bubble),
+        "an exit id is not a bubble id"
+    );
     let p = &s.result.ckpt.state.particles;
     let remaining: BTreeSet<u64> = p.id.iter().copied().collect();
     assert!(ids.is_disjoint(&remaining), "a vented bubble is still in the box");
     let (hx, hy) = (s.config.r#box.x_m / 2.0, s.config.r#box.y_m / 2.0);
     for e in exits {
-        assert!(e.x_m.abs() <= hx && e.y_m.abs() <= hy, "exit outside the box: {e:?}");
+        assert!(
+            e.x_m.abs() <= hx && e.y_m.abs() <= hy,
+            "exit outside the box: {e:?}"
+        );
         assert!(e.injection_time_s < e.time_s, "exit before injection: {e:?}");
         assert!(e.time_s <= s.report.time_s);
     }
-    assert!(exits.windows(2).all(|w| w[0].time_s <= w[1].time_s), "exits are not in time order");
+    assert!(
+        exits.windows(2).all(|w| w[0].time_s <= w[1].time_s),
+        "exits are not in time order"
+    );
     let vented = exits.len() as u64;
     assert_eq!(s.report.counts.vented, vented);
     assert_eq!(s.result.ckpt.measurements["vented"], vented as f64);
     assert_eq!(s.result.record.counters.last().unwrap().1.vented, vented);
     // Nothing is both vented and still waiting for its exit.
-    assert!(s.result.record.injection.injection_time_s.iter().all(|b| !ids.contains(&b.0)));
-    println!("{} exits, rise time {:.4}..{:.4} s", exits.len(),
-        exits.iter().map(|e| e.time_s - e.injection_time_s).fold(f64::MAX, f64::min),
-        exits.iter().map(|e| e.time_s - e.injection_time_s).fold(0.0, f64::max));
+    assert!(s
+        .result
+        .record
+        .injection
+        .injection_time_s
+        .iter()
+        .all(|b| !ids.contains(&b.0)));
+    println!(
+        "{} exits, rise time {:.4}..{:.4} s",
+        exits.len(),
+        exits
+            .iter()
+            .map(|e| e.time_s - e.injection_time_s)
+            .fold(f64::MAX, f64::min),
+        exits
+            .iter()
+            .map(|e| e.time_s - e.injection_time_s)
+            .fold(0.0, f64::max)
+    );
 }
 
 /// Walls keep every bubble inside the box: the centre of every bubble of the final
@@ -104,16 +141,38 @@ fn walls_keep_every_bubble_inside_and_the_counters_balance() {
     assert!(!bubbles.is_empty());
     let mut deepest = 0.0f64;
     for &i in &bubbles {
-        assert!(inside(p.position_m[i], &b), "bubble {} outside the box at {:?}", p.id[i], p.position_m[i]);
+        assert!(
+            inside(p.position_m[i], &b),
+            "bubble {} outside the box at {:?}",
+            p.id[i],
+            p.position_m[i]
+        );
         let x = p.position_m[i];
-        let gap = [x.x - b.min_m.x, b.max_m.x - x.x, x.y - b.min_m.y, b.max_m.y - x.y, x.z].into_iter().fold(f64::MAX, f64::min);
+        let gap = [
+            x.x - b.min_m.x,
+            b.max_m.x - x.x,
+            x.y - b.min_m.y,
+            b.max_m.y - x.y,
+            x.z,
+        ]
+        .into_iter()
+        .fold(f64::MAX, f64::min);
         deepest = deepest.max(p.radius_m[i] - gap);
     }
     let snapshots = &s.result.record.snapshots;
-    assert!(snapshots.len() >= 3, "expected several snapshots, got {}", snapshots.len());
+    assert!(
+        snapshots.len() >= 3,
+        "expected several snapshots, got {}",
+        snapshots.len()
+    );
     for snap in snapshots {
         for (k, x) in snap.position_m.iter().enumerate() {
-            assert!(inside(*x, &b), "snapshot t = {} s: bubble {} outside the box at {x:?}", snap.time_s, snap.id[k]);
+            assert!(
+                inside(*x, &b),
+                "snapshot t = {} s: bubble {} outside the box at {x:?}",
+                snap.time_s,
+                snap.id[k]
+            );
         }
     }
     assert_eq!(s.report.counts.lost, 0);
@@ -122,15 +181,28 @@ fn walls_keep_every_bubble_inside_and_the_counters_balance() {
     let rows = &s.result.record.counters;
     assert!(rows.len() > 10);
     for (t, c) in rows {
-        assert_eq!(c.injected, c.vented + c.in_box + c.lost, "counters do not balance at t = {t} s: {c:?}");
+        assert_eq!(
+            c.injected,
+            c.vented + c.in_box + c.lost,
+            "counters do not balance at t = {t} s: {c:?}"
+        );
         assert_eq!(c.lost, 0, "a bubble was lost by t = {t} s");
     }
-    assert!(rows.windows(2).all(|w| w[0].0 < w[1].0 && w[0].1.injected <= w[1].1.injected && w[0].1.vented <= w[1].1.vented));
+    assert!(rows
+        .windows(2)
+        .all(|w| w[0].0 < w[1].0 && w[0].1.injected <= w[1].1.injected && w[0].1.vented <= w[1].1.vented));
     let last = rows.last().unwrap().1;
     assert_eq!(last.in_box, bubbles.len() as u64);
     assert_eq!(last.injected, s.result.ckpt.measurements["injected"] as u64);
-    assert_eq!(s.result.record.injection.injection_time_s.len(), bubbles.len(), "one injection time per bubble in the box");
-    println!("{} bubbles in the box, deepest wall overlap {deepest:.3e} m", bubbles.len());
+    assert_eq!(
+        s.result.record.injection.injection_time_s.len(),
+        bubbles.len(),
+        "one injection time per bubble in the box"
+    );
+    println!(
+        "{} bubbles in the box, deepest wall overlap {deepest:.3e} m",
+        bubbles.len()
+    );
 }
 
 /// The settled input is only read (SHA-256 before the run = after), and the
@@ -145,9 +217,20 @@ fn the_settled_input_is_untouched_and_named_in_the_provenance() {
     let prov = &s.result.ckpt.provenance;
     assert_eq!(prov.parent_stage.as_deref(), Some("settle"));
     assert_eq!(prov.parent_sha256.as_deref(), Some(s.settled_sha_before.as_str()));
-    let parent = s.output.parent().unwrap().join(prov.parent_path.as_ref().expect("parent path"));
-    assert_eq!(std::fs::canonicalize(parent).unwrap(), std::fs::canonicalize(&s.settled).unwrap());
-    assert_eq!(checkpoint::read(&s.settled).unwrap(), s.settled_ckpt, "the settled checkpoint reads differently");
+    let parent = s
+        .output
+        .parent()
+        .unwrap()
+        .join(prov.parent_path.as_ref().expect("parent path"));
+    assert_eq!(
+        std::fs::canonicalize(parent).unwrap(),
+        std::fs::canonicalize(&s.settled).unwrap()
+    );
+    assert_eq!(
+        checkpoint::read(&s.settled).unwrap(),
+        s.settled_ckpt,
+        "the settled checkpoint reads differently"
+    );
 }
 
 /// Injection accounting: injected ≤ requested and requested − injected − pending =
@@ -170,11 +253,17 @@ fn injection_accounting_adds_up() {
     assert!(injected <= requested);
     assert!(pending <= 1);
     assert_eq!(requested - injected - pending, dropped);
-    assert_eq!((s.report.requested, s.report.dropped, s.report.counts.injected), (requested, dropped, injected));
+    assert_eq!(
+        (s.report.requested, s.report.dropped, s.report.counts.injected),
+        (requested, dropped, injected)
+    );
     let interval = s.config.sparge.injection_interval_s;
     let last_step_start = (s.report.steps - 1) as f64 * s.report.dt_s;
     assert_eq!(requested, (last_step_start / interval).floor() as u64 + 1);
-    assert!(injected > 300, "the run should inject hundreds of bubbles, got {injected}");
+    assert!(
+        injected > 300,
+        "the run should inject hundreds of bubbles, got {injected}"
+    );
     let rec = &s.result.record;
     let mut all: Vec<(u64, f64)> = rec.exits.iter().map(|e| (e.id, e.injection_time_s)).collect();
     all.extend(rec.injection.injection_time_s.iter().copied());
@@ -195,8 +284,10 @@ fn remove_soil_removes_exactly_the_grains_in_the_nozzle_box() {
     assert_eq!(s.report.nozzle_mode, NozzleMode::RemoveSoil);
     let nozzle = nozzle_box(&s.config);
     let before = &s.settled_ckpt.state.particles;
-    let cut: BTreeSet<u64> =
-        (0..before.len()).filter(|&i| distance_to_box_m(before.position_m[i], &nozzle) < before.radius_m[i]).map(|i| before.id[i]).collect();
+    let cut: BTreeSet<u64> = (0..before.len())
+        .filter(|&i| distance_to_box_m(before.position_m[i], &nozzle) < before.radius_m[i])
+        .map(|i| before.id[i])
+        .collect();
     assert!(!cut.is_empty(), "the test bed must have grains in the nozzle box");
     assert_eq!(s.report.removed_soil, cut.len() as u64);
     assert_eq!(s.result.ckpt.measurements["removed_soil"], cut.len() as f64);
@@ -205,16 +296,34 @@ fn remove_soil_removes_exactly_the_grains_in_the_nozzle_box() {
     let soil = of_kind(after, ParticleKind::Soil);
     assert_eq!(soil.len(), before.len() - cut.len());
     for &i in &soil {
-        assert!(!cut.contains(&after.id[i]), "grain {} in the nozzle box was kept", after.id[i]);
-        let j = before.id.binary_search(&after.id[i]).expect("a kept grain comes from the settled sample");
-        assert_eq!(after.position_m[i].to_array().map(f64::to_bits), before.position_m[j].to_array().map(f64::to_bits));
+        assert!(
+            !cut.contains(&after.id[i]),
+            "grain {} in the nozzle box was kept",
+            after.id[i]
+        );
+        let j = before
+            .id
+            .binary_search(&after.id[i])
+            .expect("a kept grain comes from the settled sample");
+        assert_eq!(
+            after.position_m[i].to_array().map(f64::to_bits),
+            before.position_m[j].to_array().map(f64::to_bits)
+        );
         assert_eq!(after.radius_m[i].to_bits(), before.radius_m[j].to_bits());
-        assert!(after.fixed[i] && after.velocity_m_s[i].norm() == 0.0 && after.angular_velocity_rad_s[i].norm() == 0.0);
+        assert!(
+            after.fixed[i]
+                && after.velocity_m_s[i].norm() == 0.0
+                && after.angular_velocity_rad_s[i].norm() == 0.0
+        );
     }
     let file = hdf5::File::open(&s.output).unwrap();
     let mode: hdf5::types::VarLenUnicode = file.attr("nozzle_mode").unwrap().read_scalar().unwrap();
     assert_eq!(mode.as_str(), "remove_soil");
-    println!("{} of {} grains removed from the nozzle box", cut.len(), before.len());
+    println!(
+        "{} of {} grains removed from the nozzle box",
+        cut.len(),
+        before.len()
+    );
 }
 
 /// `free_space_only`: no grain is removed (the soil of the result is the settled
@@ -239,10 +348,14 @@ fn free_space_only_removes_nothing_and_injects_only_into_free_space() {
     let settled = make_settled(dir.path(), &c);
     let before = checkpoint::read(&settled).unwrap().state.particles;
     let nozzle = nozzle_box(&c);
-    let in_nozzle = (0..before.len()).filter(|&i| distance_to_box_m(before.position_m[i], &nozzle) < before.radius_m[i]).count();
+    let in_nozzle = (0..before.len())
+        .filter(|&i| distance_to_box_m(before.position_m[i], &nozzle) < before.radius_m[i])
+        .count();
     assert!(in_nozzle > 0, "the test needs grains in the nozzle box");
     let out = dir.path().join("sparge.h5");
-    let report = timed("free_space_only sparge", || run_to_end(&options(&settled, &out, None)));
+    let report = timed("free_space_only sparge", || {
+        run_to_end(&options(&settled, &out, None))
+    });
     let f = read_sparge(&out);
     assert_eq!(report.removed_soil, 0);
     assert_eq!(f.ckpt.measurements["removed_soil"], 0.0);
@@ -251,7 +364,10 @@ fn free_space_only_removes_nothing_and_injects_only_into_free_space() {
     assert_eq!(soil.len(), before.len());
     for (k, &i) in soil.iter().enumerate() {
         assert_eq!(after.id[i], before.id[k]);
-        assert_eq!(after.position_m[i].to_array().map(f64::to_bits), before.position_m[k].to_array().map(f64::to_bits));
+        assert_eq!(
+            after.position_m[i].to_array().map(f64::to_bits),
+            before.position_m[k].to_array().map(f64::to_bits)
+        );
     }
     let file = hdf5::File::open(&out).unwrap();
     let mode: hdf5::types::VarLenUnicode = file.attr("nozzle_mode").unwrap().read_scalar().unwrap();
@@ -262,16 +378,27 @@ fn free_space_only_removes_nothing_and_injects_only_into_free_space() {
     for t in &f.record.track {
         first.entry(t.id).or_insert(*t);
     }
-    assert_eq!(first.len() as u64, report.counts.injected, "every injected bubble is tracked");
+    assert_eq!(
+        first.len() as u64,
+        report.counts.injected,
+        "every injected bubble is tracked"
+    );
     let cap = c.sparge.max_injection_overlap_fraction * sparge_support::bubble_radius_m(&c);
     let walls = sparge_pipe::scene::box_walls(&c);
     let v0 = sparge_pipe::math::Vec3::new(0.0, 0.0, c.sparge.injection_velocity_m_s);
     let (mut worst, mut near_cap) = (f64::MIN, 0usize);
     for t in first.values() {
         let x0 = t.position_m - v0 * report.dt_s;
-        assert!(distance_to_box_m(x0, &nozzle) < 1e-5, "bubble {} injected outside the nozzle at {x0:?}", t.id);
+        assert!(
+            distance_to_box_m(x0, &nozzle) < 1e-5,
+            "bubble {} injected outside the nozzle at {x0:?}",
+            t.id
+        );
         let r = sparge_support::bubble_radius_m(&c);
-        let mut overlap = walls.iter().map(|w| r - w.signed_distance_m(x0)).fold(f64::MIN, f64::max);
+        let mut overlap = walls
+            .iter()
+            .map(|w| r - w.signed_distance_m(x0))
+            .fold(f64::MIN, f64::max);
         for i in 0..before.len() {
             overlap = overlap.max(r + before.radius_m[i] - (before.position_m[i] - x0).norm());
         }
@@ -279,7 +406,11 @@ fn free_space_only_removes_nothing_and_injects_only_into_free_space() {
         if overlap > 0.5 * cap {
             near_cap += 1;
         }
-        assert!(overlap <= cap + 2e-5, "bubble {} injected overlapping a grain or wall by {overlap:.3e} m > cap {cap:.3e} m", t.id);
+        assert!(
+            overlap <= cap + 2e-5,
+            "bubble {} injected overlapping a grain or wall by {overlap:.3e} m > cap {cap:.3e} m",
+            t.id
+        );
     }
     println!(
         "{in_nozzle} grains cut the nozzle box, none removed; {} bubbles injected ({} requested), worst overlap with soil/walls \
@@ -301,7 +432,10 @@ fn final_counter_row_and_snapshot_are_not_duplicated_when_the_last_step_records_
     let dir = tempfile::tempdir().unwrap();
     let dt = 2f64.powi(-20);
     let mut c = scene_config();
-    c.numerics.time_step = sparge_pipe::config::TimeStepConfig::Fixed { dt_s: dt, unchecked: false };
+    c.numerics.time_step = sparge_pipe::config::TimeStepConfig::Fixed {
+        dt_s: dt,
+        unchecked: false,
+    };
     c.sparge.max_time_s = 2000.0 * dt;
     c.sparge.checkpoint_interval_s = 1000.0 * dt;
     c.sparge.counters_every_steps = 100;
@@ -309,14 +443,25 @@ fn final_counter_row_and_snapshot_are_not_duplicated_when_the_last_step_records_
     let settled = make_settled(dir.path(), &c);
     let out = dir.path().join("sparge.h5");
     let report = run_to_end(&options(&settled, &out, None));
-    assert_eq!(report.steps, 2000, "precondition: the last step is a multiple of both intervals");
+    assert_eq!(
+        report.steps, 2000,
+        "precondition: the last step is a multiple of both intervals"
+    );
     let f = read_sparge(&out);
     let times: Vec<f64> = f.record.counters.iter().map(|r| r.0).collect();
     assert_eq!(times.len(), 20, "one counter row every 100 steps: {times:?}");
-    assert!(times.windows(2).all(|w| w[0] < w[1]), "counter times repeat: {:?}", &times[times.len() - 3..]);
+    assert!(
+        times.windows(2).all(|w| w[0] < w[1]),
+        "counter times repeat: {:?}",
+        &times[times.len() - 3..]
+    );
     assert_eq!(*times.last().unwrap(), report.time_s);
     let snaps: Vec<f64> = f.record.snapshots.iter().map(|s| s.time_s).collect();
-    assert_eq!(snaps, vec![1000.0 * dt, 2000.0 * dt], "one snapshot per checkpoint step");
+    assert_eq!(
+        snaps,
+        vec![1000.0 * dt, 2000.0 * dt],
+        "one snapshot per checkpoint step"
+    );
 }
 
 /// `kept_free` (MODEL.md §5, the nozzle as a solid box while the bed is made):
@@ -339,12 +484,22 @@ fn kept_free_nozzle_stays_empty_through_pack_and_settle_and_takes_the_bubbles() 
     let c = checked(c);
     let settled = timed("kept_free pack + settle", || make_settled(dir.path(), &c));
     let nozzle = nozzle_box(&c);
-    let packed = checkpoint::read(&dir.path().join("packed.h5")).unwrap().state.particles;
+    let packed = checkpoint::read(&dir.path().join("packed.h5"))
+        .unwrap()
+        .state
+        .particles;
     for i in 0..packed.len() {
-        assert!(distance_to_box_m(packed.position_m[i], &nozzle) >= packed.radius_m[i], "grain {} packed into the nozzle", packed.id[i]);
+        assert!(
+            distance_to_box_m(packed.position_m[i], &nozzle) >= packed.radius_m[i],
+            "grain {} packed into the nozzle",
+            packed.id[i]
+        );
     }
     let ckpt = checkpoint::read(&settled).unwrap();
-    assert!(ckpt.walls.iter().any(|w| w.name == "nozzle"), "the settled file lists the nozzle wall");
+    assert!(
+        ckpt.walls.iter().any(|w| w.name == "nozzle"),
+        "the settled file lists the nozzle wall"
+    );
     let before = &ckpt.state.particles;
     let (mut deepest, mut resting) = (f64::MIN, 0);
     for i in 0..before.len() {
@@ -353,8 +508,14 @@ fn kept_free_nozzle_stays_empty_through_pack_and_settle_and_takes_the_bubbles() 
         resting += (penetration > -1e-2 * before.radius_m[i]) as usize;
     }
     println!("kept_free: deepest grain penetration {deepest:.3e} R, {resting} grains within 0.01 R of the nozzle box");
-    assert!(deepest < 1e-3, "a grain entered the kept-free nozzle by {deepest:.3e} R");
-    assert!(resting > 0, "no grain rests on the nozzle box: the test would not show it holds the bed");
+    assert!(
+        deepest < 1e-3,
+        "a grain entered the kept-free nozzle by {deepest:.3e} R"
+    );
+    assert!(
+        resting > 0,
+        "no grain rests on the nozzle box: the test would not show it holds the bed"
+    );
 
     let out = dir.path().join("sparge.h5");
     let report = run_to_end(&options(&settled, &out, None));
@@ -362,7 +523,10 @@ fn kept_free_nozzle_stays_empty_through_pack_and_settle_and_takes_the_bubbles() 
     assert_eq!(report.removed_soil, 0);
     assert!(report.counts.injected > 0);
     let f = read_sparge(&out);
-    assert_eq!(of_kind(&f.ckpt.state.particles, ParticleKind::Soil).len(), before.len());
+    assert_eq!(
+        of_kind(&f.ckpt.state.particles, ParticleKind::Soil).len(),
+        before.len()
+    );
     let file = hdf5::File::open(&out).unwrap();
     let mode: hdf5::types::VarLenUnicode = file.attr("nozzle_mode").unwrap().read_scalar().unwrap();
     assert_eq!(mode.as_str(), "kept_free");
@@ -370,9 +534,18 @@ fn kept_free_nozzle_stays_empty_through_pack_and_settle_and_takes_the_bubbles() 
     let s = shared();
     let mut wanting = s.config.clone();
     wanting.sparge.nozzle_mode = NozzleMode::KeptFree;
-    let refused = sparge_pipe::stages::sparge::sparge(&options(&s.settled, &dir.path().join("refused.h5"), Some(wanting)));
-    let Err(refusal) = refused else { panic!("a sample settled with remove_soil must be refused") };
+    let refused = sparge_pipe::stages::sparge::sparge(&options(
+        &s.settled,
+        &dir.path().join("refused.h5"),
+        Some(wanting),
+    ));
+    let Err(refusal) = refused else {
+        panic!("a sample settled with remove_soil must be refused")
+    };
     let message = format!("{refusal:#}");
-    assert!(message.contains("kept_free") && message.contains("remove_soil"), "message: {message}");
+    assert!(
+        message.contains("kept_free") && message.contains("remove_soil"),
+        "message: {message}"
+    );
     assert!(!dir.path().join("refused.h5").exists());
 }

@@ -154,7 +154,9 @@ fn tracks(r: &SpargeResult) -> BTreeMap<u64, Vec<(f64, [f64; 3])>> {
     let tr = &r.trajectories;
     let mut map: BTreeMap<u64, Vec<(f64, [f64; 3])>> = BTreeMap::new();
     for i in 0..tr.id.len() {
-        map.entry(tr.id[i]).or_default().push((tr.time_s[i], tr.position_m[i]));
+        map.entry(tr.id[i])
+            .or_default()
+            .push((tr.time_s[i], tr.position_m[i]));
     }
     let exits: HashMap<u64, usize> = r.exits.id.iter().enumerate().map(|(i, &id)| (id, i)).collect();
     for (id, rows) in map.iter_mut() {
@@ -329,7 +331,9 @@ pub fn analyze_angle(r: &SpargeResult, window: &SteadyState, opt: &AngleOptions)
     }
     let alpha_err = stats::mean_std(&boot).map(|(_, s)| s);
     let sb = stats::sorted(&boot);
-    let ci = stats::quantile_sorted(&sb, 0.025).zip(stats::quantile_sorted(&sb, 0.975)).map(|(a, b)| [a, b]);
+    let ci = stats::quantile_sorted(&sb, 0.025)
+        .zip(stats::quantile_sorted(&sb, 0.975))
+        .map(|(a, b)| [a, b]);
 
     // Side view: finer planes, x bins over the box width.
     let ns = opt.side_planes.max(1);
@@ -361,6 +365,10 @@ pub fn analyze_angle(r: &SpargeResult, window: &SteadyState, opt: &AngleOptions)
         alpha_ci95_deg: ci,
         bubbles: nb,
         passages_raw: raw,
-        side: SideView { plane_h_m: side_h, edges_x_m: edges_x, counts: side_counts },
+        side: SideView {
+            plane_h_m: side_h,
+            edges_x_m: edges_x,
+            counts: side_counts,
+        },
     }
 }

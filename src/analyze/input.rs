@@ -162,11 +162,23 @@ fn read(path: &Path) -> Result<SpargeResult> {
     if !(rows_of_3 || empty) {
         bail!("/trajectories/position_m has shape {shape:?}, expected (T, 3)");
     }
-    let flat: Vec<f64> =
-        pos.read_raw().map_err(|e| anyhow!("reading /trajectories/position_m: {e}"))?;
+    let flat: Vec<f64> = pos
+        .read_raw()
+        .map_err(|e| anyhow!("reading /trajectories/position_m: {e}"))?;
     let position_m: Vec<[f64; 3]> = flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-    same_len("trajectories", &[("id", id.len()), ("time_s", t.len()), ("position_m", position_m.len())])?;
-    let trajectories = Trajectories { id, time_s: t, position_m };
+    same_len(
+        "trajectories",
+        &[
+            ("id", id.len()),
+            ("time_s", t.len()),
+            ("position_m", position_m.len()),
+        ],
+    )?;
+    let trajectories = Trajectories {
+        id,
+        time_s: t,
+        position_m,
+    };
 
     let g = group(&file, "counters")?;
     let counters = Counters {
@@ -205,7 +217,9 @@ fn missing(what: &str) -> anyhow::Error {
 }
 
 fn str_attr(file: &hdf5::File, name: &str) -> Result<String> {
-    let a = file.attr(name).map_err(|_| missing(&format!("root attribute `{name}`")))?;
+    let a = file
+        .attr(name)
+        .map_err(|_| missing(&format!("root attribute `{name}`")))?;
     if let Ok(v) = a.read_scalar::<VarLenUnicode>() {
         return Ok(v.as_str().to_string());
     }
@@ -216,13 +230,20 @@ fn str_attr(file: &hdf5::File, name: &str) -> Result<String> {
 }
 
 fn f64_attr(file: &hdf5::File, name: &str) -> Result<f64> {
-    let a = file.attr(name).map_err(|_| missing(&format!("root attribute `{name}`")))?;
-    a.read_scalar::<f64>().map_err(|e| anyhow!("root attribute `{name}`: {e}"))
+    let a = file
+        .attr(name)
+        .map_err(|_| missing(&format!("root attribute `{name}`")))?;
+    a.read_scalar::<f64>()
+        .map_err(|e| anyhow!("root attribute `{name}`: {e}"))
 }
 
 fn vec3_attr(file: &hdf5::File, name: &str) -> Result<[f64; 3]> {
-    let a = file.attr(name).map_err(|_| missing(&format!("root attribute `{name}`")))?;
-    let v: Vec<f64> = a.read_raw().map_err(|e| anyhow!("root attribute `{name}`: {e}"))?;
+    let a = file
+        .attr(name)
+        .map_err(|_| missing(&format!("root attribute `{name}`")))?;
+    let v: Vec<f64> = a
+        .read_raw()
+        .map_err(|e| anyhow!("root attribute `{name}`: {e}"))?;
     match v.as_slice() {
         [x, y, z] => Ok([*x, *y, *z]),
         _ => bail!("root attribute `{name}` has {} values, expected 3", v.len()),
@@ -241,7 +262,8 @@ fn group(file: &hdf5::File, name: &str) -> Result<hdf5::Group> {
 }
 
 fn dataset(g: &hdf5::Group, group: &str, name: &str) -> Result<hdf5::Dataset> {
-    g.dataset(name).map_err(|_| missing(&format!("dataset /{group}/{name}")))
+    g.dataset(name)
+        .map_err(|_| missing(&format!("dataset /{group}/{name}")))
 }
 
 fn vec_f64(g: &hdf5::Group, group: &str, name: &str) -> Result<Vec<f64>> {

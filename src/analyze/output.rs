@@ -46,13 +46,28 @@ impl Row {
 }
 
 fn num(key: &str, v: f64, unit: &'static str) -> Row {
-    Row { key: key.into(), value: Value::Num(v), err: None, unit }
+    Row {
+        key: key.into(),
+        value: Value::Num(v),
+        err: None,
+        unit,
+    }
 }
 fn opt(key: &str, v: Option<f64>, unit: &'static str) -> Row {
-    Row { key: key.into(), value: v.map_or(Value::Missing, Value::Num), err: None, unit }
+    Row {
+        key: key.into(),
+        value: v.map_or(Value::Missing, Value::Num),
+        err: None,
+        unit,
+    }
 }
 fn text(key: &str, v: &str) -> Row {
-    Row { key: key.into(), value: Value::Text(v.into()), err: None, unit: "" }
+    Row {
+        key: key.into(),
+        value: Value::Text(v.into()),
+        err: None,
+        unit: "",
+    }
 }
 
 /// The summary quantities of one analysis, in output order.
@@ -93,7 +108,11 @@ pub fn summary_rows(a: &Analysis) -> Vec<Row> {
         opt("width_at_beam_m", f.map(|f| f.width_at_beam_m), "m"),
         opt("cone_slope", f.map(|f| f.slope), ""),
         opt("apex_height_m", f.and_then(|f| f.apex_height_m), "m"),
-        opt("apex_z_m", f.and_then(|f| f.apex_height_m).map(|h| h + ang.z0_m), "m"),
+        opt(
+            "apex_z_m",
+            f.and_then(|f| f.apex_height_m).map(|h| h + ang.z0_m),
+            "m",
+        ),
         opt("angle_planes_used", f.map(|f| f.planes_used as f64), ""),
         num("angle_bubbles", ang.bubbles as f64, ""),
         num("angle_passages", ang.passages_raw.len() as f64, ""),
@@ -158,7 +177,11 @@ pub fn fmt_num(v: f64) -> String {
     if v.is_nan() {
         "nan".into()
     } else if v.is_infinite() {
-        if v > 0.0 { "inf".into() } else { "-inf".into() }
+        if v > 0.0 {
+            "inf".into()
+        } else {
+            "-inf".into()
+        }
     } else {
         format!("{v}")
     }
@@ -198,23 +221,40 @@ fn ds_u64(g: &hdf5::Group, name: &str, v: &[u64]) -> Result<()> {
 
 fn ds2_u64(g: &hdf5::Group, name: &str, v: &[u64], rows: usize, cols: usize) -> Result<()> {
     let arr = ndarray::Array2::from_shape_vec((rows, cols), v.to_vec())?;
-    g.new_dataset_builder().with_data(&arr).create(name).map_err(h5err)?;
+    g.new_dataset_builder()
+        .with_data(&arr)
+        .create(name)
+        .map_err(h5err)?;
     Ok(())
 }
 
 fn ds2_f64(g: &hdf5::Group, name: &str, v: &[f64], rows: usize, cols: usize, units: &str) -> Result<()> {
     let arr = ndarray::Array2::from_shape_vec((rows, cols), v.to_vec())?;
-    let ds = g.new_dataset_builder().with_data(&arr).create(name).map_err(h5err)?;
+    let ds = g
+        .new_dataset_builder()
+        .with_data(&arr)
+        .create(name)
+        .map_err(h5err)?;
     str_attr(&ds, "units", units)
 }
 
 fn str_attr(loc: &hdf5::Location, name: &str, value: &str) -> Result<()> {
     let v: VarLenUnicode = value.parse().map_err(|e| anyhow!("attribute {name}: {e}"))?;
-    loc.new_attr::<VarLenUnicode>().shape(()).create(name).map_err(h5err)?.write_scalar(&v).map_err(h5err)
+    loc.new_attr::<VarLenUnicode>()
+        .shape(())
+        .create(name)
+        .map_err(h5err)?
+        .write_scalar(&v)
+        .map_err(h5err)
 }
 
 fn f64_attr(loc: &hdf5::Location, name: &str, value: f64) -> Result<()> {
-    loc.new_attr::<f64>().shape(()).create(name).map_err(h5err)?.write_scalar(&value).map_err(h5err)
+    loc.new_attr::<f64>()
+        .shape(())
+        .create(name)
+        .map_err(h5err)?
+        .write_scalar(&value)
+        .map_err(h5err)
 }
 
 fn nan(v: Option<f64>) -> f64 {
@@ -245,20 +285,61 @@ fn write_h5(a: &Analysis, path: &Path) -> Result<()> {
     ds_f64(&g, "plane_height_m", &ang.plane_h_m, "m")?;
     let plane_z: Vec<f64> = ang.plane_h_m.iter().map(|h| h + ang.z0_m).collect();
     ds_f64(&g, "plane_z_m", &plane_z, "m")?;
-    ds_u64(&g, "passages_per_plane", &ang.passages.iter().map(|&v| v as u64).collect::<Vec<_>>())?;
-    ds_f64(&g, "half_width_m", &ang.half_width_m.iter().map(|w| nan(*w)).collect::<Vec<_>>(), "m")?;
+    ds_u64(
+        &g,
+        "passages_per_plane",
+        &ang.passages.iter().map(|&v| v as u64).collect::<Vec<_>>(),
+    )?;
+    ds_f64(
+        &g,
+        "half_width_m",
+        &ang.half_width_m.iter().map(|w| nan(*w)).collect::<Vec<_>>(),
+        "m",
+    )?;
     let in_fit: Vec<u8> = ang.in_fit.iter().map(|&b| b as u8).collect();
-    g.new_dataset_builder().with_data(&in_fit[..]).create("in_fit").map_err(h5err)?;
-    let fitted: Vec<f64> =
-        ang.plane_h_m.iter().map(|&h| ang.fit.map_or(f64::NAN, |f| f.width_at(h))).collect();
+    g.new_dataset_builder()
+        .with_data(&in_fit[..])
+        .create("in_fit")
+        .map_err(h5err)?;
+    let fitted: Vec<f64> = ang
+        .plane_h_m
+        .iter()
+        .map(|&h| ang.fit.map_or(f64::NAN, |f| f.width_at(h)))
+        .collect();
     ds_f64(&g, "fitted_half_width_m", &fitted, "m")?;
     ds_f64(&g, "bootstrap_alpha_deg", &ang.bootstrap_alpha_deg, "deg")?;
     let p = g.create_group("passages").map_err(h5err)?;
-    ds_u64(&p, "id", &ang.passages_raw.iter().map(|p| p.id).collect::<Vec<_>>())?;
-    ds_u64(&p, "plane", &ang.passages_raw.iter().map(|p| p.plane as u64).collect::<Vec<_>>())?;
-    ds_f64(&p, "x_m", &ang.passages_raw.iter().map(|p| p.x_m).collect::<Vec<_>>(), "m")?;
-    ds_f64(&p, "y_m", &ang.passages_raw.iter().map(|p| p.y_m).collect::<Vec<_>>(), "m")?;
-    ds_f64(&p, "time_s", &ang.passages_raw.iter().map(|p| p.time_s).collect::<Vec<_>>(), "s")?;
+    ds_u64(
+        &p,
+        "id",
+        &ang.passages_raw.iter().map(|p| p.id).collect::<Vec<_>>(),
+    )?;
+    ds_u64(
+        &p,
+        "plane",
+        &ang.passages_raw
+            .iter()
+            .map(|p| p.plane as u64)
+            .collect::<Vec<_>>(),
+    )?;
+    ds_f64(
+        &p,
+        "x_m",
+        &ang.passages_raw.iter().map(|p| p.x_m).collect::<Vec<_>>(),
+        "m",
+    )?;
+    ds_f64(
+        &p,
+        "y_m",
+        &ang.passages_raw.iter().map(|p| p.y_m).collect::<Vec<_>>(),
+        "m",
+    )?;
+    ds_f64(
+        &p,
+        "time_s",
+        &ang.passages_raw.iter().map(|p| p.time_s).collect::<Vec<_>>(),
+        "s",
+    )?;
     let sv = g.create_group("side_view").map_err(h5err)?;
     ds_f64(&sv, "plane_height_m", &ang.side.plane_h_m, "m")?;
     ds_f64(&sv, "edges_x_m", &ang.side.edges_x_m, "m")?;
@@ -276,8 +357,18 @@ fn write_h5(a: &Analysis, path: &Path) -> Result<()> {
     let (mx, my) = (roi.map_edges_x_m.len() - 1, roi.map_edges_y_m.len() - 1);
     ds2_u64(&m, "counts", &roi.map_counts, my, mx)?;
     ds2_f64(&m, "flux", &roi.map_flux, my, mx, "1/(m2 s)")?;
-    ds_f64(&g, "window_share", &roi.windows.iter().map(|w| w.share).collect::<Vec<_>>(), "")?;
-    ds_f64(&g, "window_half_width_m", &roi.windows.iter().map(|w| w.half_width_m).collect::<Vec<_>>(), "m")?;
+    ds_f64(
+        &g,
+        "window_share",
+        &roi.windows.iter().map(|w| w.share).collect::<Vec<_>>(),
+        "",
+    )?;
+    ds_f64(
+        &g,
+        "window_half_width_m",
+        &roi.windows.iter().map(|w| w.half_width_m).collect::<Vec<_>>(),
+        "m",
+    )?;
 
     let t = &a.time;
     let g = file.create_group("time").map_err(h5err)?;
@@ -315,7 +406,11 @@ pub fn terminal_summary(a: &Analysis) -> String {
         a.in_box_end.map_or("n/a".into(), |v| v.to_string())
     );
     if s.reached {
-        let _ = writeln!(o, "steady state: REACHED ({}), window {:.4}–{:.4} s", s.reason, s.start_s, s.end_s);
+        let _ = writeln!(
+            o,
+            "steady state: REACHED ({}), window {:.4}–{:.4} s",
+            s.reason, s.start_s, s.end_s
+        );
     } else {
         let _ = writeln!(o, "steady state: NOT REACHED: {}", s.reason);
         let _ = writeln!(
@@ -334,7 +429,8 @@ pub fn terminal_summary(a: &Analysis) -> String {
                 "aeration angle α = {:.2} ± {} deg (95 % CI {}), {} % extent, {} planes, {} bubbles",
                 f.alpha_deg,
                 show(ang.alpha_err_deg, 1.0, 2),
-                ang.alpha_ci95_deg.map_or("n/a".into(), |c| format!("{:.2}–{:.2}", c[0], c[1])),
+                ang.alpha_ci95_deg
+                    .map_or("n/a".into(), |c| format!("{:.2}–{:.2}", c[0], c[1])),
                 (100.0 * ang.share).round(),
                 f.planes_used,
                 ang.bubbles

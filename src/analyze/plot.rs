@@ -28,9 +28,8 @@ pub type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
 /// Registers the bundled font with plotters (idempotent).
 pub fn register_font() -> Result<()> {
     static ONCE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    let ok = *ONCE.get_or_init(|| {
-        plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, FONT).is_ok()
-    });
+    let ok =
+        *ONCE.get_or_init(|| plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, FONT).is_ok());
     if ok {
         Ok(())
     } else {
@@ -44,9 +43,13 @@ pub fn write_png(path: &Path, rgb: &[u8], size: (u32, u32)) -> Result<()> {
     let mut enc = png::Encoder::new(std::io::BufWriter::new(f), size.0, size.1);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
-    let mut w = enc.write_header().with_context(|| format!("writing {}", path.display()))?;
-    w.write_image_data(rgb).with_context(|| format!("writing {}", path.display()))?;
-    w.finish().with_context(|| format!("writing {}", path.display()))?;
+    let mut w = enc
+        .write_header()
+        .with_context(|| format!("writing {}", path.display()))?;
+    w.write_image_data(rgb)
+        .with_context(|| format!("writing {}", path.display()))?;
+    w.finish()
+        .with_context(|| format!("writing {}", path.display()))?;
     Ok(())
 }
 
@@ -75,8 +78,14 @@ macro_rules! figure {
 pub(crate) use figure;
 
 /// Names (without extension) of the figures of one analysis.
-pub const FIGURES: [&str; 6] =
-    ["exit_histogram", "exit_map", "plume_side", "lateral_extent", "rise_time", "exit_rate"];
+pub const FIGURES: [&str; 6] = [
+    "exit_histogram",
+    "exit_map",
+    "plume_side",
+    "lateral_extent",
+    "rise_time",
+    "exit_rate",
+];
 
 /// Writes every figure of one analysis into `dir`.
 pub fn write_figures(a: &Analysis, dir: &Path, svg: bool) -> Result<()> {
@@ -101,7 +110,11 @@ pub fn tick(v: &f64) -> String {
     } else {
         let s = format!("{v:.4}");
         let s = s.trim_end_matches('0').trim_end_matches('.');
-        if s == "-0" { "0".into() } else { s.to_string() }
+        if s == "-0" {
+            "0".into()
+        } else {
+            s.to_string()
+        }
     }
 }
 
@@ -144,7 +157,10 @@ pub(crate) fn chart<'a, DB: DrawingBackend>(
     x: std::ops::Range<f64>,
     y: std::ops::Range<f64>,
     axes: Axes,
-) -> std::result::Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, Box<dyn std::error::Error>>
+) -> std::result::Result<
+    ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    Box<dyn std::error::Error>,
+>
 where
     DB::ErrorType: 'static,
 {
@@ -170,7 +186,11 @@ where
 
 /// A non-empty range around finite values (for axes of degenerate data).
 pub fn span(lo: f64, hi: f64) -> std::ops::Range<f64> {
-    let (lo, hi) = if lo.is_finite() && hi.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+    let (lo, hi) = if lo.is_finite() && hi.is_finite() {
+        (lo, hi)
+    } else {
+        (0.0, 1.0)
+    };
     if hi > lo {
         lo..hi
     } else {
@@ -181,7 +201,13 @@ pub fn span(lo: f64, hi: f64) -> std::ops::Range<f64> {
 
 /// Viridis-like colour map on `[0, 1]`.
 pub fn colour(f: f64) -> RGBColor {
-    const STOPS: [(u8, u8, u8); 5] = [(68, 1, 84), (59, 82, 139), (33, 145, 140), (94, 201, 98), (253, 231, 37)];
+    const STOPS: [(u8, u8, u8); 5] = [
+        (68, 1, 84),
+        (59, 82, 139),
+        (33, 145, 140),
+        (94, 201, 98),
+        (253, 231, 37),
+    ];
     let f = f.clamp(0.0, 1.0) * (STOPS.len() - 1) as f64;
     let i = (f as usize).min(STOPS.len() - 2);
     let t = f - i as f64;
@@ -190,7 +216,12 @@ pub fn colour(f: f64) -> RGBColor {
     RGBColor(lerp(a.0, b.0), lerp(a.1, b.1), lerp(a.2, b.2))
 }
 
-fn draw_colourbar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, max: f64, label: &str, log: bool) -> DrawResult
+fn draw_colourbar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    max: f64,
+    label: &str,
+    log: bool,
+) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
@@ -214,7 +245,10 @@ where
     c.draw_series((0..n).map(|i| {
         let y0 = yr.start + (yr.end - yr.start) * i as f64 / n as f64;
         let y1 = yr.start + (yr.end - yr.start) * (i + 1) as f64 / n as f64;
-        Rectangle::new([(0.0, y0), (1.0, y1)], colour((i as f64 + 0.5) / n as f64).filled())
+        Rectangle::new(
+            [(0.0, y0), (1.0, y1)],
+            colour((i as f64 + 0.5) / n as f64).filled(),
+        )
     }))?;
     Ok(())
 }
@@ -254,10 +288,18 @@ where
         ),
         None => format!("Exit flux, {} exits", roi.exits_used),
     };
-    let axes = Axes { x_desc: "x (m)", y_desc: "exits per unit area and time (1/(m² s))", y_label_area_px: 80, grid: true };
+    let axes = Axes {
+        x_desc: "x (m)",
+        y_desc: "exits per unit area and time (1/(m² s))",
+        y_label_area_px: 80,
+        grid: true,
+    };
     let mut c = chart(root, &caption, span(-0.5 * lx, 0.5 * lx), span(0.0, ymax), axes)?;
     let bars = roi.edges_x_m.windows(2).zip(&roi.flux_x).map(|(e, &q)| {
-        Rectangle::new([(e[0], 0.0), (e[1], q)], RGBColor(70, 110, 180).mix(0.75).filled())
+        Rectangle::new(
+            [(e[0], 0.0), (e[1], q)],
+            RGBColor(70, 110, 180).mix(0.75).filled(),
+        )
     });
     c.draw_series(bars)?
         .label(format!("{:.1} mm bins", 1e3 * roi.bin_width_m))
@@ -280,15 +322,30 @@ where
     let (lx, ly) = (a.box_m[0], a.box_m[1]);
     let (left, right) = root.split_horizontally(FIGURE_SIZE.0 - 130);
     let max = roi.map_flux.iter().copied().fold(0.0, f64::max);
-    let axes = Axes { x_desc: "x (m)", y_desc: "y (m)", y_label_area_px: 60, grid: false };
+    let axes = Axes {
+        x_desc: "x (m)",
+        y_desc: "y (m)",
+        y_label_area_px: 60,
+        grid: false,
+    };
     let caption = format!("Exit flux over the surface ({} exits)", roi.exits_used);
-    let mut c = chart(&left, &caption, span(-0.5 * lx, 0.5 * lx), span(-0.5 * ly, 0.5 * ly), axes)?;
+    let mut c = chart(
+        &left,
+        &caption,
+        span(-0.5 * lx, 0.5 * lx),
+        span(-0.5 * ly, 0.5 * ly),
+        axes,
+    )?;
     let nx = roi.map_edges_x_m.len() - 1;
     let ex = &roi.map_edges_x_m;
     let ey = &roi.map_edges_y_m;
     c.draw_series(roi.map_flux.iter().enumerate().map(|(k, &q)| {
         let (iy, ix) = (k / nx, k % nx);
-        let col = if q > 0.0 && max > 0.0 { colour(q / max).filled() } else { WHITE.filled() };
+        let col = if q > 0.0 && max > 0.0 {
+            colour(q / max).filled()
+        } else {
+            WHITE.filled()
+        };
         Rectangle::new([(ex[ix], ey[iy]), (ex[ix + 1], ey[iy + 1])], col)
     }))?;
     draw_colourbar(&right, max, "1/(m² s)", false)?;
@@ -310,19 +367,39 @@ where
         Some(f) => format!("Plume side view: α = {:.1}°", f.alpha_deg),
         None => "Plume side view (no cone fitted)".to_string(),
     };
-    let axes = Axes { x_desc: "x (m)", y_desc: "z (m)", y_label_area_px: 60, grid: false };
+    let axes = Axes {
+        x_desc: "x (m)",
+        y_desc: "z (m)",
+        y_label_area_px: 60,
+        grid: false,
+    };
     let mut c = chart(&left, &caption, span(-0.5 * lx, 0.5 * lx), span(0.0, ztop), axes)?;
     let nx = sv.edges_x_m.len() - 1;
     let ns = sv.plane_h_m.len();
     let dz = if ns > 0 { (ztop - z0) / ns as f64 } else { 0.0 };
     let max = sv.counts.iter().copied().max().unwrap_or(0) as f64;
     let lmax = (1.0 + max).log10();
-    let cells = sv.counts.iter().enumerate().filter(|(_, &n)| n > 0).map(|(k, &n)| {
-        let (ip, ix) = (k / nx, k % nx);
-        let zc = z0 + sv.plane_h_m[ip];
-        let f = if lmax > 0.0 { (1.0 + n as f64).log10() / lmax } else { 0.0 };
-        Rectangle::new([(sv.edges_x_m[ix], zc - 0.5 * dz), (sv.edges_x_m[ix + 1], zc + 0.5 * dz)], colour(f).filled())
-    });
+    let cells = sv
+        .counts
+        .iter()
+        .enumerate()
+        .filter(|(_, &n)| n > 0)
+        .map(|(k, &n)| {
+            let (ip, ix) = (k / nx, k % nx);
+            let zc = z0 + sv.plane_h_m[ip];
+            let f = if lmax > 0.0 {
+                (1.0 + n as f64).log10() / lmax
+            } else {
+                0.0
+            };
+            Rectangle::new(
+                [
+                    (sv.edges_x_m[ix], zc - 0.5 * dz),
+                    (sv.edges_x_m[ix + 1], zc + 0.5 * dz),
+                ],
+                colour(f).filled(),
+            )
+        });
     c.draw_series(cells)?;
     if let Some(f) = &ang.fit {
         let h_lo = f.apex_height_m.map_or(0.0, |h| h.max(0.0)).min(ztop - z0);
@@ -330,17 +407,30 @@ where
             .map(|i| h_lo + (ztop - z0 - h_lo) * i as f64 / 100.0)
             .map(|h| {
                 let w = (f.width_at_beam_m + f.slope * (h - f.beam_height_m)).max(0.0);
-                let w = if h < f.beam_height_m && f.apex_height_m.is_none() { f.width_at_beam_m } else { w };
+                let w = if h < f.beam_height_m && f.apex_height_m.is_none() {
+                    f.width_at_beam_m
+                } else {
+                    w
+                };
                 (h, w)
             })
             .collect();
         let style = RED.stroke_width(2);
-        c.draw_series(LineSeries::new(pts.iter().map(|&(h, w)| (a.nozzle_center_m[0] + w, z0 + h)), style))?
-            .label(format!("fitted {:.0} % cone", 100.0 * ang.share))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
-        c.draw_series(LineSeries::new(pts.iter().map(|&(h, w)| (a.nozzle_center_m[0] - w, z0 + h)), style))?;
         c.draw_series(LineSeries::new(
-            vec![(-0.5 * lx, z0 + f.beam_height_m), (0.5 * lx, z0 + f.beam_height_m)],
+            pts.iter().map(|&(h, w)| (a.nozzle_center_m[0] + w, z0 + h)),
+            style,
+        ))?
+        .label(format!("fitted {:.0} % cone", 100.0 * ang.share))
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
+        c.draw_series(LineSeries::new(
+            pts.iter().map(|&(h, w)| (a.nozzle_center_m[0] - w, z0 + h)),
+            style,
+        ))?;
+        c.draw_series(LineSeries::new(
+            vec![
+                (-0.5 * lx, z0 + f.beam_height_m),
+                (0.5 * lx, z0 + f.beam_height_m),
+            ],
             BLACK.mix(0.5).stroke_width(1),
         ))?
         .label("beam–cone transition")
@@ -358,13 +448,34 @@ where
 {
     let ang = &a.angle;
     let hmax = ang.plane_h_m.last().copied().unwrap_or(1.0) * 1.03;
-    let wmax = ang.half_width_m.iter().flatten().copied().fold(0.0, f64::max).max(1e-3) * 1.1;
+    let wmax = ang
+        .half_width_m
+        .iter()
+        .flatten()
+        .copied()
+        .fold(0.0, f64::max)
+        .max(1e-3)
+        * 1.1;
     let caption = match (&ang.fit, ang.alpha_err_deg) {
-        (Some(f), Some(e)) => format!("{:.0} % lateral extent: α = {:.2} ± {:.2}°", 100.0 * ang.share, f.alpha_deg, e),
-        (Some(f), None) => format!("{:.0} % lateral extent: α = {:.2}°", 100.0 * ang.share, f.alpha_deg),
+        (Some(f), Some(e)) => format!(
+            "{:.0} % lateral extent: α = {:.2} ± {:.2}°",
+            100.0 * ang.share,
+            f.alpha_deg,
+            e
+        ),
+        (Some(f), None) => format!(
+            "{:.0} % lateral extent: α = {:.2}°",
+            100.0 * ang.share,
+            f.alpha_deg
+        ),
         _ => format!("{:.0} % lateral extent (no fit)", 100.0 * ang.share),
     };
-    let axes = Axes { x_desc: "height above the nozzle (m)", y_desc: "half-width |x − x_nozzle| (m)", y_label_area_px: 70, grid: true };
+    let axes = Axes {
+        x_desc: "height above the nozzle (m)",
+        y_desc: "half-width |x − x_nozzle| (m)",
+        y_label_area_px: 70,
+        grid: true,
+    };
     let mut c = chart(root, &caption, span(0.0, hmax), span(0.0, wmax), axes)?;
     let pts = |used: bool| {
         ang.plane_h_m
@@ -378,11 +489,18 @@ where
     c.draw_series(pts(true).into_iter().map(|p| Circle::new(p, 4, BLUE.filled())))?
         .label("planes in the fit")
         .legend(|(x, y)| Circle::new((x + 9, y), 4, BLUE.filled()));
-    c.draw_series(pts(false).into_iter().map(|p| Circle::new(p, 4, BLUE.stroke_width(1))))?
-        .label("left out (few passages or wall)")
-        .legend(|(x, y)| Circle::new((x + 9, y), 4, BLUE.stroke_width(1)));
+    c.draw_series(
+        pts(false)
+            .into_iter()
+            .map(|p| Circle::new(p, 4, BLUE.stroke_width(1))),
+    )?
+    .label("left out (few passages or wall)")
+    .legend(|(x, y)| Circle::new((x + 9, y), 4, BLUE.stroke_width(1)));
     if let Some(f) = &ang.fit {
-        let line: Vec<(f64, f64)> = (0..=200).map(|i| hmax * i as f64 / 200.0).map(|h| (h, f.width_at(h))).collect();
+        let line: Vec<(f64, f64)> = (0..=200)
+            .map(|i| hmax * i as f64 / 200.0)
+            .map(|h| (h, f.width_at(h)))
+            .collect();
         c.draw_series(LineSeries::new(line, RED.stroke_width(2)))?
             .label("hinge fit (beam, then cone)")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RED.stroke_width(2)));
@@ -406,10 +524,18 @@ where
         r.values_s.len(),
         r.median_s.map_or("n/a".into(), |m| format!("{m:.4} s"))
     );
-    let axes = Axes { x_desc: "rise time (s)", y_desc: "bubbles per bin", y_label_area_px: 70, grid: true };
+    let axes = Axes {
+        x_desc: "rise time (s)",
+        y_desc: "bubbles per bin",
+        y_label_area_px: 70,
+        grid: true,
+    };
     let mut c = chart(root, &caption, span(lo, hi), span(0.0, ymax), axes)?;
     c.draw_series(e.windows(2).zip(&r.hist_counts).map(|(e, &n)| {
-        Rectangle::new([(e[0], 0.0), (e[1], n as f64)], RGBColor(90, 150, 90).mix(0.8).filled())
+        Rectangle::new(
+            [(e[0], 0.0), (e[1], n as f64)],
+            RGBColor(90, 150, 90).mix(0.8).filled(),
+        )
     }))?;
     Ok(())
 }
@@ -429,24 +555,47 @@ where
         .fold(0.0, f64::max)
         .max(1e-9)
         * 1.15;
-    let state = if s.reached { "steady state reached" } else { "steady state NOT reached" };
-    let axes = Axes { x_desc: "time (s)", y_desc: "bubbles per second (1/s)", y_label_area_px: 80, grid: true };
+    let state = if s.reached {
+        "steady state reached"
+    } else {
+        "steady state NOT reached"
+    };
+    let axes = Axes {
+        x_desc: "time (s)",
+        y_desc: "bubbles per second (1/s)",
+        y_label_area_px: 80,
+        grid: true,
+    };
     let caption = format!("Bubbles per unit time: {state}");
     let mut c = chart(root, &caption, span(t.t0_s, t.t_end_s), span(0.0, ymax), axes)?;
-    let shade = if s.reached { GREEN.mix(0.15) } else { RGBColor(230, 120, 0).mix(0.15) };
-    c.draw_series(std::iter::once(Rectangle::new([(s.start_s, 0.0), (s.end_s, ymax)], shade.filled())))?
-        .label(format!("statistics window ({})", s.source.as_str()))
-        .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 18, y + 5)], shade.filled()));
+    let shade = if s.reached {
+        GREEN.mix(0.15)
+    } else {
+        RGBColor(230, 120, 0).mix(0.15)
+    };
+    c.draw_series(std::iter::once(Rectangle::new(
+        [(s.start_s, 0.0), (s.end_s, ymax)],
+        shade.filled(),
+    )))?
+    .label(format!("statistics window ({})", s.source.as_str()))
+    .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 18, y + 5)], shade.filled()));
     let steps = |v: &[f64]| -> Vec<(f64, f64)> {
-        t.rate_edges_s.windows(2).zip(v).flat_map(|(e, &r)| [(e[0], r), (e[1], r)]).collect()
+        t.rate_edges_s
+            .windows(2)
+            .zip(v)
+            .flat_map(|(e, &r)| [(e[0], r), (e[1], r)])
+            .collect()
     };
     c.draw_series(LineSeries::new(steps(&t.vented_rate_per_s), BLUE.stroke_width(2)))?
         .label("vented")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLUE.stroke_width(2)));
     if !t.injected_rate_per_s.is_empty() {
-        c.draw_series(LineSeries::new(steps(&t.injected_rate_per_s), BLACK.mix(0.6).stroke_width(1)))?
-            .label("injected")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.mix(0.6)));
+        c.draw_series(LineSeries::new(
+            steps(&t.injected_rate_per_s),
+            BLACK.mix(0.6).stroke_width(1),
+        ))?
+        .label("injected")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.mix(0.6)));
     }
     draw_legend(&mut c, SeriesLabelPosition::UpperLeft)?;
     Ok(())

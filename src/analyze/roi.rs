@@ -27,7 +27,11 @@ pub struct RoiOptions {
 
 impl Default for RoiOptions {
     fn default() -> Self {
-        RoiOptions { bin_width_m: 0.004, map_bin_width_m: 0.004, shares: vec![0.5, 0.8, 0.95] }
+        RoiOptions {
+            bin_width_m: 0.004,
+            map_bin_width_m: 0.004,
+            shares: vec![0.5, 0.8, 0.95],
+        }
     }
 }
 
@@ -161,7 +165,12 @@ pub fn analyze_roi(r: &SpargeResult, window: &SteadyState, opt: &RoiOptions) -> 
     let windows = opt
         .shares
         .iter()
-        .filter_map(|&s| stats::quantile_sorted(&dist, s).map(|h| Window { share: s, half_width_m: h }))
+        .filter_map(|&s| {
+            stats::quantile_sorted(&dist, s).map(|h| Window {
+                share: s,
+                half_width_m: h,
+            })
+        })
         .collect();
 
     let nonempty: Vec<u64> = counts_x.iter().copied().filter(|&c| c > 0).collect();

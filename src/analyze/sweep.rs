@@ -7,7 +7,9 @@
 //! `sweep_width.png/svg`. Without a key, results are placed by their order.
 
 use super::output::{csv_field, fmt_num, summary_rows, Value};
-use super::plot::{chart, draw_legend, figure, register_font, span, write_png, Axes, DrawResult, FIGURE_SIZE};
+use super::plot::{
+    chart, draw_legend, figure, register_font, span, write_png, Axes, DrawResult, FIGURE_SIZE,
+};
 use super::{Analysis, SpargeResult};
 use anyhow::{anyhow, bail, Result};
 use plotters::coord::Shift;
@@ -29,7 +31,11 @@ pub fn sweep_value(r: &SpargeResult, key: &str) -> Result<f64> {
     match r.config.get(key) {
         None => bail!("{}: config_yaml has no key `{key}`", r.path.display()),
         Some(v) => v.as_f64().ok_or_else(|| {
-            anyhow!("{}: config key `{key}` is {}, not a number", r.path.display(), v.render())
+            anyhow!(
+                "{}: config key `{key}` is {}, not a number",
+                r.path.display(),
+                v.render()
+            )
         }),
     }
 }
@@ -106,7 +112,10 @@ pub fn terminal_table(entries: &[SweepEntry], key: Option<&str>) -> String {
             w(0.5),
             w(0.8),
             w(0.95),
-            a.roi.normal.as_ref().map_or("n/a".into(), |n| format!("{:.4}", n.sigma_m)),
+            a.roi
+                .normal
+                .as_ref()
+                .map_or("n/a".into(), |n| format!("{:.4}", n.sigma_m)),
             a.vented_total,
             if a.time.steady.reached { "yes" } else { "NO" }
         );
@@ -121,7 +130,11 @@ fn param_span(entries: &[SweepEntry]) -> std::ops::Range<f64> {
     span(lo - pad, hi + pad)
 }
 
-fn draw_sweep_alpha<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, entries: &[SweepEntry], param: &str) -> DrawResult
+fn draw_sweep_alpha<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    entries: &[SweepEntry],
+    param: &str,
+) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
@@ -129,23 +142,39 @@ where
         .iter()
         .filter_map(|e| {
             let a = &e.analysis.angle;
-            a.fit.map(|f| (e.param, f.alpha_deg, a.alpha_err_deg.unwrap_or(0.0)))
+            a.fit
+                .map(|f| (e.param, f.alpha_deg, a.alpha_err_deg.unwrap_or(0.0)))
         })
         .collect();
     let lo = pts.iter().map(|p| p.1 - p.2).fold(0.0, f64::min);
     let hi = pts.iter().map(|p| p.1 + p.2).fold(1.0, f64::max) * 1.1;
-    let axes = Axes { x_desc: param, y_desc: "α (deg)", y_label_area_px: 70, grid: true };
+    let axes = Axes {
+        x_desc: param,
+        y_desc: "α (deg)",
+        y_label_area_px: 70,
+        grid: true,
+    };
     let caption = format!("Aeration angle against {param}");
     let mut c = chart(root, &caption, param_span(entries), span(lo, hi), axes)?;
     for &(x, y, e) in &pts {
-        c.draw_series(std::iter::once(PathElement::new(vec![(x, y - e), (x, y + e)], BLACK.stroke_width(1))))?;
+        c.draw_series(std::iter::once(PathElement::new(
+            vec![(x, y - e), (x, y + e)],
+            BLACK.stroke_width(1),
+        )))?;
     }
-    c.draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), BLUE.stroke_width(2)))?;
+    c.draw_series(LineSeries::new(
+        pts.iter().map(|p| (p.0, p.1)),
+        BLUE.stroke_width(2),
+    ))?;
     c.draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 5, BLUE.filled())))?;
     Ok(())
 }
 
-fn draw_sweep_width<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, entries: &[SweepEntry], param: &str) -> DrawResult
+fn draw_sweep_width<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    entries: &[SweepEntry],
+    param: &str,
+) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
@@ -160,7 +189,12 @@ where
         .flat_map(|e| e.analysis.roi.windows.iter().map(|w| 2.0 * w.half_width_m))
         .fold(1e-3, f64::max)
         * 1.1;
-    let axes = Axes { x_desc: param, y_desc: "centred window width (m)", y_label_area_px: 70, grid: true };
+    let axes = Axes {
+        x_desc: param,
+        y_desc: "centred window width (m)",
+        y_label_area_px: 70,
+        grid: true,
+    };
     let caption = format!("Effective aeration width against {param}");
     let mut c = chart(root, &caption, param_span(entries), span(0.0, hi), axes)?;
     let colours = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
@@ -169,7 +203,12 @@ where
         let pts: Vec<(f64, f64)> = entries
             .iter()
             .filter_map(|e| {
-                e.analysis.roi.windows.iter().find(|w| (w.share - s).abs() < 1e-9).map(|w| (e.param, 2.0 * w.half_width_m))
+                e.analysis
+                    .roi
+                    .windows
+                    .iter()
+                    .find(|w| (w.share - s).abs() < 1e-9)
+                    .map(|w| (e.param, 2.0 * w.half_width_m))
             })
             .collect();
         c.draw_series(LineSeries::new(pts.clone(), col.stroke_width(2)))?

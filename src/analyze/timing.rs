@@ -229,7 +229,11 @@ fn interp_counter(r: &SpargeResult, t: f64) -> f64 {
     }
     for i in 1..ts.len() {
         if t <= ts[i] {
-            let f = if ts[i] > ts[i - 1] { (t - ts[i - 1]) / (ts[i] - ts[i - 1]) } else { 1.0 };
+            let f = if ts[i] > ts[i - 1] {
+                (t - ts[i - 1]) / (ts[i] - ts[i - 1])
+            } else {
+                1.0
+            };
             return inj[i - 1] as f64 + f * (inj[i] as f64 - inj[i - 1] as f64);
         }
     }
@@ -251,14 +255,22 @@ fn rate_trend(times: &[f64], start: f64, end: f64, k: usize) -> Trend {
     let (edges, counts) = bin_times(times, start, end, k);
     let n: u64 = counts.iter().sum();
     if n == 0 || end <= start {
-        return Trend { change: None, first_over_mean: 0.0, exits: n as usize };
+        return Trend {
+            change: None,
+            first_over_mean: 0.0,
+            exits: n as usize,
+        };
     }
     let w = (end - start) / k as f64;
     let centres: Vec<f64> = edges.windows(2).map(|e| 0.5 * (e[0] + e[1])).collect();
     let rates: Vec<f64> = counts.iter().map(|&c| c as f64 / w).collect();
     let mean = n as f64 / (end - start);
     let change = stats::fit_line(&centres, &rates).map(|(_, b)| b * (end - start) / mean);
-    Trend { change, first_over_mean: rates[0] / mean, exits: n as usize }
+    Trend {
+        change,
+        first_over_mean: rates[0] / mean,
+        exits: n as usize,
+    }
 }
 
 fn choose_window(r: &SpargeResult, opt: &TimeOptions, t0: f64, t_end: f64, edges: &[f64]) -> SteadyState {
@@ -275,7 +287,10 @@ fn choose_window(r: &SpargeResult, opt: &TimeOptions, t0: f64, t_end: f64, edges
         None => {
             let mut found = None;
             let latest = t_end - opt.min_window_fraction * (t_end - t0);
-            for &s in edges[..nb.saturating_sub(3)].iter().filter(|&&s| s <= latest + 1e-12 * t_end.abs()) {
+            for &s in edges[..nb.saturating_sub(3)]
+                .iter()
+                .filter(|&&s| s <= latest + 1e-12 * t_end.abs())
+            {
                 if is_level(&rate_trend(times, s, t_end, bins_in(s))) {
                     found = Some(s);
                     break;

@@ -64,7 +64,10 @@ impl Yaml {
             Yaml::Float(f) => f.to_string(),
             Yaml::Str(s) => s.clone(),
             Yaml::Seq(items) => {
-                format!("[{}]", items.iter().map(Yaml::render).collect::<Vec<_>>().join(", "))
+                format!(
+                    "[{}]",
+                    items.iter().map(Yaml::render).collect::<Vec<_>>().join(", ")
+                )
             }
             Yaml::Map(_) => "{…}".into(),
         }
@@ -133,8 +136,10 @@ mod tests {
 
     #[test]
     fn dotted_lookup() {
-        let y = Yaml::parse("box: {x_m: 0.6, y_m: 0.12}\npack:\n  amount:\n    porosity: 0.4\nwater:\n  surface_z_m: null\n")
-            .unwrap();
+        let y = Yaml::parse(
+            "box: {x_m: 0.6, y_m: 0.12}\npack:\n  amount:\n    porosity: 0.4\nwater:\n  surface_z_m: null\n",
+        )
+        .unwrap();
         assert_eq!(y.get("box.x_m").and_then(Yaml::as_f64), Some(0.6));
         assert_eq!(y.get("pack.amount.porosity").and_then(Yaml::as_f64), Some(0.4));
         assert_eq!(y.get("water.surface_z_m"), Some(&Yaml::Null));

@@ -80,10 +80,10 @@ mod write;
 
 pub use read::read;
 pub use summary::summary;
-pub use write::{write, write_with};
 /// Dataset and attribute writers for the stages' extra groups (same conventions:
 /// chunked and compressed when large, a `units` attribute).
 pub(crate) use write::{dataset, scalar_attr, str_attr, vec3_dataset};
+pub use write::{write, write_with};
 
 use std::path::{Path, PathBuf};
 
@@ -179,7 +179,11 @@ pub enum CheckpointError {
 /// SHA-256 of a file's bytes, as lower-case hex (for `provenance.parent_sha256`).
 pub fn file_sha256(path: &Path) -> Result<String, CheckpointError> {
     use sha2::{Digest, Sha256};
-    let io_err = |cause| CheckpointError::Io { path: path.to_path_buf(), action: "reading for checksum", cause };
+    let io_err = |cause| CheckpointError::Io {
+        path: path.to_path_buf(),
+        action: "reading for checksum",
+        cause,
+    };
     let mut file = std::fs::File::open(path).map_err(io_err)?;
     let mut hasher = Sha256::new();
     std::io::copy(&mut file, &mut hasher).map_err(io_err)?;

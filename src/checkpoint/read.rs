@@ -23,8 +23,11 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
     let r = Reader { path };
     let stage = r.str_attr(&file, "", l::STAGE)?;
     let status_name = r.str_attr(&file, "", l::STATUS)?;
-    let status = Status::from_name(&status_name)
-        .ok_or_else(|| r.invalid(format!("status is {status_name:?}, expected \"final\" or \"periodic\"")))?;
+    let status = Status::from_name(&status_name).ok_or_else(|| {
+        r.invalid(format!(
+            "status is {status_name:?}, expected \"final\" or \"periodic\""
+        ))
+    })?;
     let step = r.scalar_attr::<u64>(&file, "", l::STEP)?;
     let time_s = r.scalar_attr::<f64>(&file, "", l::TIME_S)?;
     let dt_s = r.scalar_attr::<f64>(&file, "", l::DT_S)?;
@@ -38,8 +41,12 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
         .into_iter()
         .enumerate()
         .map(|(k, code)| {
-            ParticleKind::from_code(code)
-                .ok_or_else(|| r.invalid(format!("particle {} has kind code {code} (0 soil, 1 bubble)", id[k])))
+            ParticleKind::from_code(code).ok_or_else(|| {
+                r.invalid(format!(
+                    "particle {} has kind code {code} (0 soil, 1 bubble)",
+                    id[k]
+                ))
+            })
         })
         .collect::<Result<Vec<_>, _>>()?;
     let fixed = r
@@ -70,7 +77,10 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
     let points = r.vec3s(&g, l::WALLS, l::POINT_M, w)?;
     let normals = r.vec3s(&g, l::WALLS, l::NORMAL, w)?;
     let (shapes, box_max): (Vec<u8>, Vec<Vec3>) = if g.link_exists(l::SHAPE) {
-        (r.array(&g, l::WALLS, l::SHAPE, Some(&[w]))?, r.vec3s(&g, l::WALLS, l::BOX_MAX_M, w)?)
+        (
+            r.array(&g, l::WALLS, l::SHAPE, Some(&[w]))?,
+            r.vec3s(&g, l::WALLS, l::BOX_MAX_M, w)?,
+        )
     } else {
         (vec![l::SHAPE_PLANE; w], vec![Vec3::ZERO; w])
     };
@@ -78,16 +88,34 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
         .map(|k| {
             let shape = match shapes[k] {
                 // Not `Wall::new`: it renormalises, and the stored normal must come back exactly.
-                l::SHAPE_PLANE => WallShape::Plane { point_m: points[k], normal: normals[k] },
-                l::SHAPE_BOX => WallShape::Box(Aabb { min_m: points[k], max_m: box_max[k] }),
-                other => return Err(r.invalid(format!("wall {k} has shape code {other}; expected 0 (plane) or 1 (box)"))),
+                l::SHAPE_PLANE => WallShape::Plane {
+                    point_m: points[k],
+                    normal: normals[k],
+                },
+                l::SHAPE_BOX => WallShape::Box(Aabb {
+                    min_m: points[k],
+                    max_m: box_max[k],
+                }),
+                other => {
+                    return Err(r.invalid(format!(
+                        "wall {k} has shape code {other}; expected 0 (plane) or 1 (box)"
+                    )))
+                }
             };
-            Ok(Wall { name: names[k].as_str().to_string(), shape })
+            Ok(Wall {
+                name: names[k].as_str().to_string(),
+                shape,
+            })
         })
         .collect::<Result<Vec<_>, _>>()?;
 
     let g = r.group(&file, l::CONTACTS)?;
-    let m = r.dataset(&g, l::CONTACTS, l::PAIR_IDS)?.shape().first().copied().unwrap_or(0);
+    let m = r
+        .dataset(&g, l::CONTACTS, l::PAIR_IDS)?
+        .shape()
+        .first()
+        .copied()
+        .unwrap_or(0);
     let pair_ids: Vec<u64> = r.array(&g, l::CONTACTS, l::PAIR_IDS, Some(&[m, 2]))?;
     let histories = |shear, rolling, count| -> Result<Vec<ContactHistory>, CheckpointError> {
         let shear = r.vec3s(&g, l::CONTACTS, shear, count)?;
@@ -95,7 +123,10 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
         Ok(shear
             .into_iter()
             .zip(rolling)
-            .map(|(shear_force_n, rolling_moment_n_m)| ContactHistory { shear_force_n, rolling_moment_n_m })
+            .map(|(shear_force_n, rolling_moment_n_m)| ContactHistory {
+                shear_force_n,
+                rolling_moment_n_m,
+            })
             .collect())
     };
     let pairs: Vec<([u64; 2], ContactHistory)> = pair_ids
@@ -111,14 +142,21 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
         .zip(wall_index)
         .zip(histories(l::WALL_SHEAR, l::WALL_ROLLING, k)?)
         .collect();
-    check_contact_keys(pairs.iter().map(|(k, _)| *k), wall_contacts.iter().map(|(k, _)| *k), walls.len())
-        .map_err(|w| r.invalid(w))?;
+    check_contact_keys(
+        pairs.iter().map(|(k, _)| *k),
+        wall_contacts.iter().map(|(k, _)| *k),
+        walls.len(),
+    )
+    .map_err(|w| r.invalid(w))?;
 
     let rng = if file.link_exists(l::RNG) {
         let g = r.group(&file, l::RNG)?;
         let algorithm = r.str_attr(&g, l::RNG, l::ALGORITHM)?;
         if algorithm != l::CHACHA8 {
-            return Err(r.invalid(format!("rng algorithm is {algorithm:?}, expected {:?}", l::CHACHA8)));
+            return Err(r.invalid(format!(
+                "rng algorithm is {algorithm:?}, expected {:?}",
+                l::CHACHA8
+            )));
         }
         let hi = r.scalar_attr::<u64>(&g, l::RNG, l::WORD_POS_HI)?;
         let lo = r.scalar_attr::<u64>(&g, l::RNG, l::WORD_POS_LO)?;
@@ -144,8 +182,16 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
         stage,
         status,
         config_yaml,
-        state: State { particles, step, time_s, dt_s },
-        contacts: ContactState { pairs, walls: wall_contacts },
+        state: State {
+            particles,
+            step,
+            time_s,
+            dt_s,
+        },
+        contacts: ContactState {
+            pairs,
+            walls: wall_contacts,
+        },
         walls,
         rng,
         provenance,
@@ -160,20 +206,34 @@ pub(super) fn open(path: &Path) -> Result<hdf5::File, CheckpointError> {
         action: "opening",
         cause,
     })?;
-    let not_ours = |reason: String| CheckpointError::NotCheckpoint { path: path.to_path_buf(), reason };
+    let not_ours = |reason: String| CheckpointError::NotCheckpoint {
+        path: path.to_path_buf(),
+        reason,
+    };
     let file = hdf5::File::open(path).map_err(|e| not_ours(format!("not a readable HDF5 file ({e})")))?;
     let r = Reader { path };
     let names = file.attr_names().map_err(|e| r.hdf5("root attributes", e))?;
     if !names.iter().any(|n| n == l::FORMAT_ATTR) {
-        return Err(not_ours(format!("an HDF5 file without the root attribute `{}`", l::FORMAT_ATTR)));
+        return Err(not_ours(format!(
+            "an HDF5 file without the root attribute `{}`",
+            l::FORMAT_ATTR
+        )));
     }
     let format = r.str_attr(&file, "", l::FORMAT_ATTR)?;
     if format != l::FORMAT {
-        return Err(not_ours(format!("its `{}` attribute is {format:?}, expected {:?}", l::FORMAT_ATTR, l::FORMAT)));
+        return Err(not_ours(format!(
+            "its `{}` attribute is {format:?}, expected {:?}",
+            l::FORMAT_ATTR,
+            l::FORMAT
+        )));
     }
     let found = r.scalar_attr::<u64>(&file, "", l::SCHEMA_VERSION)?;
     if found != u64::from(SCHEMA_VERSION) {
-        return Err(CheckpointError::SchemaVersion { path: path.to_path_buf(), found, expected: SCHEMA_VERSION });
+        return Err(CheckpointError::SchemaVersion {
+            path: path.to_path_buf(),
+            found,
+            expected: SCHEMA_VERSION,
+        });
     }
     Ok(file)
 }
@@ -202,16 +262,27 @@ pub(super) struct Reader<'p> {
 }
 
 fn full_name(group: &str, name: &str) -> String {
-    if group.is_empty() { format!("/{name}") } else { format!("/{group}/{name}") }
+    if group.is_empty() {
+        format!("/{name}")
+    } else {
+        format!("/{group}/{name}")
+    }
 }
 
 impl Reader<'_> {
     pub(super) fn invalid(&self, what: String) -> CheckpointError {
-        CheckpointError::Invalid { path: self.path.to_path_buf(), what }
+        CheckpointError::Invalid {
+            path: self.path.to_path_buf(),
+            what,
+        }
     }
 
     pub(super) fn hdf5(&self, object: &str, cause: hdf5::Error) -> CheckpointError {
-        CheckpointError::Hdf5 { path: self.path.to_path_buf(), action: format!("reading {object}"), cause }
+        CheckpointError::Hdf5 {
+            path: self.path.to_path_buf(),
+            action: format!("reading {object}"),
+            cause,
+        }
     }
 
     pub(super) fn group(&self, file: &hdf5::File, name: &str) -> Result<Group, CheckpointError> {
@@ -222,25 +293,51 @@ impl Reader<'_> {
     }
 
     fn has_attr(&self, loc: &Location, group: &str, name: &str) -> Result<bool, CheckpointError> {
-        let names = loc.attr_names().map_err(|e| self.hdf5(&full_name(group, "(attributes)"), e))?;
+        let names = loc
+            .attr_names()
+            .map_err(|e| self.hdf5(&full_name(group, "(attributes)"), e))?;
         Ok(names.iter().any(|n| n == name))
     }
 
     /// A required scalar attribute of `loc` (group `group`, "" for the root).
-    pub(super) fn scalar_attr<T: H5Type>(&self, loc: &Location, group: &str, name: &str) -> Result<T, CheckpointError> {
+    pub(super) fn scalar_attr<T: H5Type>(
+        &self,
+        loc: &Location,
+        group: &str,
+        name: &str,
+    ) -> Result<T, CheckpointError> {
         let full = full_name(group, name);
         if !self.has_attr(loc, group, name)? {
             return Err(self.invalid(format!("missing attribute {full}")));
         }
-        loc.attr(name).and_then(|a| a.read_scalar::<T>()).map_err(|e| self.hdf5(&full, e))
+        loc.attr(name)
+            .and_then(|a| a.read_scalar::<T>())
+            .map_err(|e| self.hdf5(&full, e))
     }
 
-    pub(super) fn str_attr(&self, loc: &Location, group: &str, name: &str) -> Result<String, CheckpointError> {
-        Ok(self.scalar_attr::<VarLenUnicode>(loc, group, name)?.as_str().to_string())
+    pub(super) fn str_attr(
+        &self,
+        loc: &Location,
+        group: &str,
+        name: &str,
+    ) -> Result<String, CheckpointError> {
+        Ok(self
+            .scalar_attr::<VarLenUnicode>(loc, group, name)?
+            .as_str()
+            .to_string())
     }
 
-    pub(super) fn opt_str_attr(&self, loc: &Location, group: &str, name: &str) -> Result<Option<String>, CheckpointError> {
-        if self.has_attr(loc, group, name)? { self.str_attr(loc, group, name).map(Some) } else { Ok(None) }
+    pub(super) fn opt_str_attr(
+        &self,
+        loc: &Location,
+        group: &str,
+        name: &str,
+    ) -> Result<Option<String>, CheckpointError> {
+        if self.has_attr(loc, group, name)? {
+            self.str_attr(loc, group, name).map(Some)
+        } else {
+            Ok(None)
+        }
     }
 
     fn dataset(&self, g: &Group, group: &str, name: &str) -> Result<hdf5::Dataset, CheckpointError> {
@@ -250,32 +347,54 @@ impl Reader<'_> {
         g.dataset(name).map_err(|e| self.hdf5(&full_name(group, name), e))
     }
 
-    fn check_shape(&self, g: &Group, group: &str, name: &str, expected: &[usize]) -> Result<(), CheckpointError> {
+    fn check_shape(
+        &self,
+        g: &Group,
+        group: &str,
+        name: &str,
+        expected: &[usize],
+    ) -> Result<(), CheckpointError> {
         let shape = self.dataset(g, group, name)?.shape();
         if shape != expected {
-            return Err(self.invalid(format!("{} has shape {shape:?}, expected {expected:?}", full_name(group, name))));
+            return Err(self.invalid(format!(
+                "{} has shape {shape:?}, expected {expected:?}",
+                full_name(group, name)
+            )));
         }
         Ok(())
     }
 
     /// A dataset's values in storage order; with `shape`, checked to have it
     /// (without, it must be one-dimensional).
-    fn array<T: H5Type>(&self, g: &Group, group: &str, name: &str, shape: Option<&[usize]>) -> Result<Vec<T>, CheckpointError> {
+    fn array<T: H5Type>(
+        &self,
+        g: &Group,
+        group: &str,
+        name: &str,
+        shape: Option<&[usize]>,
+    ) -> Result<Vec<T>, CheckpointError> {
         let ds = self.dataset(g, group, name)?;
         match shape {
             Some(expected) => self.check_shape(g, group, name, expected)?,
             None if ds.ndim() != 1 => {
                 let shape = ds.shape();
-                return Err(self.invalid(format!("{} has shape {shape:?}, expected one dimension", full_name(group, name))));
+                return Err(self.invalid(format!(
+                    "{} has shape {shape:?}, expected one dimension",
+                    full_name(group, name)
+                )));
             }
             None => {}
         }
-        ds.read_raw::<T>().map_err(|e| self.hdf5(&full_name(group, name), e))
+        ds.read_raw::<T>()
+            .map_err(|e| self.hdf5(&full_name(group, name), e))
     }
 
     /// An (n, 3) array of f64 as vectors.
     fn vec3s(&self, g: &Group, group: &str, name: &str, n: usize) -> Result<Vec<Vec3>, CheckpointError> {
         let flat: Vec<f64> = self.array(g, group, name, Some(&[n, 3]))?;
-        Ok(flat.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect())
+        Ok(flat
+            .chunks_exact(3)
+            .map(|c| Vec3::new(c[0], c[1], c[2]))
+            .collect())
     }
 }

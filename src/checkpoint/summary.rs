@@ -24,8 +24,13 @@ pub fn summary(path: &Path) -> Result<String, CheckpointError> {
     let ckpt = read(path)?;
     let extra_groups = {
         let file = open(path)?;
-        let members = file.member_names().map_err(|e| Reader { path }.hdf5("root members", e))?;
-        members.into_iter().filter(|m| !l::CORE_GROUPS.contains(&m.as_str())).collect::<Vec<_>>()
+        let members = file
+            .member_names()
+            .map_err(|e| Reader { path }.hdf5("root members", e))?;
+        members
+            .into_iter()
+            .filter(|m| !l::CORE_GROUPS.contains(&m.as_str()))
+            .collect::<Vec<_>>()
     };
     let mut out = String::new();
     // Writing to a String cannot fail.
@@ -37,7 +42,12 @@ fn describe(out: &mut String, path: &Path, c: &Checkpoint, extra_groups: &[Strin
     let p = &c.state.particles;
     writeln!(out, "file:         {}", path.display())?;
     writeln!(out, "stage:        {} ({})", c.stage, c.status.as_str())?;
-    writeln!(out, "written by:   {} (schema {})", c.provenance.program_version, super::SCHEMA_VERSION)?;
+    writeln!(
+        out,
+        "written by:   {} (schema {})",
+        c.provenance.program_version,
+        super::SCHEMA_VERSION
+    )?;
     let per_kind: Vec<String> = [ParticleKind::Soil, ParticleKind::Bubble]
         .iter()
         .map(|&kind| {
@@ -47,7 +57,12 @@ fn describe(out: &mut String, path: &Path, c: &Checkpoint, extra_groups: &[Strin
         })
         .collect();
     writeln!(out, "particles:    {} = {}", p.len(), per_kind.join(", "))?;
-    writeln!(out, "contacts:     {} particle–particle, {} particle–wall", c.contacts.pairs.len(), c.contacts.walls.len())?;
+    writeln!(
+        out,
+        "contacts:     {} particle–particle, {} particle–wall",
+        c.contacts.pairs.len(),
+        c.contacts.walls.len()
+    )?;
     let walls: Vec<String> = c
         .walls
         .iter()
@@ -58,10 +73,18 @@ fn describe(out: &mut String, path: &Path, c: &Checkpoint, extra_groups: &[Strin
         .collect();
     writeln!(out, "walls:        {}", walls.join(", "))?;
     writeln!(out, "step:         {}", c.state.step)?;
-    writeln!(out, "time:         {:.6} s (dt = {:.4e} s)", c.state.time_s, c.state.dt_s)?;
+    writeln!(
+        out,
+        "time:         {:.6} s (dt = {:.4e} s)",
+        c.state.time_s, c.state.dt_s
+    )?;
     writeln!(out, "seed:         {}", c.provenance.seed)?;
     match &c.rng {
-        Some(r) => writeln!(out, "rng:          ChaCha8Rng seed {} stream {} word_pos {}", r.seed, r.stream, r.word_pos)?,
+        Some(r) => writeln!(
+            out,
+            "rng:          ChaCha8Rng seed {} stream {} word_pos {}",
+            r.seed, r.stream, r.word_pos
+        )?,
         None => writeln!(out, "rng:          (none)")?,
     }
     if c.measurements.is_empty() {
@@ -105,7 +128,11 @@ fn chain(out: &mut String, path: &Path, provenance: &Provenance) -> std::fmt::Re
         };
         write!(out, "  {depth}. {shown}: ")?;
         if !resolved.is_file() {
-            let stage = prov.parent_stage.as_deref().map(|s| format!(" (recorded stage {s})")).unwrap_or_default();
+            let stage = prov
+                .parent_stage
+                .as_deref()
+                .map(|s| format!(" (recorded stage {s})"))
+                .unwrap_or_default();
             return writeln!(out, "missing{stage}");
         }
         let (stage, status, parent_prov) = match header(&resolved) {

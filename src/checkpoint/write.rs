@@ -40,12 +40,18 @@ pub fn write_with(
 ) -> Result<(), CheckpointError> {
     validate(ckpt).map_err(|e| e.at(path))?;
     if !force && path.exists() {
-        return Err(CheckpointError::Exists { path: path.to_path_buf() });
+        return Err(CheckpointError::Exists {
+            path: path.to_path_buf(),
+        });
     }
     let temp = TempFile::new(path)?;
     let hdf5_err = |action: &str| {
         let action = action.to_string();
-        move |cause| CheckpointError::Hdf5 { path: path.to_path_buf(), action, cause }
+        move |cause| CheckpointError::Hdf5 {
+            path: path.to_path_buf(),
+            action,
+            cause,
+        }
     };
     {
         let file = hdf5::File::create(&temp.path).map_err(hdf5_err("creating the file"))?;
@@ -56,7 +62,11 @@ pub fn write_with(
     }
     let io_err = |p: &Path, action| {
         let p = p.to_path_buf();
-        move |cause| CheckpointError::Io { path: p, action, cause }
+        move |cause| CheckpointError::Io {
+            path: p,
+            action,
+            cause,
+        }
     };
     std::fs::File::open(&temp.path)
         .and_then(|f| f.sync_all())
@@ -69,12 +79,16 @@ pub fn write_with(
         match std::fs::hard_link(&temp.path, path) {
             Ok(()) => {}
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                return Err(CheckpointError::Exists { path: path.to_path_buf() });
+                return Err(CheckpointError::Exists {
+                    path: path.to_path_buf(),
+                });
             }
             // File systems without hard links: fall back to a plain rename.
             Err(_) => {
                 if path.exists() {
-                    return Err(CheckpointError::Exists { path: path.to_path_buf() });
+                    return Err(CheckpointError::Exists {
+                        path: path.to_path_buf(),
+                    });
                 }
                 std::fs::rename(&temp.path, path)
                     .map_err(io_err(path, "renaming the temporary file into place"))?;
@@ -114,7 +128,9 @@ impl TempFile {
         })?;
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
         let temp_name = format!(".{}.tmp-{}-{}", name.to_string_lossy(), std::process::id(), n);
-        Ok(TempFile { path: parent_dir(target).join(temp_name) })
+        Ok(TempFile {
+            path: parent_dir(target).join(temp_name),
+        })
     }
 
     /// Removes the temporary name (a no-op after a rename) and disarms the guard.
@@ -148,14 +164,24 @@ impl Problem {
 }
 
 fn finite(value: f64, what: impl FnOnce() -> String) -> Result<(), Problem> {
-    if value.is_finite() { Ok(()) } else { Err(Problem::NonFinite(format!("{} = {value}", what()))) }
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(Problem::NonFinite(format!("{} = {value}", what())))
+    }
 }
 
 fn finite3(value: Vec3, what: impl FnOnce() -> String) -> Result<(), Problem> {
     if value.is_finite() {
         Ok(())
     } else {
-        Err(Problem::NonFinite(format!("{} = ({}, {}, {})", what(), value.x, value.y, value.z)))
+        Err(Problem::NonFinite(format!(
+            "{} = ({}, {}, {})",
+            what(),
+            value.x,
+            value.y,
+            value.z
+        )))
     }
 }
 
@@ -180,11 +206,17 @@ pub(super) fn validate(ckpt: &Checkpoint) -> Result<(), Problem> {
         finite(p.mass_kg[k], || format!("mass_kg of particle {id}"))?;
         finite3(p.position_m[k], || format!("position_m of particle {id}"))?;
         finite3(p.velocity_m_s[k], || format!("velocity_m_s of particle {id}"))?;
-        finite3(p.angular_velocity_rad_s[k], || format!("angular_velocity_rad_s of particle {id}"))?;
+        finite3(p.angular_velocity_rad_s[k], || {
+            format!("angular_velocity_rad_s of particle {id}")
+        })?;
     }
     let c = &ckpt.contacts;
-    check_contact_keys(c.pairs.iter().map(|(k, _)| *k), c.walls.iter().map(|(k, _)| *k), ckpt.walls.len())
-        .map_err(Problem::Invalid)?;
+    check_contact_keys(
+        c.pairs.iter().map(|(k, _)| *k),
+        c.walls.iter().map(|(k, _)| *k),
+        ckpt.walls.len(),
+    )
+    .map_err(Problem::Invalid)?;
     for ([a, b], h) in &c.pairs {
         finite_history(h, || format!("contact {a}–{b}"))?;
     }
@@ -220,7 +252,9 @@ pub(super) fn check_particle_lengths(p: &crate::particles::Particles) -> Result<
     ];
     for (name, len) in lengths {
         if len != n {
-            return Err(format!("particle array {name} has {len} entries but there are {n} ids"));
+            return Err(format!(
+                "particle array {name} has {len} entries but there are {n} ids"
+            ));
         }
     }
     Ok(())
@@ -229,7 +263,11 @@ pub(super) fn check_particle_lengths(p: &crate::particles::Particles) -> Result<
 /// Keys strictly increasing (the engine merges histories by key).
 pub(super) fn check_sorted<T: Ord + std::fmt::Debug>(keys: &[T], what: &str) -> Result<(), String> {
     match keys.windows(2).position(|w| w[0] >= w[1]) {
-        Some(k) => Err(format!("{what} are not strictly increasing: {:?} then {:?}", keys[k], keys[k + 1])),
+        Some(k) => Err(format!(
+            "{what} are not strictly increasing: {:?} then {:?}",
+            keys[k],
+            keys[k + 1]
+        )),
         None => Ok(()),
     }
 }
@@ -243,18 +281,26 @@ pub(super) fn check_contact_keys(
     wall_count: usize,
 ) -> Result<(), String> {
     if let Some([a, b]) = pairs.find(|[a, b]| a >= b) {
-        return Err(format!("contact pair ({a}, {b}) is not ordered by id (the first id must be the smaller)"));
+        return Err(format!(
+            "contact pair ({a}, {b}) is not ordered by id (the first id must be the smaller)"
+        ));
     }
     if let Some((id, w)) = walls.find(|(_, w)| *w as usize >= wall_count) {
-        return Err(format!("particle {id} touches wall {w}, but there are {wall_count} walls"));
+        return Err(format!(
+            "particle {id} touches wall {w}, but there are {wall_count} walls"
+        ));
     }
     Ok(())
 }
 
 pub(crate) fn str_attr(loc: &Location, name: &str, value: &str) -> hdf5::Result<()> {
-    let v: VarLenUnicode =
-        value.parse().map_err(|e| hdf5::Error::from(format!("attribute {name}: {e}")))?;
-    loc.new_attr::<VarLenUnicode>().shape(()).create(name)?.write_scalar(&v)
+    let v: VarLenUnicode = value
+        .parse()
+        .map_err(|e| hdf5::Error::from(format!("attribute {name}: {e}")))?;
+    loc.new_attr::<VarLenUnicode>()
+        .shape(())
+        .create(name)?
+        .write_scalar(&v)
 }
 
 pub(crate) fn scalar_attr<T: H5Type>(loc: &Location, name: &str, value: T) -> hdf5::Result<()> {
@@ -331,28 +377,58 @@ fn write_layout(file: &hdf5::File, ckpt: &Checkpoint) -> hdf5::Result<()> {
     dataset(&g, l::MASS_KG, p.mass_kg.as_slice().into(), Some("kg"))?;
     vec3_dataset(&g, l::POSITION_M, p.position_m.iter().copied(), "m")?;
     vec3_dataset(&g, l::VELOCITY_M_S, p.velocity_m_s.iter().copied(), "m/s")?;
-    vec3_dataset(&g, l::ANGULAR_VELOCITY_RAD_S, p.angular_velocity_rad_s.iter().copied(), "rad/s")?;
+    vec3_dataset(
+        &g,
+        l::ANGULAR_VELOCITY_RAD_S,
+        p.angular_velocity_rad_s.iter().copied(),
+        "rad/s",
+    )?;
     let fixed: Vec<u8> = p.fixed.iter().map(|&f| u8::from(f)).collect();
     dataset(&g, l::FIXED, fixed.as_slice().into(), None)?;
 
     let c = &ckpt.contacts;
     let g = file.create_group(l::CONTACTS)?;
-    let pair_ids = Array2::from_shape_vec((c.pairs.len(), 2), c.pairs.iter().flat_map(|(k, _)| *k).collect())?;
+    let pair_ids =
+        Array2::from_shape_vec((c.pairs.len(), 2), c.pairs.iter().flat_map(|(k, _)| *k).collect())?;
     dataset(&g, l::PAIR_IDS, pair_ids.view(), None)?;
-    vec3_dataset(&g, l::PAIR_SHEAR, c.pairs.iter().map(|(_, h)| h.shear_force_n), "N")?;
-    vec3_dataset(&g, l::PAIR_ROLLING, c.pairs.iter().map(|(_, h)| h.rolling_moment_n_m), "N m")?;
+    vec3_dataset(
+        &g,
+        l::PAIR_SHEAR,
+        c.pairs.iter().map(|(_, h)| h.shear_force_n),
+        "N",
+    )?;
+    vec3_dataset(
+        &g,
+        l::PAIR_ROLLING,
+        c.pairs.iter().map(|(_, h)| h.rolling_moment_n_m),
+        "N m",
+    )?;
     let ids: Vec<u64> = c.walls.iter().map(|((id, _), _)| *id).collect();
     dataset(&g, l::WALL_PARTICLE_IDS, ids.as_slice().into(), None)?;
     let index: Vec<u16> = c.walls.iter().map(|((_, w), _)| *w).collect();
     dataset(&g, l::WALL_INDEX, index.as_slice().into(), None)?;
-    vec3_dataset(&g, l::WALL_SHEAR, c.walls.iter().map(|(_, h)| h.shear_force_n), "N")?;
-    vec3_dataset(&g, l::WALL_ROLLING, c.walls.iter().map(|(_, h)| h.rolling_moment_n_m), "N m")?;
+    vec3_dataset(
+        &g,
+        l::WALL_SHEAR,
+        c.walls.iter().map(|(_, h)| h.shear_force_n),
+        "N",
+    )?;
+    vec3_dataset(
+        &g,
+        l::WALL_ROLLING,
+        c.walls.iter().map(|(_, h)| h.rolling_moment_n_m),
+        "N m",
+    )?;
 
     let g = file.create_group(l::WALLS)?;
     let names = ckpt
         .walls
         .iter()
-        .map(|w| w.name.parse::<VarLenUnicode>().map_err(|e| hdf5::Error::from(format!("wall name: {e}"))))
+        .map(|w| {
+            w.name
+                .parse::<VarLenUnicode>()
+                .map_err(|e| hdf5::Error::from(format!("wall name: {e}")))
+        })
         .collect::<hdf5::Result<Vec<_>>>()?;
     dataset(&g, l::NAME, names.as_slice().into(), None)?;
     let shapes: Vec<u8> = ckpt.walls.iter().map(|w| wall_fields(w).0).collect();

@@ -57,7 +57,10 @@ pub fn run(args: AnalyzeArgs) -> Result<()> {
     if !(args.bin_width_m.is_finite() && args.bin_width_m > 0.0) {
         bail!("--bin-width-m must be positive (got {})", args.bin_width_m);
     }
-    let mut opt = AnalyzeOptions { svg: !args.no_svg, ..Default::default() };
+    let mut opt = AnalyzeOptions {
+        svg: !args.no_svg,
+        ..Default::default()
+    };
     opt.angle.share = args.share;
     opt.angle.planes = args.planes.max(1);
     opt.angle.beam_height_m = args.beam_height_m;
@@ -81,8 +84,16 @@ pub fn run(args: AnalyzeArgs) -> Result<()> {
             Some(k) => sweep::sweep_value(&r, k)?,
             None => i as f64,
         };
-        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("result").to_string();
-        let name = if used.insert(stem.clone()) { stem } else { format!("{stem}-{i}") };
+        let stem = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("result")
+            .to_string();
+        let name = if used.insert(stem.clone()) {
+            stem
+        } else {
+            format!("{stem}-{i}")
+        };
         used.insert(name.clone());
         let a = analyze::analyze(&r, &opt);
         analyze::write_outputs(&a, &args.out.join(&name), &opt)?;

@@ -44,11 +44,18 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     // call, which dominated the cost of a step for small scenes.
     sparge_pipe::stages::interrupt::install_handler()?;
     if let Some(value) = std::env::var_os("SPARGE_MIN_SHARE_WORK") {
-        let items = value.to_str().and_then(|v| v.parse::<usize>().ok()).filter(|&n| n >= 1);
-        let items = items.with_context(|| format!("SPARGE_MIN_SHARE_WORK = {value:?}: expected a whole number of items, at least 1"))?;
+        let items = value
+            .to_str()
+            .and_then(|v| v.parse::<usize>().ok())
+            .filter(|&n| n >= 1);
+        let items = items.with_context(|| {
+            format!("SPARGE_MIN_SHARE_WORK = {value:?}: expected a whole number of items, at least 1")
+        })?;
         sparge_pipe::engine::set_min_share_work(items);
     }
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(cli.threads.unwrap_or(0)).build()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(cli.threads.unwrap_or(0))
+        .build()?;
     pool.install(|| dispatch(cli.command))
 }
 
@@ -86,7 +93,11 @@ impl ConfigArgs {
             return Ok(None);
         }
         let stored = sparge_pipe::checkpoint::read(input)?;
-        Ok(Some(sparge_pipe::config::load_str(&stored.config_yaml, &input.display().to_string(), &self.overrides)?))
+        Ok(Some(sparge_pipe::config::load_str(
+            &stored.config_yaml,
+            &input.display().to_string(),
+            &self.overrides,
+        )?))
     }
 
     /// The validated configuration (defaults when no file is given).
@@ -173,8 +184,15 @@ pub fn print_end<R>(
             println!("{}", describe(&report));
             report
         }
-        sparge_pipe::stages::StageEnd::Paused { step, periodic, report } => {
-            println!("paused at step {step}; continue with: sparge-pipe {stage} --resume {}", periodic.display());
+        sparge_pipe::stages::StageEnd::Paused {
+            step,
+            periodic,
+            report,
+        } => {
+            println!(
+                "paused at step {step}; continue with: sparge-pipe {stage} --resume {}",
+                periodic.display()
+            );
             report
         }
     };
@@ -186,7 +204,11 @@ pub fn print_end<R>(
 /// The engine's phases of a `--report-timers` line: time and share of `wall_s`
 /// per phase, list builds, and the candidate and touching pairs at the end.
 pub fn describe_phases(t: &sparge_pipe::engine::PhaseTimers, wall_s: f64) -> String {
-    let (n, c, i) = (t.neighbour.as_secs_f64(), t.contacts.as_secs_f64(), t.integration.as_secs_f64());
+    let (n, c, i) = (
+        t.neighbour.as_secs_f64(),
+        t.contacts.as_secs_f64(),
+        t.integration.as_secs_f64(),
+    );
     let pct = |x: f64| 100.0 * x / wall_s;
     format!(
         "neighbour {n:.2} s ({:.1} %, {} builds, {} re-listings), contacts {c:.2} s ({:.1} %; {} candidate pairs, {} touching), \

@@ -20,7 +20,9 @@ pub struct PackArgs {
 /// Runs `pack`.
 pub fn run(args: PackArgs) -> anyhow::Result<()> {
     let config = args.config.load()?;
-    let output = args.output.unwrap_or_else(|| PathBuf::from(&config.output.dir).join("pack.h5"));
+    let output = args
+        .output
+        .unwrap_or_else(|| PathBuf::from(&config.output.dir).join("pack.h5"));
     let outcome = pack_to_file(&config, &output, args.force)?;
     println!(
         "packed {} grains by random sequential addition into {} (region solid fraction {:.3}, seed {})",

@@ -21,12 +21,21 @@ pub struct RunArgs {
 /// Runs `run`.
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let config = args.config.load()?;
-    let dir = args.output_dir.unwrap_or_else(|| PathBuf::from(&config.output.dir));
+    let dir = args
+        .output_dir
+        .unwrap_or_else(|| PathBuf::from(&config.output.dir));
     run_pipeline(&config, &dir, args.force, &mut |stage| match stage {
-        StageRun::Ran { stage, output, summary } => println!("{stage:?}: {summary}\n  -> {}", output.display()),
+        StageRun::Ran {
+            stage,
+            output,
+            summary,
+        } => println!("{stage:?}: {summary}\n  -> {}", output.display()),
         StageRun::UpToDate { stage, output } => println!("{stage:?}: up to date, {}", output.display()),
         StageRun::Paused { stage, periodic } => {
-            println!("{stage:?}: paused; run the same command again to continue from {}", periodic.display())
+            println!(
+                "{stage:?}: paused; run the same command again to continue from {}",
+                periodic.display()
+            )
         }
     })?;
     Ok(())

@@ -19,8 +19,16 @@ pub struct SettleArgs {
 /// Runs `settle`.
 pub fn run(args: SettleArgs) -> anyhow::Result<()> {
     let report_timers = args.control.report_timers;
-    let options = args.control.options(args.input, args.resume, "packed sample", "settle.h5")?;
-    print_end("settle", settle(&options)?, describe, report_timers, describe_timers);
+    let options = args
+        .control
+        .options(args.input, args.resume, "packed sample", "settle.h5")?;
+    print_end(
+        "settle",
+        settle(&options)?,
+        describe,
+        report_timers,
+        describe_timers,
+    );
     Ok(())
 }
 

@@ -19,8 +19,16 @@ pub struct SpargeArgs {
 /// Runs `sparge`.
 pub fn run(args: SpargeArgs) -> anyhow::Result<()> {
     let report_timers = args.control.report_timers;
-    let options = args.control.options(args.input, args.resume, "settled sample", "sparge.h5")?;
-    print_end("sparge", sparge(&options)?, describe, report_timers, describe_timers);
+    let options = args
+        .control
+        .options(args.input, args.resume, "settled sample", "sparge.h5")?;
+    print_end(
+        "sparge",
+        sparge(&options)?,
+        describe,
+        report_timers,
+        describe_timers,
+    );
     Ok(())
 }
 

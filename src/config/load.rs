@@ -98,10 +98,7 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Config, ConfigError> {
 }
 
 /// Like [`load`], also returning the [`ConfigSource`] for errors found later.
-pub fn load_with_source(
-    path: &Path,
-    overrides: &[String],
-) -> Result<(Config, ConfigSource), ConfigError> {
+pub fn load_with_source(path: &Path, overrides: &[String]) -> Result<(Config, ConfigSource), ConfigError> {
     let name = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|err| ConfigError {
         origin: ErrorOrigin::File {
@@ -119,11 +116,7 @@ pub fn load_with_source(
 
 /// Parses, overrides and validates configuration text; `source_name` is used in
 /// messages in place of a file path.
-pub fn load_str(
-    text: &str,
-    source_name: &str,
-    overrides: &[String],
-) -> Result<Config, ConfigError> {
+pub fn load_str(text: &str, source_name: &str, overrides: &[String]) -> Result<Config, ConfigError> {
     ConfigSource::new(source_name, text, overrides).load()
 }
 
@@ -182,22 +175,17 @@ struct Override {
 impl Override {
     fn parse(arg: &str) -> Result<Override, ConfigError> {
         let err = |message: String| ConfigError {
-            origin: ErrorOrigin::Set {
-                arg: arg.to_string(),
-            },
+            origin: ErrorOrigin::Set { arg: arg.to_string() },
             key: None,
             value: None,
             message,
         };
         let Some((key, value)) = arg.split_once('=') else {
-            return Err(err(
-                "expected KEY.PATH=VALUE, e.g. soil.size.radius_m=0.01".into()
-            ));
+            return Err(err("expected KEY.PATH=VALUE, e.g. soil.size.radius_m=0.01".into()));
         };
         let key = key.trim();
         let path: Vec<String> = key.split('.').map(str::to_string).collect();
-        let valid =
-            |s: &String| !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+        let valid = |s: &String| !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
         if !path.iter().all(valid) {
             return Err(err(format!(
                 "bad key `{key}`: expected dot-separated names of letters, digits and `_`, \
@@ -226,17 +214,12 @@ impl Override {
     /// True when the override wrote `key`, a section holding it, or a key inside it.
     fn touches(&self, key: &str) -> bool {
         // `output.stages[1]` is inside `output.stages`.
-        let key: Vec<&str> = key
-            .split('.')
-            .map(|s| s.split('[').next().unwrap_or(s))
-            .collect();
+        let key: Vec<&str> = key.split('.').map(|s| s.split('[').next().unwrap_or(s)).collect();
         self.path.iter().zip(&key).all(|(a, b)| a == b)
     }
 
     fn is_tag(&self) -> bool {
-        self.path
-            .last()
-            .is_some_and(|k| TAG_KEYS.contains(&k.as_str()))
+        self.path.last().is_some_and(|k| TAG_KEYS.contains(&k.as_str()))
     }
 }
 
@@ -329,10 +312,7 @@ impl ConfigSource {
             Some(arg) => ErrorOrigin::Set { arg },
             None => {
                 let tree = parse_tree(&self.text).ok();
-                let line = tree
-                    .as_ref()
-                    .and_then(|t| t.find(&v.key))
-                    .map(|e| e.key_line);
+                let line = tree.as_ref().and_then(|t| t.find(&v.key)).map(|e| e.key_line);
                 ErrorOrigin::File {
                     source_name: self.source_name.clone(),
                     line,
@@ -355,13 +335,11 @@ fn apply_overrides(mut tree: Node, overrides: &[Override]) -> Result<Config, Con
     let tags = overrides.iter().filter(|o| o.is_tag());
     let others = overrides.iter().filter(|o| !o.is_tag());
     for o in tags.chain(others) {
-        set_path(&mut tree, &o.path, o.value.clone(), o.is_tag()).map_err(|message| {
-            ConfigError {
-                origin: ErrorOrigin::Set { arg: o.arg.clone() },
-                key: None,
-                value: None,
-                message,
-            }
+        set_path(&mut tree, &o.path, o.value.clone(), o.is_tag()).map_err(|message| ConfigError {
+            origin: ErrorOrigin::Set { arg: o.arg.clone() },
+            key: None,
+            value: None,
+            message,
         })?;
     }
     let text = serde_saphyr::to_string(&tree).map_err(|e| ConfigError {
@@ -490,9 +468,7 @@ fn plain_message(err: &serde_saphyr::Error) -> String {
     let bare = bare_message(err);
     match bare.as_str() {
         "invalid floating point" => return "expected a number".into(),
-        "invalid u64" | "invalid u32" | "invalid usize" => {
-            return "expected a whole number >= 0".into()
-        }
+        "invalid u64" | "invalid u32" | "invalid usize" => return "expected a whole number >= 0".into(),
         "invalid i64" | "invalid i32" => return "expected a whole number".into(),
         "expected mapping start" => return "expected a mapping of keys (a section)".into(),
         "expected sequence start" => return "expected a list, e.g. [pack, settle]".into(),
@@ -541,10 +517,7 @@ fn key_at(tree: &Node, line: u64, col: u64, message: &str) -> (Option<String>, O
             return (Some(join(&hit.path, field)), Some(entry.key_line));
         }
         if hit.path.is_empty() || hit.path.ends_with(&format!(".{field}")) || hit.path == field {
-            return (
-                Some(hit.path.clone()).filter(|p| !p.is_empty()),
-                Some(hit.line),
-            );
+            return (Some(hit.path.clone()).filter(|p| !p.is_empty()), Some(hit.line));
         }
     }
     // The line of the key itself (a block mapping value starts on the next line).
@@ -806,9 +779,7 @@ numerics:
     }
 
     fn load_err(text: &str, args: &[&str]) -> String {
-        load_str(text, "t.yaml", &sets(args))
-            .unwrap_err()
-            .to_string()
+        load_str(text, "t.yaml", &sets(args)).unwrap_err().to_string()
     }
 
     #[test]
@@ -826,7 +797,13 @@ numerics:
         .unwrap();
         assert_eq!(c.soil.size, SizeDistribution::Monosize { radius_m: 0.01 });
         assert_eq!(c.pack.amount, PackAmount::Count(5000));
-        assert_eq!(c.numerics.time_step, TimeStepConfig::Fixed { dt_s: 1e-5, unchecked: false });
+        assert_eq!(
+            c.numerics.time_step,
+            TimeStepConfig::Fixed {
+                dt_s: 1e-5,
+                unchecked: false
+            }
+        );
     }
 
     #[test]
@@ -884,12 +861,9 @@ numerics:
             load_err(BASE, &["soil.size.radius_m"]),
             "--set soil.size.radius_m: expected KEY.PATH=VALUE, e.g. soil.size.radius_m=0.01"
         );
-        assert!(
-            load_err(BASE, &["soil..radius_m=1"]).starts_with("--set soil..radius_m=1: bad key")
-        );
+        assert!(load_err(BASE, &["soil..radius_m=1"]).starts_with("--set soil..radius_m=1: bad key"));
         assert!(load_err(BASE, &["=1"]).starts_with("--set =1: bad key"));
-        assert!(load_err(BASE, &["soil.size.radius_m=[1"])
-            .starts_with("--set soil.size.radius_m=[1: value"));
+        assert!(load_err(BASE, &["soil.size.radius_m=[1"]).starts_with("--set soil.size.radius_m=[1: value"));
         assert!(load_err(BASE, &["soil.size.radius_m.x=1"])
             .contains("`soil.size.radius_m` is a value, not a section"));
     }
@@ -903,16 +877,12 @@ numerics:
         );
         let e = load_err(BASE, &["pack.amount.count=abc"]);
         assert!(
-            e.starts_with(
-                "--set pack.amount.count=abc: pack.amount.count: expected a whole number"
-            ),
+            e.starts_with("--set pack.amount.count=abc: pack.amount.count: expected a whole number"),
             "{e}"
         );
         let e = load_err(BASE, &["numerics.time_step.mode=fixed"]);
         assert!(
-            e.starts_with(
-                "--set numerics.time_step.mode=fixed: numerics.time_step: missing field `dt_s`"
-            ),
+            e.starts_with("--set numerics.time_step.mode=fixed: numerics.time_step: missing field `dt_s`"),
             "{e}"
         );
     }
@@ -957,20 +927,12 @@ numerics:
     #[test]
     fn an_empty_file_means_defaults() {
         assert_eq!(load_str("", "t", &[]).unwrap(), Config::default());
-        assert_eq!(
-            load_str("# nothing\n", "t", &[]).unwrap(),
-            Config::default()
-        );
+        assert_eq!(load_str("# nothing\n", "t", &[]).unwrap(), Config::default());
     }
 
     #[test]
     fn key_error_finds_the_line_and_value() {
-        let e = key_error(
-            "t.yaml",
-            Some(BASE),
-            "numerics.time_step.safety",
-            "too large",
-        );
+        let e = key_error("t.yaml", Some(BASE), "numerics.time_step.safety", "too large");
         assert_eq!(
             e.to_string(),
             "t.yaml:11: numerics.time_step.safety = 0.2: too large"

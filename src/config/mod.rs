@@ -8,8 +8,7 @@ mod schema;
 mod validate;
 
 pub use load::{
-    key_error, load, load_str, load_with_source, to_yaml, ConfigError, ConfigSource, ErrorOrigin,
-    TAG_KEYS,
+    key_error, load, load_str, load_with_source, to_yaml, ConfigError, ConfigSource, ErrorOrigin, TAG_KEYS,
 };
 pub use schema::*;
 pub use validate::validate;

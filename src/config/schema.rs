@@ -103,7 +103,11 @@ pub struct BoxConfig {
 }
 impl Default for BoxConfig {
     fn default() -> Self {
-        BoxConfig { x_m: 0.6, y_m: 0.12, z_m: 0.8 }
+        BoxConfig {
+            x_m: 0.6,
+            y_m: 0.12,
+            z_m: 0.8,
+        }
     }
 }
 
@@ -121,7 +125,11 @@ pub struct WaterConfig {
 }
 impl Default for WaterConfig {
     fn default() -> Self {
-        WaterConfig { surface_z_m: None, density_kg_m3: 1000.0, viscosity_pa_s: 1.3e-3 }
+        WaterConfig {
+            surface_z_m: None,
+            density_kg_m3: 1000.0,
+            viscosity_pa_s: 1.3e-3,
+        }
     }
 }
 
@@ -163,7 +171,10 @@ impl SizeDistribution {
         let four_thirds_pi = 4.0 / 3.0 * std::f64::consts::PI;
         match *self {
             SizeDistribution::Monosize { radius_m } => four_thirds_pi * radius_m.powi(3),
-            SizeDistribution::Uniform { min_radius_m: a, max_radius_m: b } => {
+            SizeDistribution::Uniform {
+                min_radius_m: a,
+                max_radius_m: b,
+            } => {
                 if b == a {
                     four_thirds_pi * a.powi(3)
                 } else {
@@ -186,7 +197,10 @@ pub struct SoilConfig {
 }
 impl Default for SoilConfig {
     fn default() -> Self {
-        SoilConfig { density_kg_m3: 1650.0, size: SizeDistribution::Monosize { radius_m: 8e-4 } }
+        SoilConfig {
+            density_kg_m3: 1650.0,
+            size: SizeDistribution::Monosize { radius_m: 8e-4 },
+        }
     }
 }
 
@@ -201,7 +215,10 @@ pub struct BubbleConfig {
 }
 impl Default for BubbleConfig {
     fn default() -> Self {
-        BubbleConfig { density_kg_m3: 1.5, size: SizeDistribution::Monosize { radius_m: 1e-3 } }
+        BubbleConfig {
+            density_kg_m3: 1.5,
+            size: SizeDistribution::Monosize { radius_m: 1e-3 },
+        }
     }
 }
 
@@ -309,7 +326,9 @@ fn default_safety() -> f64 {
 }
 impl Default for TimeStepConfig {
     fn default() -> Self {
-        TimeStepConfig::Auto { safety: default_safety() }
+        TimeStepConfig::Auto {
+            safety: default_safety(),
+        }
     }
 }
 
@@ -459,7 +478,10 @@ pub struct OutputConfig {
 }
 impl Default for OutputConfig {
     fn default() -> Self {
-        OutputConfig { dir: "out".into(), stages: vec![StageName::Pack, StageName::Settle] }
+        OutputConfig {
+            dir: "out".into(),
+            stages: vec![StageName::Pack, StageName::Settle],
+        }
     }
 }
 

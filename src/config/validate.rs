@@ -90,9 +90,7 @@ fn check_water(w: &WaterConfig, b: &BoxConfig) -> Check {
 
 fn check_size(key: &str, s: &SizeDistribution) -> Check {
     match *s {
-        SizeDistribution::Monosize { radius_m } => {
-            positive(&format!("{key}.radius_m"), radius_m, "m")
-        }
+        SizeDistribution::Monosize { radius_m } => positive(&format!("{key}.radius_m"), radius_m, "m"),
         SizeDistribution::Uniform {
             min_radius_m,
             max_radius_m,
@@ -128,10 +126,7 @@ fn check_contact(key: &str, p: &ContactParams) -> Check {
         p.rolling_friction,
         "dimensionless",
     )?;
-    damping(
-        &format!("{key}.normal_damping_ratio"),
-        p.normal_damping_ratio,
-    )?;
+    damping(&format!("{key}.normal_damping_ratio"), p.normal_damping_ratio)?;
     damping(&format!("{key}.shear_damping_ratio"), p.shear_damping_ratio)
 }
 
@@ -168,11 +163,7 @@ fn check_pack(p: &PackConfig, b: &BoxConfig, size: &SizeDistribution) -> Check {
     match p.amount {
         PackAmount::Count(n) => {
             if n == 0 {
-                return fail(
-                    "pack.amount.count",
-                    n.to_string(),
-                    "must be > 0 (particles)",
-                );
+                return fail("pack.amount.count", n.to_string(), "must be > 0 (particles)");
             }
         }
         PackAmount::Porosity(phi) => {
@@ -188,22 +179,8 @@ fn check_pack(p: &PackConfig, b: &BoxConfig, size: &SizeDistribution) -> Check {
     let r = &p.region;
     let diameter = 2.0 * size.max_radius_m();
     let axes = [
-        (
-            "x",
-            r.x_min_m,
-            r.x_max_m,
-            -b.x_m / 2.0,
-            b.x_m / 2.0,
-            "box.x_m",
-        ),
-        (
-            "y",
-            r.y_min_m,
-            r.y_max_m,
-            -b.y_m / 2.0,
-            b.y_m / 2.0,
-            "box.y_m",
-        ),
+        ("x", r.x_min_m, r.x_max_m, -b.x_m / 2.0, b.x_m / 2.0, "box.x_m"),
+        ("y", r.y_min_m, r.y_max_m, -b.y_m / 2.0, b.y_m / 2.0, "box.y_m"),
         ("z", r.z_min_m, r.z_max_m, 0.0, b.z_m, "box.z_m"),
     ];
     for (axis, min, max, box_min, box_max, box_key) in axes {
@@ -292,16 +269,16 @@ fn check_settle(s: &SettleConfig) -> Check {
     }
     damping("settle.local_damping", s.local_damping)?;
     if s.ratio_interval_steps == 0 {
-        return fail(
-            "settle.ratio_interval_steps",
-            "0".into(),
-            "must be > 0 (steps)",
-        );
+        return fail("settle.ratio_interval_steps", "0".into(), "must be > 0 (steps)");
     }
     positive("settle.checkpoint_interval_s", s.checkpoint_interval_s, "s")?;
     if let Some(p) = &s.preparation {
         non_negative("settle.preparation.friction", p.friction, "dimensionless")?;
-        non_negative("settle.preparation.rolling_friction", p.rolling_friction, "dimensionless")?;
+        non_negative(
+            "settle.preparation.rolling_friction",
+            p.rolling_friction,
+            "dimensionless",
+        )?;
         positive("settle.preparation.ratio_limit", p.ratio_limit, "dimensionless")?;
     }
     non_negative(
@@ -316,11 +293,7 @@ fn check_sparge(s: &SpargeConfig, b: &BoxConfig) -> Check {
     let [cx, cy] = s.nozzle_center_xy_m;
     let size_text = format!("[{}, {}, {}]", num(sx), num(sy), num(sz));
     if !(sx > 0.0 && sy > 0.0 && sz > 0.0 && sx.is_finite() && sy.is_finite() && sz.is_finite()) {
-        return fail(
-            "sparge.nozzle_size_m",
-            size_text,
-            "each edge must be > 0 (m)",
-        );
+        return fail("sparge.nozzle_size_m", size_text, "each edge must be > 0 (m)");
     }
     if sz > b.z_m {
         return fail(
@@ -330,8 +303,7 @@ fn check_sparge(s: &SpargeConfig, b: &BoxConfig) -> Check {
         );
     }
     // The nozzle sits on the floor: it must lie inside the box in x and y.
-    let inside =
-        |c: f64, size: f64, width: f64| c.is_finite() && c.abs() + size / 2.0 <= width / 2.0;
+    let inside = |c: f64, size: f64, width: f64| c.is_finite() && c.abs() + size / 2.0 <= width / 2.0;
     if !(inside(cx, sx, b.x_m) && inside(cy, sy, b.y_m)) {
         return fail(
             "sparge.nozzle_center_xy_m",
@@ -355,11 +327,7 @@ fn check_sparge(s: &SpargeConfig, b: &BoxConfig) -> Check {
         "dimensionless, a fraction of the bubble radius",
     )?;
     if s.injection_attempts == 0 {
-        return fail(
-            "sparge.injection_attempts",
-            "0".into(),
-            "must be > 0 (attempts)",
-        );
+        return fail("sparge.injection_attempts", "0".into(), "must be > 0 (attempts)");
     }
     damping("sparge.local_damping", s.local_damping)?;
     positive("sparge.max_time_s", s.max_time_s, "s")?;
@@ -376,16 +344,8 @@ fn check_sparge(s: &SpargeConfig, b: &BoxConfig) -> Check {
             s.trajectory_every_bubble,
             "bubbles",
         ),
-        (
-            "sparge.trajectory_every_steps",
-            s.trajectory_every_steps,
-            "steps",
-        ),
-        (
-            "sparge.counters_every_steps",
-            s.counters_every_steps,
-            "steps",
-        ),
+        ("sparge.trajectory_every_steps", s.trajectory_every_steps, "steps"),
+        ("sparge.counters_every_steps", s.counters_every_steps, "steps"),
     ] {
         if v == 0 {
             return fail(key, "0".into(), format!("must be > 0 ({unit})"));
@@ -439,11 +399,7 @@ fn positive(key: &str, v: f64, unit: &str) -> Check {
     if v > 0.0 && v.is_finite() {
         Ok(())
     } else {
-        fail(
-            key,
-            num(v),
-            format!("must be {}> 0 ({unit})", finite_word(v)),
-        )
+        fail(key, num(v), format!("must be {}> 0 ({unit})", finite_word(v)))
     }
 }
 
@@ -451,11 +407,7 @@ fn non_negative(key: &str, v: f64, unit: &str) -> Check {
     if v >= 0.0 && v.is_finite() {
         Ok(())
     } else {
-        fail(
-            key,
-            num(v),
-            format!("must be {}>= 0 ({unit})", finite_word(v)),
-        )
+        fail(key, num(v), format!("must be {}>= 0 ({unit})", finite_word(v)))
     }
 }
 

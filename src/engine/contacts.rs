@@ -10,6 +10,7 @@
 //! every particle adds its contacts in slot order (pairs, then walls), the bits of
 //! one serial sweep whatever the threads, and no force is stored and read back.
 
+use super::shares::{Disjoint, Shares};
 use crate::math::Vec3;
 use crate::neighbour::NeighbourList;
 use crate::particles::Particles;
@@ -17,7 +18,6 @@ use crate::physics::contact_law::{
     rolling_resistance_linear, ContactCoefficients, ContactHistory, ContactKinematics,
 };
 use crate::scene::{ContactKind, Scene, Wall};
-use super::shares::{Disjoint, Shares};
 
 /// Contact history of the touching contacts, keyed by particle ids: the
 /// checkpointed part of the contacts. Pairs are sorted by (id_j, id_i), wall
@@ -68,7 +68,14 @@ impl<K: Copy> SlotTable<K> {
         self.history.clear();
     }
 
-    fn push(&mut self, body: (u32, u32), key: K, touching: bool, coefficients: ContactCoefficients, history: ContactHistory) {
+    fn push(
+        &mut self,
+        body: (u32, u32),
+        key: K,
+        touching: bool,
+        coefficients: ContactCoefficients,
+        history: ContactHistory,
+    ) {
         self.body.push(body);
         self.key.push(key);
         self.touching.push(touching);
@@ -219,7 +226,11 @@ fn merge_slots<K: Ord + Copy>(
             o += 1;
         }
         if o < old.len() && old.key[o] == k {
-            let coefficients = if reuse_coefficients { old.coefficients[o] } else { fresh(b) };
+            let coefficients = if reuse_coefficients {
+                old.coefficients[o]
+            } else {
+                fresh(b)
+            };
             out.push(b, k, old.touching[o], coefficients, old.history[o]);
         } else {
             out.push(b, k, false, fresh(b), ContactHistory::default());
@@ -231,13 +242,21 @@ impl ContactSlots {
     /// Slots holding only the given history, to be matched at the first rebuild.
     pub fn from_history(history: ContactState) -> Self {
         let mut slots = ContactSlots::default();
-        let mut pairs: Vec<_> = history.pairs.into_iter().map(|([lo, hi], h)| ([hi, lo], h)).collect();
+        let mut pairs: Vec<_> = history
+            .pairs
+            .into_iter()
+            .map(|([lo, hi], h)| ([hi, lo], h))
+            .collect();
         pairs.sort_unstable_by_key(|&(key, _)| key);
         for (key, h) in pairs {
-            slots.pairs.push((0, 0), key, true, ContactCoefficients::default(), h);
+            slots
+                .pairs
+                .push((0, 0), key, true, ContactCoefficients::default(), h);
         }
         for (key, h) in history.walls {
-            slots.walls.push((0, 0), key, true, ContactCoefficients::default(), h);
+            slots
+                .walls
+                .push((0, 0), key, true, ContactCoefficients::default(), h);
         }
         slots
     }
@@ -270,15 +289,34 @@ impl ContactSlots {
 
     /// Slots for the candidates appended to `list` after `pairs_from` / `walls_from`
     /// (a new particle: no history yet).
-    pub fn append(&mut self, list: &NeighbourList, pairs_from: usize, walls_from: usize, particles: &Particles, scene: &Scene) {
+    pub fn append(
+        &mut self,
+        list: &NeighbourList,
+        pairs_from: usize,
+        walls_from: usize,
+        particles: &Particles,
+        scene: &Scene,
+    ) {
         let p = particles;
         for &(i, j) in &list.pairs[pairs_from..] {
             let key = [p.id[j as usize], p.id[i as usize]];
-            self.pairs.push((i, j), key, false, pair_coefficients(i, j, p, scene), ContactHistory::default());
+            self.pairs.push(
+                (i, j),
+                key,
+                false,
+                pair_coefficients(i, j, p, scene),
+                ContactHistory::default(),
+            );
         }
         for &(i, w) in &list.wall_pairs[walls_from..] {
             let key = (p.id[i as usize], w);
-            self.walls.push((i, w as u32), key, false, wall_coefficients(i, p, scene), ContactHistory::default());
+            self.walls.push(
+                (i, w as u32),
+                key,
+                false,
+                wall_coefficients(i, p, scene),
+                ContactHistory::default(),
+            );
         }
     }
 
@@ -286,7 +324,10 @@ impl ContactSlots {
     /// `NeighbourList::remove`); history stays with its slot.
     pub fn remove(&mut self, keep: &[bool], new_index: &[u32]) {
         let (kept, renumbered) = (|i: u32| keep[i as usize], |i: u32| new_index[i as usize]);
-        self.pairs.retain(|(i, j)| kept(i) && kept(j), |(i, j)| (renumbered(i), renumbered(j)));
+        self.pairs.retain(
+            |(i, j)| kept(i) && kept(j),
+            |(i, j)| (renumbered(i), renumbered(j)),
+        );
         self.walls.retain(|(i, _)| kept(i), |(i, w)| (renumbered(i), w));
     }
 
@@ -306,7 +347,15 @@ impl ContactSlots {
     /// its own thread: first its pairs, then the forces later shares owe it and its
     /// walls. Each particle adds its contacts in slot order, pairs then walls: the
     /// bits of one serial sweep whatever the threads.
-    pub fn step(&mut self, particles: &Particles, scene: &Scene, dt_s: f64, sums: &mut ContactSums, with_magnitudes: bool, shares: &Shares) {
+    pub fn step(
+        &mut self,
+        particles: &Particles,
+        scene: &Scene,
+        dt_s: f64,
+        sums: &mut ContactSums,
+        with_magnitudes: bool,
+        shares: &Shares,
+    ) {
         let p = particles;
         let first_moving = shares.first_moving();
         let magnitude = |f: &SlotForce| with_magnitudes.then(|| f.force_on_i_n.norm());
@@ -314,41 +363,92 @@ impl ContactSlots {
         let sums = sums.disjoint();
         let t = &mut self.pairs;
         let (body, coefficients) = (&t.body, &t.coefficients);
-        let (history, touching, owed) = (Disjoint::new(&mut t.history), Disjoint::new(&mut t.touching), Disjoint::new(&mut self.owed));
+        let (history, touching, owed) = (
+            Disjoint::new(&mut t.history),
+            Disjoint::new(&mut t.touching),
+            Disjoint::new(&mut self.owed),
+        );
         shares.run(|s, share| {
             let slots = share.pair_slots.clone();
             // SAFETY: the shares' particles, slots and indices do not overlap.
             let (mut own, history, touching, owed) = unsafe {
-                (sums.share(share.particles.clone()), history.range(slots.clone()), touching.range(slots.clone()), &mut owed.range(s..s + 1)[0])
+                (
+                    sums.share(share.particles.clone()),
+                    history.range(slots.clone()),
+                    touching.range(slots.clone()),
+                    &mut owed.range(s..s + 1)[0],
+                )
             };
             own.zero();
             owed.clear();
             for (k, slot) in slots.enumerate() {
-                let Some(f) = pair_force(p, body[slot], &coefficients[slot], &mut history[k], &mut touching[k], dt_s) else { continue };
+                let Some(f) = pair_force(
+                    p,
+                    body[slot],
+                    &coefficients[slot],
+                    &mut history[k],
+                    &mut touching[k],
+                    dt_s,
+                ) else {
+                    continue;
+                };
                 let (i, j) = (body[slot].0 as usize, body[slot].1 as usize);
                 let m = magnitude(&f);
                 if i >= share.particles.start {
                     own.add(i, f.force_on_i_n, f.torque_on_i_n_m, m);
                 } else if i >= first_moving {
-                    owed.push(Owed { particle: i as u32, force_n: f.force_on_i_n, torque_n_m: f.torque_on_i_n_m, magnitude_n: m });
+                    owed.push(Owed {
+                        particle: i as u32,
+                        force_n: f.force_on_i_n,
+                        torque_n_m: f.torque_on_i_n_m,
+                        magnitude_n: m,
+                    });
                 }
                 own.add(j, -f.force_on_i_n, f.torque_on_j_n_m, m);
             }
         });
         let t = &mut self.walls;
         let (body, coefficients) = (&t.body, &t.coefficients);
-        let (history, touching, owed) = (Disjoint::new(&mut t.history), Disjoint::new(&mut t.touching), &self.owed);
+        let (history, touching, owed) = (
+            Disjoint::new(&mut t.history),
+            Disjoint::new(&mut t.touching),
+            &self.owed,
+        );
         shares.run(|s, share| {
             let slots = share.wall_slots.clone();
             // SAFETY: as above.
-            let (mut own, history, touching) =
-                unsafe { (sums.share(share.particles.clone()), history.range(slots.clone()), touching.range(slots.clone())) };
-            for o in owed[s + 1..].iter().flatten().filter(|o| share.particles.contains(&(o.particle as usize))) {
+            let (mut own, history, touching) = unsafe {
+                (
+                    sums.share(share.particles.clone()),
+                    history.range(slots.clone()),
+                    touching.range(slots.clone()),
+                )
+            };
+            for o in owed[s + 1..]
+                .iter()
+                .flatten()
+                .filter(|o| share.particles.contains(&(o.particle as usize)))
+            {
                 own.add(o.particle as usize, o.force_n, o.torque_n_m, o.magnitude_n);
             }
             for (k, slot) in slots.enumerate() {
-                let Some(f) = wall_force(p, &scene.walls, body[slot], &coefficients[slot], &mut history[k], &mut touching[k], dt_s) else { continue };
-                own.add(body[slot].0 as usize, f.force_on_i_n, f.torque_on_i_n_m, magnitude(&f));
+                let Some(f) = wall_force(
+                    p,
+                    &scene.walls,
+                    body[slot],
+                    &coefficients[slot],
+                    &mut history[k],
+                    &mut touching[k],
+                    dt_s,
+                ) else {
+                    continue;
+                };
+                own.add(
+                    body[slot].0 as usize,
+                    f.force_on_i_n,
+                    f.torque_on_i_n_m,
+                    magnitude(&f),
+                );
             }
         });
     }
@@ -357,8 +457,14 @@ impl ContactSlots {
     pub fn export(&self) -> ContactState {
         let (pairs, walls) = (&self.pairs, &self.walls);
         ContactState {
-            pairs: pairs.touching_slots().map(|k| ([pairs.key[k][1], pairs.key[k][0]], pairs.history[k])).collect(),
-            walls: walls.touching_slots().map(|k| (walls.key[k], walls.history[k])).collect(),
+            pairs: pairs
+                .touching_slots()
+                .map(|k| ([pairs.key[k][1], pairs.key[k][0]], pairs.history[k]))
+                .collect(),
+            walls: walls
+                .touching_slots()
+                .map(|k| (walls.key[k], walls.history[k]))
+                .collect(),
         }
     }
 
@@ -375,7 +481,10 @@ impl ContactSlots {
 
     /// Candidate and touching particle–particle slots.
     pub fn pair_counts(&self) -> (usize, usize) {
-        (self.pairs.len(), self.pairs.touching.iter().filter(|&&t| t).count())
+        (
+            self.pairs.len(),
+            self.pairs.touching.iter().filter(|&&t| t).count(),
+        )
     }
 }
 
@@ -466,14 +575,26 @@ fn pair_coefficients(i: u32, j: u32, p: &Particles, scene: &Scene) -> ContactCoe
         (None, Some(mj)) => (mj, None),
         (None, None) => unreachable!("fixed–fixed pairs are never listed"),
     };
-    ContactCoefficients::new(scene.contacts.get(kind), p.radius_m[iu], Some(p.radius_m[ju]), mi, mj)
+    ContactCoefficients::new(
+        scene.contacts.get(kind),
+        p.radius_m[iu],
+        Some(p.radius_m[ju]),
+        mi,
+        mj,
+    )
 }
 
 /// The coefficients of a new contact of particle i with a wall.
 fn wall_coefficients(i: u32, p: &Particles, scene: &Scene) -> ContactCoefficients {
     let iu = i as usize;
     let kind = ContactKind::between(p.kind[iu], None);
-    ContactCoefficients::new(scene.contacts.get(kind), p.radius_m[iu], None, p.mass_kg[iu], None)
+    ContactCoefficients::new(
+        scene.contacts.get(kind),
+        p.radius_m[iu],
+        None,
+        p.mass_kg[iu],
+        None,
+    )
 }
 
 /// A contact that is not touching this step: no force, and its history is dropped
@@ -504,10 +625,18 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         let mut p = Particles::default();
         for id in 0..1500u64 {
-            let (kind, r, fixed) = if id < 200 { (ParticleKind::Soil, 0.004, true) } else { (ParticleKind::Bubble, 0.001, false) };
+            let (kind, r, fixed) = if id < 200 {
+                (ParticleKind::Soil, 0.004, true)
+            } else {
+                (ParticleKind::Bubble, 0.001, false)
+            };
             let u = Vec3::new(rng.random(), rng.random(), rng.random());
             let pos = Vec3::new(-0.02 + 0.04 * u.x, -0.02 + 0.04 * u.y, 0.04 * u.z);
-            let v = Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
+            let v = Vec3::new(
+                rng.random::<f64>() - 0.5,
+                rng.random::<f64>() - 0.5,
+                rng.random::<f64>() - 0.5,
+            );
             p.push(id, kind, r, 1e-6, pos, v, fixed);
             p.angular_velocity_rad_s[id as usize] = v * 10.0;
         }
@@ -516,8 +645,17 @@ mod tests {
         let first_moving = p.fixed_prefix_len();
         let dt = 1e-6;
         let bits = |f: &[Vec3], t: &[Vec3], m: &[f64]| {
-            let v = |v: &[Vec3]| v[first_moving..].iter().flat_map(|x| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()]).collect::<Vec<_>>();
-            (v(f), v(t), m[first_moving..].iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+            let v = |v: &[Vec3]| {
+                v[first_moving..]
+                    .iter()
+                    .flat_map(|x| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()])
+                    .collect::<Vec<_>>()
+            };
+            (
+                v(f),
+                v(t),
+                m[first_moving..].iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            )
         };
 
         // The definition: one sweep over the slots in order, pairs then walls.
@@ -528,20 +666,47 @@ mod tests {
         let pairs = &mut slots.pairs;
         for k in 0..pairs.len() {
             let (i, j) = pairs.body[k];
-            if let Some(s) = pair_force(&p, (i, j), &pairs.coefficients[k], &mut pairs.history[k], &mut pairs.touching[k], dt) {
+            if let Some(s) = pair_force(
+                &p,
+                (i, j),
+                &pairs.coefficients[k],
+                &mut pairs.history[k],
+                &mut pairs.touching[k],
+                dt,
+            ) {
                 let (i, j) = (i as usize, j as usize);
                 if i >= first_moving {
-                    (f[i], t[i], m[i]) = (f[i] + s.force_on_i_n, t[i] + s.torque_on_i_n_m, m[i] + s.force_on_i_n.norm());
+                    (f[i], t[i], m[i]) = (
+                        f[i] + s.force_on_i_n,
+                        t[i] + s.torque_on_i_n_m,
+                        m[i] + s.force_on_i_n.norm(),
+                    );
                 }
-                (f[j], t[j], m[j]) = (f[j] - s.force_on_i_n, t[j] + s.torque_on_j_n_m, m[j] + s.force_on_i_n.norm());
+                (f[j], t[j], m[j]) = (
+                    f[j] - s.force_on_i_n,
+                    t[j] + s.torque_on_j_n_m,
+                    m[j] + s.force_on_i_n.norm(),
+                );
             }
         }
         let walls = &mut slots.walls;
         for k in 0..walls.len() {
             let (i, w) = walls.body[k];
-            if let Some(s) = wall_force(&p, &scene.walls, (i, w), &walls.coefficients[k], &mut walls.history[k], &mut walls.touching[k], dt) {
+            if let Some(s) = wall_force(
+                &p,
+                &scene.walls,
+                (i, w),
+                &walls.coefficients[k],
+                &mut walls.history[k],
+                &mut walls.touching[k],
+                dt,
+            ) {
                 let i = i as usize;
-                (f[i], t[i], m[i]) = (f[i] + s.force_on_i_n, t[i] + s.torque_on_i_n_m, m[i] + s.force_on_i_n.norm());
+                (f[i], t[i], m[i]) = (
+                    f[i] + s.force_on_i_n,
+                    t[i] + s.torque_on_i_n_m,
+                    m[i] + s.force_on_i_n.norm(),
+                );
             }
         }
         assert!(slots.walls.touching.iter().any(|&t| t) && slots.pair_counts().1 > 1000);
@@ -551,16 +716,33 @@ mod tests {
             let mut slots = ContactSlots::default();
             slots.rebuild(&list, &p, &scene);
             let mut shares = Shares::default();
-            shares.plan_with(first_moving, n, slots.pair_bodies(), slots.wall_bodies(), threads, 1);
+            shares.plan_with(
+                first_moving,
+                n,
+                slots.pair_bodies(),
+                slots.wall_bodies(),
+                threads,
+                1,
+            );
             assert_eq!(shares.list().len(), threads);
             let mut sums = ContactSums::default();
             sums.resize(n);
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
             pool.install(|| slots.step(&p, &scene, dt, &mut sums, true, &shares));
             if threads > 1 {
-                assert!(slots.owed[1..].iter().any(|o| !o.is_empty()), "some forces cross shares");
+                assert!(
+                    slots.owed[1..].iter().any(|o| !o.is_empty()),
+                    "some forces cross shares"
+                );
             }
-            assert_eq!(serial, bits(&sums.force_n, &sums.torque_n_m, &sums.magnitude_sum_n), "{threads} shares");
+            assert_eq!(
+                serial,
+                bits(&sums.force_n, &sums.torque_n_m, &sums.magnitude_sum_n),
+                "{threads} shares"
+            );
         }
     }
 }

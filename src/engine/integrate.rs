@@ -6,13 +6,13 @@
 //! Cundall local damping, when enabled, acts on the unbalanced force and moment.
 
 use super::contacts::ContactSums;
+use super::shares::{Disjoint, Shares};
 use super::{ForceBalance, Instability, State};
 use crate::math::Vec3;
 use crate::physics::fluid::{
     fully_immersed, gravity_and_buoyancy_n, sphere_inertia_kg_m2, stokes_drag_coefficient_n_s_m,
     LinearDragStep,
 };
-use super::shares::{Disjoint, Shares};
 use crate::scene::Scene;
 
 /// Per-step buffers, reused.
@@ -77,7 +77,14 @@ impl BodyTerms {
         BodyTerms {
             mass_kg,
             radius_m,
-            body_force_n: gravity_and_buoyancy_n(mass_kg, radius_m, z_m, water.surface_z_m, water.density_kg_m3, scene.gravity_m_s2),
+            body_force_n: gravity_and_buoyancy_n(
+                mass_kg,
+                radius_m,
+                z_m,
+                water.surface_z_m,
+                water.density_kg_m3,
+                scene.gravity_m_s2,
+            ),
             drag_coefficient_n_s_m: drag,
             drag_step: LinearDragStep::new(mass_kg, drag, dt_s),
             spin_gain: dt_s / sphere_inertia_kg_m2(mass_kg, radius_m),
@@ -89,7 +96,14 @@ impl BodyTerms {
     /// leaves `last` as it was: in a freshly packed sample such particles alternate
     /// with immersed ones along the arrays.
     #[inline]
-    fn of(last: &mut Option<BodyTerms>, mass_kg: f64, radius_m: f64, z_m: f64, scene: &Scene, dt_s: f64) -> BodyTerms {
+    fn of(
+        last: &mut Option<BodyTerms>,
+        mass_kg: f64,
+        radius_m: f64,
+        z_m: f64,
+        scene: &Scene,
+        dt_s: f64,
+    ) -> BodyTerms {
         let immersed = fully_immersed(radius_m, z_m, scene.water.surface_z_m);
         match *last {
             Some(t) if immersed && t.mass_kg == mass_kg && t.radius_m == radius_m => t,
@@ -108,7 +122,13 @@ impl BodyTerms {
 /// then checks them. Returns the force balance when asked for, and the first
 /// particle that is not finite or moved more than the allowed fraction of its
 /// radius (see [`instability`]).
-pub fn advance(state: &mut State, scene: &Scene, work: &mut Workspace, measure: bool, shares: &Shares) -> (Option<ForceBalance>, Option<usize>) {
+pub fn advance(
+    state: &mut State,
+    scene: &Scene,
+    work: &mut Workspace,
+    measure: bool,
+    shares: &Shares,
+) -> (Option<ForceBalance>, Option<usize>) {
     let dt = state.dt_s;
     let alpha = scene.local_damping;
     let limit = scene.max_step_displacement_fraction;
@@ -116,16 +136,29 @@ pub fn advance(state: &mut State, scene: &Scene, work: &mut Workspace, measure: 
     let (mass, radius, fixed) = (&p.mass_kg, &p.radius_m, &p.fixed);
     let c = &work.contact;
     work.first_unstable.resize(shares.list().len(), None);
-    let (position, velocity, spin) =
-        (Disjoint::new(&mut p.position_m), Disjoint::new(&mut p.velocity_m_s), Disjoint::new(&mut p.angular_velocity_rad_s));
-    let (unbalanced, applied) = (Disjoint::new(&mut work.unbalanced_n), Disjoint::new(&mut work.applied_n));
+    let (position, velocity, spin) = (
+        Disjoint::new(&mut p.position_m),
+        Disjoint::new(&mut p.velocity_m_s),
+        Disjoint::new(&mut p.angular_velocity_rad_s),
+    );
+    let (unbalanced, applied) = (
+        Disjoint::new(&mut work.unbalanced_n),
+        Disjoint::new(&mut work.applied_n),
+    );
     let first_unstable = Disjoint::new(&mut work.first_unstable);
     shares.run(|s, share| {
         let range = share.particles.clone();
         // SAFETY: the shares' particles and indices do not overlap.
         let (x, v, w, unbalanced, applied, first_unstable) = unsafe {
             let r = range.clone();
-            (position.range(r.clone()), velocity.range(r.clone()), spin.range(r.clone()), unbalanced.range(r.clone()), applied.range(r), &mut first_unstable.range(s..s + 1)[0])
+            (
+                position.range(r.clone()),
+                velocity.range(r.clone()),
+                spin.range(r.clone()),
+                unbalanced.range(r.clone()),
+                applied.range(r),
+                &mut first_unstable.range(s..s + 1)[0],
+            )
         };
         let mut last = None;
         for (k, i) in range.clone().enumerate() {
@@ -141,7 +174,10 @@ pub fn advance(state: &mut State, scene: &Scene, work: &mut Workspace, measure: 
                 applied[k] = c.magnitude_sum_n[i] + terms.body_force_n.norm() + drag * v[k].norm();
             }
             let (force, torque) = if alpha > 0.0 {
-                (local_damping(force, v[k], alpha), local_damping(c.torque_n_m[i], w[k], alpha))
+                (
+                    local_damping(force, v[k], alpha),
+                    local_damping(c.torque_n_m[i], w[k], alpha),
+                )
             } else {
                 (force, c.torque_n_m[i])
             };
@@ -154,7 +190,9 @@ pub fn advance(state: &mut State, scene: &Scene, work: &mut Workspace, measure: 
             let reach = limit * radius[range.start + k];
             x[k].is_finite() && w[k].is_finite() && v[k].norm_sq() * (dt * dt) <= reach * reach
         };
-        *first_unstable = (0..range.len()).find(|&k| !(fixed[range.start + k] || good(k))).map(|k| range.start + k);
+        *first_unstable = (0..range.len())
+            .find(|&k| !(fixed[range.start + k] || good(k)))
+            .map(|k| range.start + k);
     });
     let unstable = work.first_unstable.iter().find_map(|&i| i);
     if !measure {
@@ -165,14 +203,23 @@ pub fn advance(state: &mut State, scene: &Scene, work: &mut Workspace, measure: 
     // Serial sums: the same bits whatever the thread count.
     let unbalanced: f64 = work.unbalanced_n[start..].iter().sum();
     let applied: f64 = work.applied_n[start..].iter().sum();
-    (Some(ForceBalance { mean_unbalanced_n: unbalanced / moving, mean_applied_n: applied / moving }), unstable)
+    (
+        Some(ForceBalance {
+            mean_unbalanced_n: unbalanced / moving,
+            mean_applied_n: applied / moving,
+        }),
+        unstable,
+    )
 }
 
 /// What went wrong with particle `i` (found by [`advance`]) after the step.
 pub fn instability(state: &State, scene: &Scene, i: usize) -> Instability {
     let p = &state.particles;
     let dt = state.dt_s;
-    let what = if !p.position_m[i].is_finite() || !p.velocity_m_s[i].is_finite() || !p.angular_velocity_rad_s[i].is_finite() {
+    let what = if !p.position_m[i].is_finite()
+        || !p.velocity_m_s[i].is_finite()
+        || !p.angular_velocity_rad_s[i].is_finite()
+    {
         "has a non-finite position or velocity".to_string()
     } else {
         let moved = p.velocity_m_s[i].norm() * dt;

@@ -21,11 +21,11 @@ pub use contacts::ContactState;
 pub use shares::set_min_share_work;
 pub use timestep::critical_time_step_s;
 
+use crate::neighbour::{NeighbourList, Refresh};
 use crate::particles::Particles;
 use crate::scene::Scene;
 use contacts::ContactSlots;
 use shares::Shares;
-use crate::neighbour::{NeighbourList, Refresh};
 use std::time::{Duration, Instant};
 
 /// Smallest number of items (contact slots or particles) a parallel loop or a
@@ -107,7 +107,11 @@ pub struct ForceBalance {
 impl ForceBalance {
     /// The ratio; zero when nothing moves or nothing acts.
     pub fn ratio(&self) -> f64 {
-        if self.mean_applied_n > 0.0 { self.mean_unbalanced_n / self.mean_applied_n } else { 0.0 }
+        if self.mean_applied_n > 0.0 {
+            self.mean_unbalanced_n / self.mean_applied_n
+        } else {
+            0.0
+        }
     }
 }
 
@@ -145,10 +149,14 @@ impl Engine {
     /// Advances one step. `measure_balance` asks for the force balance of this step.
     pub fn step(&mut self, measure_balance: bool) -> Result<Option<ForceBalance>, Instability> {
         let t0 = Instant::now();
-        match self.neighbours.refresh(&self.state.particles, &self.scene.walls, self.scene.skin_m) {
+        match self
+            .neighbours
+            .refresh(&self.state.particles, &self.scene.walls, self.scene.skin_m)
+        {
             Refresh::Kept => {}
             refreshed => {
-                self.slots.rebuild(&self.neighbours, &self.state.particles, &self.scene);
+                self.slots
+                    .rebuild(&self.neighbours, &self.state.particles, &self.scene);
                 match refreshed {
                     Refresh::Rebuilt => self.timers.neighbour_builds += 1,
                     _ => self.timers.neighbour_relists += 1,
@@ -158,11 +166,30 @@ impl Engine {
         let t1 = Instant::now();
         let p = &self.state.particles;
         let (pairs, walls) = (self.slots.pair_bodies(), self.slots.wall_bodies());
-        self.shares.plan(p.fixed_prefix_len(), p.len(), pairs, walls, rayon::current_num_threads());
+        self.shares.plan(
+            p.fixed_prefix_len(),
+            p.len(),
+            pairs,
+            walls,
+            rayon::current_num_threads(),
+        );
         self.work.resize(p.len());
-        self.slots.step(p, &self.scene, self.state.dt_s, &mut self.work.contact, measure_balance, &self.shares);
+        self.slots.step(
+            p,
+            &self.scene,
+            self.state.dt_s,
+            &mut self.work.contact,
+            measure_balance,
+            &self.shares,
+        );
         let t2 = Instant::now();
-        let (balance, unstable) = integrate::advance(&mut self.state, &self.scene, &mut self.work, measure_balance, &self.shares);
+        let (balance, unstable) = integrate::advance(
+            &mut self.state,
+            &self.scene,
+            &mut self.work,
+            measure_balance,
+            &self.shares,
+        );
         self.state.step += 1;
         self.state.time_s = self.state.step as f64 * self.state.dt_s;
         let t3 = Instant::now();
@@ -189,7 +216,11 @@ impl Engine {
     /// The phase timers so far, with the current candidate and touching pairs.
     pub fn profile(&self) -> PhaseTimers {
         let (candidate_pairs, touching_pairs) = self.slots.pair_counts();
-        PhaseTimers { candidate_pairs, touching_pairs, ..self.timers }
+        PhaseTimers {
+            candidate_pairs,
+            touching_pairs,
+            ..self.timers
+        }
     }
 
     /// Candidate particle pairs and particle–wall pairs in the current lists.
@@ -215,10 +246,21 @@ impl Engine {
         velocity_m_s: crate::math::Vec3,
         fixed: bool,
     ) {
-        self.state.particles.push(id, kind, radius_m, mass_kg, position_m, velocity_m_s, fixed);
+        self.state
+            .particles
+            .push(id, kind, radius_m, mass_kg, position_m, velocity_m_s, fixed);
         let (pairs_from, walls_from) = (self.neighbours.pairs.len(), self.neighbours.wall_pairs.len());
-        if self.neighbours.append_last(&self.state.particles, &self.scene.walls, self.scene.skin_m) {
-            self.slots.append(&self.neighbours, pairs_from, walls_from, &self.state.particles, &self.scene);
+        if self
+            .neighbours
+            .append_last(&self.state.particles, &self.scene.walls, self.scene.skin_m)
+        {
+            self.slots.append(
+                &self.neighbours,
+                pairs_from,
+                walls_from,
+                &self.state.particles,
+                &self.scene,
+            );
         }
     }
 

@@ -48,12 +48,34 @@ impl Shares {
     /// the [`set_min_share_work`] of work each (by default [`MIN_CHUNK`]: below
     /// that, waking a thread costs more than the work). `pairs` are the pair slots'
     /// bodies (sorted by j), `walls` the wall slots' (sorted by particle).
-    pub fn plan(&mut self, first_moving: usize, n: usize, pairs: &[(u32, u32)], walls: &[(u32, u32)], threads: usize) {
-        self.plan_with(first_moving, n, pairs, walls, threads, MIN_SHARE_WORK.load(Ordering::Relaxed));
+    pub fn plan(
+        &mut self,
+        first_moving: usize,
+        n: usize,
+        pairs: &[(u32, u32)],
+        walls: &[(u32, u32)],
+        threads: usize,
+    ) {
+        self.plan_with(
+            first_moving,
+            n,
+            pairs,
+            walls,
+            threads,
+            MIN_SHARE_WORK.load(Ordering::Relaxed),
+        );
     }
 
     /// [`Shares::plan`] with at least `min_work` per share.
-    pub fn plan_with(&mut self, first_moving: usize, n: usize, pairs: &[(u32, u32)], walls: &[(u32, u32)], threads: usize, min_work: usize) {
+    pub fn plan_with(
+        &mut self,
+        first_moving: usize,
+        n: usize,
+        pairs: &[(u32, u32)],
+        walls: &[(u32, u32)],
+        threads: usize,
+        min_work: usize,
+    ) {
         self.first_moving = first_moving;
         self.list.clear();
         let slots_before = |b: usize| pairs.partition_point(|&(_, j)| (j as usize) < b);
@@ -135,7 +157,11 @@ unsafe impl<T: Send> Send for Disjoint<'_, T> {}
 impl<'a, T> Disjoint<'a, T> {
     /// Takes the slice for the duration of the borrow.
     pub fn new(slice: &'a mut [T]) -> Self {
-        Disjoint { ptr: slice.as_mut_ptr(), len: slice.len(), _borrow: PhantomData }
+        Disjoint {
+            ptr: slice.as_mut_ptr(),
+            len: slice.len(),
+            _borrow: PhantomData,
+        }
     }
 
     /// The elements `range`.
@@ -145,7 +171,11 @@ impl<'a, T> Disjoint<'a, T> {
     /// its own particles, slots or entry.
     #[allow(clippy::mut_from_ref)] // the point of the type; see the safety contract
     pub unsafe fn range(&self, range: Range<usize>) -> &mut [T] {
-        assert!(range.start <= range.end && range.end <= self.len, "range {range:?} outside 0..{}", self.len);
+        assert!(
+            range.start <= range.end && range.end <= self.len,
+            "range {range:?} outside 0..{}",
+            self.len
+        );
         // SAFETY: in bounds (checked above) and not aliased (the caller's promise).
         unsafe { std::slice::from_raw_parts_mut(self.ptr.add(range.start), range.end - range.start) }
     }
@@ -170,7 +200,10 @@ mod tests {
             assert_eq!(list.len(), threads);
             assert_eq!(list[0].particles.start, first_moving);
             assert_eq!(list.last().unwrap().particles.end, n);
-            assert_eq!((list[0].pair_slots.start, list.last().unwrap().pair_slots.end), (0, pairs.len()));
+            assert_eq!(
+                (list[0].pair_slots.start, list.last().unwrap().pair_slots.end),
+                (0, pairs.len())
+            );
             assert_eq!(list.last().unwrap().wall_slots.end, walls.len());
             for w in list.windows(2) {
                 assert_eq!(w[0].particles.end, w[1].particles.start);
@@ -178,8 +211,12 @@ mod tests {
                 assert_eq!(w[0].wall_slots.end, w[1].wall_slots.start);
             }
             for s in list {
-                assert!(pairs[s.pair_slots.clone()].iter().all(|&(_, j)| s.particles.contains(&(j as usize))));
-                assert!(walls[s.wall_slots.clone()].iter().all(|&(i, _)| s.particles.contains(&(i as usize))));
+                assert!(pairs[s.pair_slots.clone()]
+                    .iter()
+                    .all(|&(_, j)| s.particles.contains(&(j as usize))));
+                assert!(walls[s.wall_slots.clone()]
+                    .iter()
+                    .all(|&(i, _)| s.particles.contains(&(i as usize))));
                 // About equal work: slots plus particles within 1 % of the mean.
                 let work = s.pair_slots.len() + s.particles.len();
                 let mean = (pairs.len() + n - first_moving) / threads;
@@ -192,6 +229,13 @@ mod tests {
     fn little_work_is_one_share() {
         let mut shares = Shares::default();
         shares.plan(0, 100, &[(0, 1)], &[], 8);
-        assert_eq!(shares.list(), [Share { particles: 0..100, pair_slots: 0..1, wall_slots: 0..0 }]);
+        assert_eq!(
+            shares.list(),
+            [Share {
+                particles: 0..100,
+                pair_slots: 0..1,
+                wall_slots: 0..0
+            }]
+        );
     }
 }

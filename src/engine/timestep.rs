@@ -30,8 +30,14 @@ pub fn critical_time_step_s(particles: &Particles, scene: &Scene) -> Option<f64>
         let wall = scene.contacts.get(ContactKind::between(kind, None));
         consider((m / normal_stiffness_n_m(wall.effective_modulus_pa, r, None)).sqrt());
         for (k, e) in extremes.iter().enumerate() {
-            let Some((m_other, r_min, r_max, all_fixed)) = *e else { continue };
-            let other_kind = if k == 0 { ParticleKind::Soil } else { ParticleKind::Bubble };
+            let Some((m_other, r_min, r_max, all_fixed)) = *e else {
+                continue;
+            };
+            let other_kind = if k == 0 {
+                ParticleKind::Soil
+            } else {
+                ParticleKind::Bubble
+            };
             let material = scene.contacts.get(ContactKind::between(kind, Some(other_kind)));
             let r_other = r.clamp(r_min, r_max);
             let m_c = contact_mass_kg(m, if all_fixed { None } else { Some(m_other) });

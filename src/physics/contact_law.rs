@@ -226,11 +226,19 @@ pub fn rolling_resistance_linear(
     let shear_magnitude = shear.norm();
     let sliding = shear_magnitude > shear_limit_n;
     if sliding {
-        shear = if shear_magnitude > 0.0 { shear * (shear_limit_n / shear_magnitude) } else { Vec3::ZERO };
+        shear = if shear_magnitude > 0.0 {
+            shear * (shear_limit_n / shear_magnitude)
+        } else {
+            Vec3::ZERO
+        };
     }
     history.shear_force_n = shear;
     // The shear dashpot acts only while sticking (PFC: no dashpot force when sliding).
-    let shear_dashpot = if sliding { Vec3::ZERO } else { tangential_velocity * c.shear_damping_n_s_m };
+    let shear_dashpot = if sliding {
+        Vec3::ZERO
+    } else {
+        tangential_velocity * c.shear_damping_n_s_m
+    };
     let tangential_force_on_i = shear + shear_dashpot;
 
     // Rolling: relative bend rotation increment, projected onto the contact plane.
@@ -240,7 +248,11 @@ pub fn rolling_resistance_linear(
     let rolling_limit_n_m = c.rolling_limit_arm_m * linear_normal_n;
     let rolling_magnitude = rolling.norm();
     if rolling_magnitude > rolling_limit_n_m {
-        rolling = if rolling_magnitude > 0.0 { rolling * (rolling_limit_n_m / rolling_magnitude) } else { Vec3::ZERO };
+        rolling = if rolling_magnitude > 0.0 {
+            rolling * (rolling_limit_n_m / rolling_magnitude)
+        } else {
+            Vec3::ZERO
+        };
     }
     history.rolling_moment_n_m = rolling;
 
@@ -290,7 +302,12 @@ mod tests {
             ..Default::default()
         };
         let mut h = ContactHistory::default();
-        let k = kin(Vec3::new(0.0, 0.0, 1.0), 1e-3, Vec3::new(10.0, 0.0, 0.0), Vec3::ZERO);
+        let k = kin(
+            Vec3::new(0.0, 0.0, 1.0),
+            1e-3,
+            Vec3::new(10.0, 0.0, 0.0),
+            Vec3::ZERO,
+        );
         let out = rolling_resistance_linear(&c, &k, 1e-3, &mut h);
         assert!(out.sliding);
         assert!((h.shear_force_n.norm() - 0.4).abs() < 1e-12);
@@ -298,8 +315,15 @@ mod tests {
 
     #[test]
     fn stored_shear_force_follows_rotated_plane_without_normal_part() {
-        let mut h = ContactHistory { shear_force_n: Vec3::new(1.0, 0.0, 0.0), ..Default::default() };
-        let c = ContactCoefficients { normal_stiffness_n_m: 1e6, friction: 10.0, ..Default::default() };
+        let mut h = ContactHistory {
+            shear_force_n: Vec3::new(1.0, 0.0, 0.0),
+            ..Default::default()
+        };
+        let c = ContactCoefficients {
+            normal_stiffness_n_m: 1e6,
+            friction: 10.0,
+            ..Default::default()
+        };
         let tilted = Vec3::new(0.1, 0.0, 1.0) / (1.01f64).sqrt();
         rolling_resistance_linear(&c, &kin(tilted, 1e-3, Vec3::ZERO, Vec3::ZERO), 1e-5, &mut h);
         assert!(h.shear_force_n.dot(tilted).abs() < 1e-14);
@@ -316,9 +340,17 @@ mod tests {
             ..Default::default()
         };
         let mut h = ContactHistory::default();
-        let k = kin(Vec3::new(0.0, 0.0, 1.0), 1e-3, Vec3::ZERO, Vec3::new(100.0, 0.0, 0.0));
+        let k = kin(
+            Vec3::new(0.0, 0.0, 1.0),
+            1e-3,
+            Vec3::ZERO,
+            Vec3::new(100.0, 0.0, 0.0),
+        );
         rolling_resistance_linear(&c, &k, 1.0, &mut h);
         assert!((h.rolling_moment_n_m.norm() - 0.3 * 0.01 * 1.0).abs() < 1e-15);
-        assert!(h.rolling_moment_n_m.x < 0.0, "the moment opposes the relative rotation");
+        assert!(
+            h.rolling_moment_n_m.x < 0.0,
+            "the moment opposes the relative rotation"
+        );
     }
 }

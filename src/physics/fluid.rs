@@ -79,7 +79,11 @@ pub fn gravity_and_buoyancy_n(
     gravity_m_s2: f64,
 ) -> Vec3 {
     let immersed = immersed_volume_m3(radius_m, z_m, surface_z_m);
-    Vec3::new(0.0, 0.0, (water_density_kg_m3 * immersed - mass_kg) * gravity_m_s2)
+    Vec3::new(
+        0.0,
+        0.0,
+        (water_density_kg_m3 * immersed - mass_kg) * gravity_m_s2,
+    )
 }
 
 /// Stokes drag coefficient `6 π η R` (MODEL.md §3, `F_drag = −6 π η R v`) times the
@@ -143,17 +147,26 @@ impl LinearDragStep {
     pub fn new(mass_kg: f64, drag_coefficient_n_s_m: f64, dt_s: f64) -> Self {
         let x = drag_coefficient_n_s_m * dt_s / mass_kg;
         if x == 0.0 {
-            return LinearDragStep { decay: 1.0, gain_s_kg: dt_s / mass_kg };
+            return LinearDragStep {
+                decay: 1.0,
+                gain_s_kg: dt_s / mass_kg,
+            };
         }
         // Below 1e-4 the series is exact to double precision and far cheaper than exp
         // (soil grains in water have x ~ 1e-7).
         let (decay, phi) = if x < 1e-4 {
-            (1.0 - x * (1.0 - x * (0.5 - x / 6.0)), 1.0 - x * (0.5 - x * (1.0 / 6.0 - x / 24.0)))
+            (
+                1.0 - x * (1.0 - x * (0.5 - x / 6.0)),
+                1.0 - x * (0.5 - x * (1.0 / 6.0 - x / 24.0)),
+            )
         } else {
             let decay_minus_one = (-x).exp_m1(); // one transcendental call for both
             (1.0 + decay_minus_one, -decay_minus_one / x)
         };
-        LinearDragStep { decay, gain_s_kg: dt_s / mass_kg * phi }
+        LinearDragStep {
+            decay,
+            gain_s_kg: dt_s / mass_kg * phi,
+        }
     }
 
     /// The velocity after the step from `velocity_m_s` under the constant `force_n`.

@@ -56,14 +56,22 @@ pub enum StageEnd<R> {
 
 /// Path of the periodic checkpoint written beside `output` (`NAME.periodic.h5`).
 pub fn periodic_path(output: &Path) -> PathBuf {
-    let stem = output.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let stem = output
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     output.with_file_name(format!("{stem}.periodic.h5"))
 }
 
 /// The program version recorded in checkpoints, with the git commit it was built
 /// from (see `build.rs`).
-pub const PROGRAM_VERSION: &str =
-    concat!("sparge-pipe ", env!("CARGO_PKG_VERSION"), " (", env!("SPARGE_PIPE_COMMIT"), ")");
+pub const PROGRAM_VERSION: &str = concat!(
+    "sparge-pipe ",
+    env!("CARGO_PKG_VERSION"),
+    " (",
+    env!("SPARGE_PIPE_COMMIT"),
+    ")"
+);
 
 /// The configuration a resumed stage continues with: the checkpoint's own, or
 /// `given` when it differs from it only in the stop criteria (`sparge.max_time_s`,
@@ -88,7 +96,9 @@ pub fn resumed_config(stored: Config, given: Option<&Config>) -> anyhow::Result<
 /// The provenance of a resumed run: its own, plus this invocation.
 pub fn resumed_provenance(stored: &Provenance) -> Provenance {
     let mut provenance = stored.clone();
-    provenance.resumed_by.push(format!("{PROGRAM_VERSION}: {}", command_line()));
+    provenance
+        .resumed_by
+        .push(format!("{PROGRAM_VERSION}: {}", command_line()));
     provenance
 }
 
@@ -100,13 +110,19 @@ pub fn command_line() -> String {
 /// Provenance of the checkpoint `output` made from `parent` (read from
 /// `parent_path`). The parent path is recorded relative to the output's directory,
 /// so a study folder can be moved whole.
-pub fn child_provenance(seed: u64, output: &Path, parent_path: &Path, parent: &Checkpoint) -> anyhow::Result<Provenance> {
+pub fn child_provenance(
+    seed: u64,
+    output: &Path,
+    parent_path: &Path,
+    parent: &Checkpoint,
+) -> anyhow::Result<Provenance> {
     Ok(Provenance {
         program_version: PROGRAM_VERSION.to_string(),
         seed,
         parent_path: Some(relative_to_dir_of(output, parent_path).display().to_string()),
         parent_sha256: Some(
-            checkpoint::file_sha256(parent_path).with_context(|| format!("checksumming {}", parent_path.display()))?,
+            checkpoint::file_sha256(parent_path)
+                .with_context(|| format!("checksumming {}", parent_path.display()))?,
         ),
         parent_stage: Some(parent.stage.clone()),
         command_line: command_line(),
@@ -168,7 +184,13 @@ mod tests {
 
     #[test]
     fn parent_paths_are_recorded_relative_to_the_child() {
-        assert_eq!(relative_to_dir_of(Path::new("/a/b/settle.h5"), Path::new("/a/b/pack.h5")), Path::new("pack.h5"));
-        assert_eq!(relative_to_dir_of(Path::new("/a/c/sparge.h5"), Path::new("/a/b/settle.h5")), Path::new("../b/settle.h5"));
+        assert_eq!(
+            relative_to_dir_of(Path::new("/a/b/settle.h5"), Path::new("/a/b/pack.h5")),
+            Path::new("pack.h5")
+        );
+        assert_eq!(
+            relative_to_dir_of(Path::new("/a/c/sparge.h5"), Path::new("/a/b/settle.h5")),
+            Path::new("../b/settle.h5")
+        );
     }
 }

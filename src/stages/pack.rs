@@ -6,17 +6,17 @@
 //! the same packing on any machine; its state is recorded in the checkpoint.
 
 use crate::checkpoint::{self, Checkpoint, Provenance, RngState, Status};
-use crate::engine::{ContactState, State};
-use crate::scene::{box_walls, kept_free_nozzle, nozzle_box};
-use anyhow::Context;
-use std::collections::BTreeMap;
-use std::path::Path;
 use crate::config::{Config, PackAmount, SizeDistribution};
+use crate::engine::{ContactState, State};
 use crate::math::Vec3;
 use crate::particles::{ParticleKind, Particles};
 use crate::physics::fluid::sphere_volume_m3;
+use crate::scene::{box_walls, kept_free_nozzle, nozzle_box};
+use anyhow::Context;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::collections::BTreeMap;
+use std::path::Path;
 
 /// Random stream used by `pack` (each stage draws from its own stream).
 pub const PACK_STREAM: u64 = 0;
@@ -31,8 +31,16 @@ pub use crate::math::Aabb;
 pub fn pack_region(config: &Config) -> Aabb {
     let (b, r) = (&config.r#box, &config.pack.region);
     Aabb {
-        min_m: Vec3::new(r.x_min_m.unwrap_or(-b.x_m / 2.0), r.y_min_m.unwrap_or(-b.y_m / 2.0), r.z_min_m.unwrap_or(0.0)),
-        max_m: Vec3::new(r.x_max_m.unwrap_or(b.x_m / 2.0), r.y_max_m.unwrap_or(b.y_m / 2.0), r.z_max_m.unwrap_or(b.z_m)),
+        min_m: Vec3::new(
+            r.x_min_m.unwrap_or(-b.x_m / 2.0),
+            r.y_min_m.unwrap_or(-b.y_m / 2.0),
+            r.z_min_m.unwrap_or(0.0),
+        ),
+        max_m: Vec3::new(
+            r.x_max_m.unwrap_or(b.x_m / 2.0),
+            r.y_max_m.unwrap_or(b.y_m / 2.0),
+            r.z_max_m.unwrap_or(b.z_m),
+        ),
     }
 }
 
@@ -92,7 +100,9 @@ pub fn requested_count(config: &Config, region: &Aabb) -> usize {
     match config.pack.amount {
         PackAmount::Count(n) => n,
         // PFC `ball distribute`: solid volume (1 − porosity) of the region.
-        PackAmount::Porosity(p) => ((1.0 - p) * open_volume_m3(config, region) / config.soil.size.mean_volume_m3()).round() as usize,
+        PackAmount::Porosity(p) => {
+            ((1.0 - p) * open_volume_m3(config, region) / config.soil.size.mean_volume_m3()).round() as usize
+        }
     }
 }
 
@@ -114,10 +124,20 @@ impl PlacementGrid {
     fn new(region: &Aabb, cell_m: f64) -> Self {
         let d = region.max_m - region.min_m;
         let dims = [d.x, d.y, d.z].map(|s| ((s / cell_m).ceil() as usize).max(1));
-        PlacementGrid { origin_m: region.min_m, cell_m, dims, cells: vec![Vec::new(); dims[0] * dims[1] * dims[2]] }
+        PlacementGrid {
+            origin_m: region.min_m,
+            cell_m,
+            dims,
+            cells: vec![Vec::new(); dims[0] * dims[1] * dims[2]],
+        }
     }
     fn coords(&self, p: Vec3) -> [usize; 3] {
-        let c = |k: usize| (((p.axis(k) - self.origin_m.axis(k)) / self.cell_m).floor().max(0.0) as usize).min(self.dims[k] - 1);
+        let c = |k: usize| {
+            (((p.axis(k) - self.origin_m.axis(k)) / self.cell_m)
+                .floor()
+                .max(0.0) as usize)
+                .min(self.dims[k] - 1)
+        };
         [c(0), c(1), c(2)]
     }
     fn index(&self, c: [usize; 3]) -> usize {
@@ -150,9 +170,10 @@ impl PlacementGrid {
 fn draw_radius(size: &SizeDistribution, rng: &mut ChaCha8Rng) -> f64 {
     match *size {
         SizeDistribution::Monosize { radius_m } => radius_m,
-        SizeDistribution::Uniform { min_radius_m, max_radius_m } => {
-            min_radius_m + (max_radius_m - min_radius_m) * rng.random::<f64>()
-        }
+        SizeDistribution::Uniform {
+            min_radius_m,
+            max_radius_m,
+        } => min_radius_m + (max_radius_m - min_radius_m) * rng.random::<f64>(),
     }
 }
 
@@ -183,7 +204,12 @@ pub fn pack(config: &Config) -> Result<PackOutcome, PackError> {
         let span = extent - Vec3::new(2.0 * r, 2.0 * r, 2.0 * r);
         let mut placed = false;
         for _ in 0..config.pack.max_attempts_per_particle {
-            let p = lo + Vec3::new(span.x * rng.random::<f64>(), span.y * rng.random::<f64>(), span.z * rng.random::<f64>());
+            let p = lo
+                + Vec3::new(
+                    span.x * rng.random::<f64>(),
+                    span.y * rng.random::<f64>(),
+                    span.z * rng.random::<f64>(),
+                );
             if !grid.overlaps(p, r, &particles) && !in_nozzle(p, r) {
                 let mass = config.soil.density_kg_m3 * sphere_volume_m3(r);
                 particles.push(next as u64, ParticleKind::Soil, r, mass, p, Vec3::ZERO, false);
@@ -205,7 +231,11 @@ pub fn pack(config: &Config) -> Result<PackOutcome, PackError> {
     Ok(PackOutcome {
         particles,
         region,
-        rng: RngState { seed: config.seed, stream: PACK_STREAM, word_pos: rng.get_word_pos() },
+        rng: RngState {
+            seed: config.seed,
+            stream: PACK_STREAM,
+            word_pos: rng.get_word_pos(),
+        },
         solid_fraction: solid_m3 / open_m3,
     })
 }
@@ -225,9 +255,17 @@ pub fn pack_to_file(config: &Config, output: &Path, force: bool) -> anyhow::Resu
         stage: "pack".into(),
         status: Status::Final,
         config_yaml: crate::config::to_yaml(config),
-        state: State { particles: outcome.particles.clone(), step: 0, time_s: 0.0, dt_s: 0.0 },
+        state: State {
+            particles: outcome.particles.clone(),
+            step: 0,
+            time_s: 0.0,
+            dt_s: 0.0,
+        },
         contacts: ContactState::default(),
-        walls: box_walls(config).into_iter().chain(kept_free_nozzle(config)).collect(),
+        walls: box_walls(config)
+            .into_iter()
+            .chain(kept_free_nozzle(config))
+            .collect(),
         rng: Some(outcome.rng),
         provenance: Provenance {
             program_version: super::PROGRAM_VERSION.to_string(),
@@ -278,7 +316,9 @@ mod tests {
         let out = pack(&small_config()).unwrap();
         for (p, r) in out.particles.position_m.iter().zip(&out.particles.radius_m) {
             for k in 0..3 {
-                assert!(p.axis(k) - r >= out.region.min_m.axis(k) && p.axis(k) + r <= out.region.max_m.axis(k));
+                assert!(
+                    p.axis(k) - r >= out.region.min_m.axis(k) && p.axis(k) + r <= out.region.max_m.axis(k)
+                );
             }
         }
     }
@@ -300,7 +340,8 @@ mod tests {
         c.sparge.nozzle_size_m = [0.02, 0.02, 0.01];
         let region = pack_region(&c);
         // The nozzle box (bottom on the floor) lies inside the 0.05 m region.
-        let expected = (0.2 * (0.05f64.powi(3) - 0.02 * 0.02 * 0.01) / sphere_volume_m3(0.002)).round() as usize;
+        let expected =
+            (0.2 * (0.05f64.powi(3) - 0.02 * 0.02 * 0.01) / sphere_volume_m3(0.002)).round() as usize;
         assert_eq!(requested_count(&c, &region), expected);
     }
 
@@ -312,7 +353,9 @@ mod tests {
         c.pack.amount = PackAmount::Porosity(0.64);
         c.pack.max_attempts_per_particle = 20;
         match pack(&c) {
-            Err(PackError::Stuck { placed, requested, .. }) => assert!(placed < requested),
+            Err(PackError::Stuck {
+                placed, requested, ..
+            }) => assert!(placed < requested),
             other => panic!("expected Stuck, got {other:?}"),
         }
     }

@@ -53,7 +53,11 @@ fn fingerprint(config: &Config, stage: StageName) -> String {
         let kept_free = (c.sparge.nozzle_mode == NozzleMode::KeptFree).then(|| c.sparge.clone());
         c.sparge = defaults.sparge.clone();
         if let Some(s) = kept_free {
-            (c.sparge.nozzle_mode, c.sparge.nozzle_size_m, c.sparge.nozzle_center_xy_m) = (s.nozzle_mode, s.nozzle_size_m, s.nozzle_center_xy_m);
+            (
+                c.sparge.nozzle_mode,
+                c.sparge.nozzle_size_m,
+                c.sparge.nozzle_center_xy_m,
+            ) = (s.nozzle_mode, s.nozzle_size_m, s.nozzle_center_xy_m);
         }
         c.contacts.soil_bubble = defaults.contacts.soil_bubble.clone();
         c.contacts.bubble_bubble = defaults.contacts.bubble_bubble.clone();
@@ -80,7 +84,12 @@ pub fn stage_output(dir: &Path, stage: StageName) -> PathBuf {
 }
 
 /// Whether `output` is an up-to-date result of `stage` for `config` and `parent`.
-fn up_to_date(output: &Path, stage: StageName, config: &Config, parent: Option<&Path>) -> anyhow::Result<bool> {
+fn up_to_date(
+    output: &Path,
+    stage: StageName,
+    config: &Config,
+    parent: Option<&Path>,
+) -> anyhow::Result<bool> {
     if !output.exists() {
         return Ok(false);
     }
@@ -91,7 +100,9 @@ fn up_to_date(output: &Path, stage: StageName, config: &Config, parent: Option<&
     }
     match parent {
         None => Ok(true),
-        Some(parent) => Ok(existing.provenance.parent_sha256.as_deref() == Some(&checkpoint::file_sha256(parent)?)),
+        Some(parent) => {
+            Ok(existing.provenance.parent_sha256.as_deref() == Some(&checkpoint::file_sha256(parent)?))
+        }
     }
 }
 
@@ -106,21 +117,39 @@ fn resumable(periodic: &Path, config: &Config, stage: StageName) -> bool {
 
 /// Runs the stages of `config.output.stages` into `dir`, telling `report` about
 /// each stage as soon as it is done.
-pub fn run_pipeline(config: &Config, dir: &Path, force: bool, report: &mut dyn FnMut(&StageRun)) -> anyhow::Result<Vec<StageRun>> {
-    let mut runs = Reported { runs: Vec::new(), report };
+pub fn run_pipeline(
+    config: &Config,
+    dir: &Path,
+    force: bool,
+    report: &mut dyn FnMut(&StageRun),
+) -> anyhow::Result<Vec<StageRun>> {
+    let mut runs = Reported {
+        runs: Vec::new(),
+        report,
+    };
     let mut parent: Option<PathBuf> = None;
     for &stage in &config.output.stages {
         let output = stage_output(dir, stage);
         if stage == StageName::Analyze {
             // Cheap and derived only from its input: always made again.
-            let Some(input) = parent.clone() else { bail!("analyze needs a sparge stage before it in output.stages") };
-            let analysis = crate::analyze::analyze_file(&input, &output, &crate::analyze::AnalyzeOptions::default())?;
+            let Some(input) = parent.clone() else {
+                bail!("analyze needs a sparge stage before it in output.stages")
+            };
+            let analysis =
+                crate::analyze::analyze_file(&input, &output, &crate::analyze::AnalyzeOptions::default())?;
             let summary = crate::analyze::output::terminal_summary(&analysis);
-            runs.push(StageRun::Ran { stage, output: output.clone(), summary });
+            runs.push(StageRun::Ran {
+                stage,
+                output: output.clone(),
+                summary,
+            });
             continue;
         }
         if up_to_date(&output, stage, config, parent.as_deref())? {
-            runs.push(StageRun::UpToDate { stage, output: output.clone() });
+            runs.push(StageRun::UpToDate {
+                stage,
+                output: output.clone(),
+            });
             parent = Some(output);
             continue;
         }
@@ -140,7 +169,11 @@ pub fn run_pipeline(config: &Config, dir: &Path, force: bool, report: &mut dyn F
                     outcome.particles.len(),
                     outcome.solid_fraction
                 );
-                runs.push(StageRun::Ran { stage, output: output.clone(), summary });
+                runs.push(StageRun::Ran {
+                    stage,
+                    output: output.clone(),
+                    summary,
+                });
             }
             StageName::Settle | StageName::Sparge => {
                 let Some(input) = parent.clone() else {
@@ -163,7 +196,11 @@ pub fn run_pipeline(config: &Config, dir: &Path, force: bool, report: &mut dyn F
                     summarise(sparge::sparge(&options)?, sparge::describe)
                 };
                 match end {
-                    StageEnd::Finished(summary) => runs.push(StageRun::Ran { stage, output: output.clone(), summary }),
+                    StageEnd::Finished(summary) => runs.push(StageRun::Ran {
+                        stage,
+                        output: output.clone(),
+                        summary,
+                    }),
                     StageEnd::Paused { periodic, .. } => {
                         runs.push(StageRun::Paused { stage, periodic });
                         return Ok(runs.runs);
@@ -181,7 +218,15 @@ pub fn run_pipeline(config: &Config, dir: &Path, force: bool, report: &mut dyn F
 fn summarise<R>(end: StageEnd<R>, describe: fn(&R) -> String) -> StageEnd<String> {
     match end {
         StageEnd::Finished(report) => StageEnd::Finished(describe(&report)),
-        StageEnd::Paused { step, periodic, report } => StageEnd::Paused { step, periodic, report: describe(&report) },
+        StageEnd::Paused {
+            step,
+            periodic,
+            report,
+        } => StageEnd::Paused {
+            step,
+            periodic,
+            report: describe(&report),
+        },
     }
 }
 
@@ -211,14 +256,32 @@ mod tests {
             c
         };
         for stage in [StageName::Pack, StageName::Settle] {
-            let (a, b) = (resized(NozzleMode::RemoveSoil, 0.01), resized(NozzleMode::RemoveSoil, 0.02));
-            assert_eq!(fingerprint(&a, stage), fingerprint(&b, stage), "{stage:?}: remove_soil nozzle is a sparge key");
-            let (a, b) = (resized(NozzleMode::KeptFree, 0.01), resized(NozzleMode::KeptFree, 0.02));
-            assert_ne!(fingerprint(&a, stage), fingerprint(&b, stage), "{stage:?}: a nozzle kept free shapes the bed");
+            let (a, b) = (
+                resized(NozzleMode::RemoveSoil, 0.01),
+                resized(NozzleMode::RemoveSoil, 0.02),
+            );
+            assert_eq!(
+                fingerprint(&a, stage),
+                fingerprint(&b, stage),
+                "{stage:?}: remove_soil nozzle is a sparge key"
+            );
+            let (a, b) = (
+                resized(NozzleMode::KeptFree, 0.01),
+                resized(NozzleMode::KeptFree, 0.02),
+            );
+            assert_ne!(
+                fingerprint(&a, stage),
+                fingerprint(&b, stage),
+                "{stage:?}: a nozzle kept free shapes the bed"
+            );
             let mut c = resized(NozzleMode::KeptFree, 0.01);
             let before = fingerprint(&c, stage);
             c.sparge.injection_interval_s *= 2.0;
-            assert_eq!(before, fingerprint(&c, stage), "{stage:?}: other sparge keys stay sparge's");
+            assert_eq!(
+                before,
+                fingerprint(&c, stage),
+                "{stage:?}: other sparge keys stay sparge's"
+            );
         }
     }
 }

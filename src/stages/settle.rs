@@ -5,7 +5,10 @@
 //! Owns the stop rule, periodic checkpoints and resume. Resume is exact: a run split
 //! by `--resume` ends in the same particle state, bit for bit, as one run.
 
-use super::{child_provenance, create_parent_dir, periodic_path, refuse_overwrite, remove_periodic, StageEnd, StageOptions};
+use super::{
+    child_provenance, create_parent_dir, periodic_path, refuse_overwrite, remove_periodic, StageEnd,
+    StageOptions,
+};
 use crate::checkpoint::{self, Checkpoint, Status};
 use crate::config::{self, Config, TimeStepConfig};
 use crate::engine::{critical_time_step_s, Engine, ForceBalance, PhaseTimers, State};
@@ -61,7 +64,10 @@ pub fn choose_time_step_s(config: &Config, state: &State, scene: &Scene) -> anyh
     };
     match config.numerics.time_step {
         TimeStepConfig::Auto { safety } => Ok(safety * critical),
-        TimeStepConfig::Fixed { dt_s, unchecked: false } if dt_s > critical => Err(config::key_error(
+        TimeStepConfig::Fixed {
+            dt_s,
+            unchecked: false,
+        } if dt_s > critical => Err(config::key_error(
             "configuration",
             None,
             "numerics.time_step.dt_s",
@@ -103,7 +109,10 @@ fn scene_for(config: &Config, phase: Phase, smallest_radius_m: f64) -> Scene {
 /// The inner faces of the walls of the default box (for the sampling box).
 fn box_interior(config: &Config) -> Aabb {
     let b = &config.r#box;
-    Aabb { min_m: Vec3::new(-b.x_m / 2.0, -b.y_m / 2.0, 0.0), max_m: Vec3::new(b.x_m / 2.0, b.y_m / 2.0, b.z_m) }
+    Aabb {
+        min_m: Vec3::new(-b.x_m / 2.0, -b.y_m / 2.0, 0.0),
+        max_m: Vec3::new(b.x_m / 2.0, b.y_m / 2.0, b.z_m),
+    }
 }
 
 /// Porosity, bed height, coordination number and the sampling box, by name.
@@ -111,12 +120,17 @@ pub fn measure_sample(engine: &Engine, config: &Config) -> BTreeMap<String, f64>
     let p = &engine.state.particles;
     let interior = box_interior(config);
     let mut m = BTreeMap::new();
-    let Some(bed) = measure::bed_height_m(p, &interior) else { return m };
+    let Some(bed) = measure::bed_height_m(p, &interior) else {
+        return m;
+    };
     m.insert("bed_height_m".into(), bed);
     let r_max = p.radius_m.iter().cloned().fold(0.0, f64::max);
     if let Some(s) = measure::sampling_box(&interior, bed, config.settle.sampling_margin_radii * r_max) {
         m.insert("porosity".into(), measure::porosity_in(p, &s));
-        m.insert("coordination_number".into(), measure::coordination_number(p, &engine.contact_counts(), &s));
+        m.insert(
+            "coordination_number".into(),
+            measure::coordination_number(p, &engine.contact_counts(), &s),
+        );
         for (k, axis) in ["x", "y", "z"].iter().enumerate() {
             m.insert(format!("sampling_box_{axis}_min_m"), s.min_m.axis(k));
             m.insert(format!("sampling_box_{axis}_max_m"), s.max_m.axis(k));
@@ -128,14 +142,24 @@ pub fn measure_sample(engine: &Engine, config: &Config) -> BTreeMap<String, f64>
 /// Runs `settle`.
 pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     refuse_overwrite(&options.output, options.force)?;
-    let input = checkpoint::read(&options.input).with_context(|| format!("reading {}", options.input.display()))?;
+    let input =
+        checkpoint::read(&options.input).with_context(|| format!("reading {}", options.input.display()))?;
     let (config, state, history, provenance) = if options.resume {
         if input.stage != "settle" || input.status != Status::Periodic {
-            bail!("{} is not a periodic settle checkpoint (stage {}), so it cannot be resumed", options.input.display(), input.stage);
+            bail!(
+                "{} is not a periodic settle checkpoint (stage {}), so it cannot be resumed",
+                options.input.display(),
+                input.stage
+            );
         }
         let stored = config::load_str(&input.config_yaml, &options.input.display().to_string(), &[])?;
         let config = super::resumed_config(stored, options.config.as_ref())?;
-        (config, input.state.clone(), input.contacts.clone(), super::resumed_provenance(&input.provenance))
+        (
+            config,
+            input.state.clone(),
+            input.contacts.clone(),
+            super::resumed_provenance(&input.provenance),
+        )
     } else {
         let config = match &options.config {
             Some(c) => c.clone(),
@@ -152,13 +176,23 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     }
     let r_min = state.particles.radius_m.iter().cloned().fold(f64::MAX, f64::min);
     let mut phase = if options.resume {
-        input.measurements.get(PHASE_KEY).map_or(Phase::Final, |&p| if p == 0.0 { Phase::Preparation } else { Phase::Final })
+        input.measurements.get(PHASE_KEY).map_or(Phase::Final, |&p| {
+            if p == 0.0 {
+                Phase::Preparation
+            } else {
+                Phase::Final
+            }
+        })
     } else if config.settle.preparation.is_some() {
         Phase::Preparation
     } else {
         Phase::Final
     };
-    let mut preparation_end_s = if options.resume { input.measurements.get(PREPARATION_END_KEY).copied() } else { None };
+    let mut preparation_end_s = if options.resume {
+        input.measurements.get(PREPARATION_END_KEY).copied()
+    } else {
+        None
+    };
     let scene = scene_for(&config, phase, r_min);
     let mut state = state;
     if !options.resume {
@@ -188,8 +222,10 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     };
 
     let bar = ProgressBar::new(max_steps).with_style(
-        ProgressStyle::with_template("settle {bar:30} {percent:>3}% of max time  {per_sec}  ETA {eta}  {msg}")
-            .expect("static template"),
+        ProgressStyle::with_template(
+            "settle {bar:30} {percent:>3}% of max time  {per_sec}  ETA {eta}  {msg}",
+        )
+        .expect("static template"),
     );
     bar.set_position(engine.state.step);
     let started = Instant::now();
@@ -204,8 +240,15 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
             Ok(b) => b,
             Err(instability) => {
                 bar.abandon();
-                let last_good = if periodic.exists() { periodic.clone() } else { options.input.clone() };
-                bail!("{instability}\nnothing was written for this state; the last good checkpoint is {}", last_good.display());
+                let last_good = if periodic.exists() {
+                    periodic.clone()
+                } else {
+                    options.input.clone()
+                };
+                bail!(
+                    "{instability}\nnothing was written for this state; the last good checkpoint is {}",
+                    last_good.display()
+                );
             }
         };
         let step = engine.state.step;
@@ -232,7 +275,9 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
             bar.set_position(step);
         }
         let pause = options.stop_at_step == Some(step)
-            || options.wall_time_limit.is_some_and(|limit| started.elapsed() >= limit)
+            || options
+                .wall_time_limit
+                .is_some_and(|limit| started.elapsed() >= limit)
             || super::interrupt::stop_requested();
         if step % checkpoint_every == 0 || pause {
             let mut phase_code = BTreeMap::from([(PHASE_KEY.to_string(), phase as u8 as f64)]);
@@ -258,7 +303,11 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
                 particles: engine.state.particles.moving_count(),
                 steps_this_run: step - first_step,
             };
-            return Ok(SettleEnd::Paused { step, periodic, report });
+            return Ok(SettleEnd::Paused {
+                step,
+                periodic,
+                report,
+            });
         }
     }
     bar.finish_and_clear();
@@ -274,8 +323,12 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
             measurements.insert(PREPARATION_END_KEY.into(), t);
         }
     }
-    checkpoint::write(&options.output, &snapshot(&engine, Status::Final, measurements.clone()), options.force)
-        .with_context(|| format!("writing {}", options.output.display()))?;
+    checkpoint::write(
+        &options.output,
+        &snapshot(&engine, Status::Final, measurements.clone()),
+        options.force,
+    )
+    .with_context(|| format!("writing {}", options.output.display()))?;
     crate::xdmf::write_xdmf_sidecar(&options.output)?;
     remove_periodic(&periodic)?;
     Ok(SettleEnd::Finished(SettleReport {
@@ -315,7 +368,11 @@ pub fn describe(r: &SettleReport) -> String {
         r.time_s,
         r.wall_time.as_secs_f64(),
         r.ratio,
-        if r.converged { "below the limit" } else { "maximum time reached first" },
+        if r.converged {
+            "below the limit"
+        } else {
+            "maximum time reached first"
+        },
         m("bed_height_m").unwrap_or(f64::NAN),
         m("coordination_number").unwrap_or(f64::NAN),
         r.output.display()

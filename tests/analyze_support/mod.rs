@@ -131,7 +131,12 @@ impl Synthetic {
         let f = hdf5::File::create(path).unwrap();
         let s = |name: &str, v: &str| {
             let v: VarLenUnicode = v.parse().unwrap();
-            f.new_attr::<VarLenUnicode>().shape(()).create(name).unwrap().write_scalar(&v).unwrap();
+            f.new_attr::<VarLenUnicode>()
+                .shape(())
+                .create(name)
+                .unwrap()
+                .write_scalar(&v)
+                .unwrap();
         };
         s("stage", "sparge");
         let cfg = format!(
@@ -139,38 +144,101 @@ impl Synthetic {
             self.box_m[0], self.box_m[1], self.box_m[2], self.surface_z_m, self.extra_yaml
         );
         s("config_yaml", &cfg);
-        f.new_attr::<f64>().shape(()).create("time_s").unwrap().write_scalar(&self.time_s).unwrap();
-        f.new_attr::<f64>().shape(3).create("nozzle_center_m").unwrap().write_raw(&self.nozzle_center_m).unwrap();
-        f.new_attr::<f64>().shape(3).create("nozzle_size_m").unwrap().write_raw(&[0.01, 0.01, 0.01]).unwrap();
+        f.new_attr::<f64>()
+            .shape(())
+            .create("time_s")
+            .unwrap()
+            .write_scalar(&self.time_s)
+            .unwrap();
+        f.new_attr::<f64>()
+            .shape(3)
+            .create("nozzle_center_m")
+            .unwrap()
+            .write_raw(&self.nozzle_center_m)
+            .unwrap();
+        f.new_attr::<f64>()
+            .shape(3)
+            .create("nozzle_size_m")
+            .unwrap()
+            .write_raw(&[0.01, 0.01, 0.01])
+            .unwrap();
 
         // A few particles, so that the file is a normal checkpoint too.
         let p = f.create_group("particles").unwrap();
         let pos = ndarray::arr2(&[[0.0, 0.0, 0.1], [0.01, 0.0, 0.2]]);
-        p.new_dataset_builder().with_data(&pos).create("position_m").unwrap();
-        p.new_dataset_builder().with_data(&[0.01, 0.001][..]).create("radius_m").unwrap();
-        p.new_dataset_builder().with_data(&[0u8, 1][..]).create("kind").unwrap();
+        p.new_dataset_builder()
+            .with_data(&pos)
+            .create("position_m")
+            .unwrap();
+        p.new_dataset_builder()
+            .with_data(&[0.01, 0.001][..])
+            .create("radius_m")
+            .unwrap();
+        p.new_dataset_builder()
+            .with_data(&[0u8, 1][..])
+            .create("kind")
+            .unwrap();
         let vel = ndarray::arr2(&[[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]]);
-        p.new_dataset_builder().with_data(&vel).create("velocity_m_s").unwrap();
+        p.new_dataset_builder()
+            .with_data(&vel)
+            .create("velocity_m_s")
+            .unwrap();
 
         let g = f.create_group("exits").unwrap();
-        g.new_dataset_builder().with_data(&self.exit_id[..]).create("id").unwrap();
-        g.new_dataset_builder().with_data(&self.exit_x[..]).create("x_m").unwrap();
-        g.new_dataset_builder().with_data(&self.exit_y[..]).create("y_m").unwrap();
-        g.new_dataset_builder().with_data(&self.exit_t[..]).create("time_s").unwrap();
-        g.new_dataset_builder().with_data(&self.exit_t_inj[..]).create("injection_time_s").unwrap();
+        g.new_dataset_builder()
+            .with_data(&self.exit_id[..])
+            .create("id")
+            .unwrap();
+        g.new_dataset_builder()
+            .with_data(&self.exit_x[..])
+            .create("x_m")
+            .unwrap();
+        g.new_dataset_builder()
+            .with_data(&self.exit_y[..])
+            .create("y_m")
+            .unwrap();
+        g.new_dataset_builder()
+            .with_data(&self.exit_t[..])
+            .create("time_s")
+            .unwrap();
+        g.new_dataset_builder()
+            .with_data(&self.exit_t_inj[..])
+            .create("injection_time_s")
+            .unwrap();
 
         let g = f.create_group("trajectories").unwrap();
-        g.new_dataset_builder().with_data(&self.traj_id[..]).create("id").unwrap();
-        g.new_dataset_builder().with_data(&self.traj_t[..]).create("time_s").unwrap();
+        g.new_dataset_builder()
+            .with_data(&self.traj_id[..])
+            .create("id")
+            .unwrap();
+        g.new_dataset_builder()
+            .with_data(&self.traj_t[..])
+            .create("time_s")
+            .unwrap();
         let flat: Vec<f64> = self.traj_pos.iter().flatten().copied().collect();
         let arr = ndarray::Array2::from_shape_vec((self.traj_pos.len(), 3), flat).unwrap();
-        g.new_dataset_builder().with_data(&arr).create("position_m").unwrap();
+        g.new_dataset_builder()
+            .with_data(&arr)
+            .create("position_m")
+            .unwrap();
 
         let g = f.create_group("counters").unwrap();
-        g.new_dataset_builder().with_data(&self.counter_t[..]).create("time_s").unwrap();
-        g.new_dataset_builder().with_data(&self.counter_injected[..]).create("injected").unwrap();
-        g.new_dataset_builder().with_data(&self.counter_vented[..]).create("vented").unwrap();
-        g.new_dataset_builder().with_data(&self.counter_in_box[..]).create("in_box").unwrap();
+        g.new_dataset_builder()
+            .with_data(&self.counter_t[..])
+            .create("time_s")
+            .unwrap();
+        g.new_dataset_builder()
+            .with_data(&self.counter_injected[..])
+            .create("injected")
+            .unwrap();
+        g.new_dataset_builder()
+            .with_data(&self.counter_vented[..])
+            .create("vented")
+            .unwrap();
+        g.new_dataset_builder()
+            .with_data(&self.counter_in_box[..])
+            .create("in_box")
+            .unwrap();
     }
 }
 
@@ -178,7 +246,12 @@ impl Synthetic {
 pub fn png_size(path: &Path) -> (u32, u32) {
     let b = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     assert!(b.len() > 33, "{}: too short for a PNG", path.display());
-    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{}: no PNG signature", path.display());
+    assert_eq!(
+        &b[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{}: no PNG signature",
+        path.display()
+    );
     assert_eq!(&b[12..16], b"IHDR", "{}: first chunk is not IHDR", path.display());
     let w = u32::from_be_bytes([b[16], b[17], b[18], b[19]]);
     let h = u32::from_be_bytes([b[20], b[21], b[22], b[23]]);
@@ -190,7 +263,11 @@ pub fn png_size(path: &Path) -> (u32, u32) {
 pub fn plume(seed: u64, spread: f64, extra_yaml: &str) -> Synthetic {
     let mut r = rng(seed);
     let n = 300;
-    let mut s = Synthetic { time_s: 2.0, extra_yaml: extra_yaml.into(), ..Default::default() };
+    let mut s = Synthetic {
+        time_s: 2.0,
+        extra_yaml: extra_yaml.into(),
+        ..Default::default()
+    };
     let slopes: Vec<f64> = (0..n).map(|_| spread * gauss(&mut r)).collect();
     let x0: Vec<f64> = (0..n).map(|_| 0.005 * (2.0 * r.random::<f64>() - 1.0)).collect();
     let t0: Vec<f64> = (0..n).map(|i| 1.5 * i as f64 / n as f64).collect();
@@ -202,7 +279,11 @@ pub fn plume(seed: u64, spread: f64, extra_yaml: &str) -> Synthetic {
 pub fn check_figures(dir: &Path, names: &[&str]) {
     for name in names {
         let p = dir.join(format!("{name}.png"));
-        assert_eq!(png_size(&p), sparge_pipe::analyze::plot::FIGURE_SIZE, "{}", p.display());
+        assert_eq!(
+            png_size(&p),
+            sparge_pipe::analyze::plot::FIGURE_SIZE,
+            "{}",
+            p.display()
+        );
     }
 }
-

@@ -24,7 +24,10 @@ pub const G: f64 = 9.81;
 /// default water (surface at `water_surface_z_m`) or none at all (`None`: the
 /// surface is put far below every particle, so there is neither buoyancy nor drag).
 pub fn config(gravity_m_s2: f64, water_surface_z_m: Option<f64>) -> Config {
-    let mut c = Config { gravity_m_s2, ..Config::default() };
+    let mut c = Config {
+        gravity_m_s2,
+        ..Config::default()
+    };
     c.water.surface_z_m = Some(water_surface_z_m.unwrap_or(-1.0e9));
     c
 }
@@ -77,7 +80,15 @@ pub fn push_sphere(
     velocity_m_s: Vec3,
 ) -> usize {
     let id = particles.next_id();
-    particles.push(id, kind, radius_m, sphere_mass_kg(radius_m, density_kg_m3), position_m, velocity_m_s, false);
+    particles.push(
+        id,
+        kind,
+        radius_m,
+        sphere_mass_kg(radius_m, density_kg_m3),
+        position_m,
+        velocity_m_s,
+        false,
+    );
     particles.len() - 1
 }
 
@@ -102,13 +113,26 @@ pub fn default_dt(particles: &Particles, scene: &Scene) -> f64 {
 
 /// An engine at step 0 with no contact history.
 pub fn engine(scene: Scene, particles: Particles, dt_s: f64) -> Engine {
-    Engine::new(scene, State { particles, step: 0, time_s: 0.0, dt_s }, ContactState::default())
+    Engine::new(
+        scene,
+        State {
+            particles,
+            step: 0,
+            time_s: 0.0,
+            dt_s,
+        },
+        ContactState::default(),
+    )
 }
 
 /// Runs `f` inside a rayon pool of `threads` threads (tiny scenes run faster on one
 /// thread, and the determinism test compares thread counts).
 pub fn with_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool").install(f)
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool")
+        .install(f)
 }
 
 /// Steps `n` times, panicking on an instability.
@@ -128,7 +152,8 @@ pub fn kinetic_energy_j(p: &Particles) -> f64 {
     (0..p.len())
         .map(|i| {
             let inertia = 0.4 * p.mass_kg[i] * p.radius_m[i].powi(2);
-            0.5 * p.mass_kg[i] * p.velocity_m_s[i].norm_sq() + 0.5 * inertia * p.angular_velocity_rad_s[i].norm_sq()
+            0.5 * p.mass_kg[i] * p.velocity_m_s[i].norm_sq()
+                + 0.5 * inertia * p.angular_velocity_rad_s[i].norm_sq()
         })
         .sum()
 }
@@ -242,7 +267,14 @@ pub struct HeadOnPair {
 /// `approach_m_s` with zero total momentum, soil–soil normal and shear damping
 /// ratio `beta`, the time step `safety` × critical, and the gap closing after
 /// `steps_to_contact` steps.
-pub fn head_on_pair(radii_m: [f64; 2], densities: [f64; 2], beta: f64, approach_m_s: f64, safety: f64, steps_to_contact: f64) -> HeadOnPair {
+pub fn head_on_pair(
+    radii_m: [f64; 2],
+    densities: [f64; 2],
+    beta: f64,
+    approach_m_s: f64,
+    safety: f64,
+    steps_to_contact: f64,
+) -> HeadOnPair {
     let mut config = config(0.0, None);
     let p = contact_mut(&mut config, ContactKind::SoilSoil);
     p.normal_damping_ratio = beta;
@@ -253,11 +285,32 @@ pub fn head_on_pair(radii_m: [f64; 2], densities: [f64; 2], beta: f64, approach_
     let v1 = approach_m_s * masses_kg[1] / (masses_kg[0] + masses_kg[1]);
     let v2 = v1 - approach_m_s;
     let mut particles = Particles::default();
-    push_sphere(&mut particles, ParticleKind::Soil, r1, densities[0], Vec3::ZERO, Vec3::new(v1, 0.0, 0.0));
-    push_sphere(&mut particles, ParticleKind::Soil, r2, densities[1], Vec3::new(1.0, 0.0, 0.0), Vec3::new(v2, 0.0, 0.0));
+    push_sphere(
+        &mut particles,
+        ParticleKind::Soil,
+        r1,
+        densities[0],
+        Vec3::ZERO,
+        Vec3::new(v1, 0.0, 0.0),
+    );
+    push_sphere(
+        &mut particles,
+        ParticleKind::Soil,
+        r2,
+        densities[1],
+        Vec3::new(1.0, 0.0, 0.0),
+        Vec3::new(v2, 0.0, 0.0),
+    );
     let scene = scene(&config, vec![], &particles);
     let dt_s = dt_with_safety(&particles, &scene, safety);
     let gap_m = approach_m_s * dt_s * steps_to_contact;
     particles.position_m[1].x = r1 + r2 + gap_m;
-    HeadOnPair { config, particles, scene, dt_s, masses_kg, gap_m }
+    HeadOnPair {
+        config,
+        particles,
+        scene,
+        dt_s,
+        masses_kg,
+        gap_m,
+    }
 }

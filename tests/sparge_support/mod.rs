@@ -32,7 +32,10 @@ pub const SURFACE_Z_M: f64 = 0.03;
 /// due every 2e-5 s (a quarter of the default rate), 0.01 s of sparging,
 /// checkpoints (with a bubble snapshot) every 0.005 s.
 pub fn scene_config() -> Config {
-    let mut c = Config { seed: 7, ..Config::default() };
+    let mut c = Config {
+        seed: 7,
+        ..Config::default()
+    };
     c.r#box.x_m = 0.06;
     c.r#box.y_m = 0.04;
     c.r#box.z_m = 0.10;
@@ -119,7 +122,10 @@ pub fn read_sparge(path: &Path) -> SpargeFile {
 /// The box interior of a configuration.
 pub fn interior(c: &Config) -> Aabb {
     let b = &c.r#box;
-    Aabb { min_m: Vec3::new(-b.x_m / 2.0, -b.y_m / 2.0, 0.0), max_m: Vec3::new(b.x_m / 2.0, b.y_m / 2.0, b.z_m) }
+    Aabb {
+        min_m: Vec3::new(-b.x_m / 2.0, -b.y_m / 2.0, 0.0),
+        max_m: Vec3::new(b.x_m / 2.0, b.y_m / 2.0, b.z_m),
+    }
 }
 
 /// True when the point lies inside the box (bounds included).
@@ -129,7 +135,11 @@ pub fn inside(p: Vec3, b: &Aabb) -> bool {
 
 /// Distance from a point to a box (0 inside), m.
 pub fn distance_to_box_m(p: Vec3, b: &Aabb) -> f64 {
-    let d = |k: usize| (b.min_m.axis(k) - p.axis(k)).max(0.0).max(p.axis(k) - b.max_m.axis(k));
+    let d = |k: usize| {
+        (b.min_m.axis(k) - p.axis(k))
+            .max(0.0)
+            .max(p.axis(k) - b.max_m.axis(k))
+    };
     Vec3::new(d(0), d(1), d(2)).norm()
 }
 
@@ -201,8 +211,14 @@ pub fn binary() -> Command {
 /// Runs the binary with `args`; panics with its output unless it succeeds.
 pub fn run_binary(args: &[&str]) -> String {
     let out = binary().args(args).output().expect("run sparge-pipe");
-    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    assert!(out.status.success(), "sparge-pipe {args:?} failed:\n{stdout}\n{stderr}");
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert!(
+        out.status.success(),
+        "sparge-pipe {args:?} failed:\n{stdout}\n{stderr}"
+    );
     stdout.into_owned()
 }
 

@@ -46,7 +46,13 @@ impl Run {
     }
     /// Panics with both streams unless the run succeeded.
     pub fn expect_ok(self, what: &str) -> Run {
-        assert!(self.ok(), "{what} failed ({:?})\nstdout:\n{}\nstderr:\n{}", self.code, self.stdout, self.stderr);
+        assert!(
+            self.ok(),
+            "{what} failed ({:?})\nstdout:\n{}\nstderr:\n{}",
+            self.code,
+            self.stdout,
+            self.stderr
+        );
         self
     }
     /// Panics unless the run failed (non-zero exit).
@@ -83,7 +89,10 @@ pub fn sparge(dir: &Path, args: &[&str]) -> Run {
 /// A fresh temporary directory (removed when dropped).
 pub fn tempdir() -> tempfile::TempDir {
     init();
-    tempfile::Builder::new().prefix("sparge-pipe-test-").tempdir().expect("temporary directory")
+    tempfile::Builder::new()
+        .prefix("sparge-pipe-test-")
+        .tempdir()
+        .expect("temporary directory")
 }
 
 /// Writes `yaml` to `dir/name` and returns the path.
@@ -101,11 +110,15 @@ pub fn read(path: &Path) -> Checkpoint {
 
 /// A measurement of a checkpoint, panicking if it is absent.
 pub fn measurement(c: &Checkpoint, name: &str) -> f64 {
-    *c.measurements.get(name).unwrap_or_else(|| panic!("measurement {name} missing; have {:?}", c.measurements))
+    *c.measurements
+        .get(name)
+        .unwrap_or_else(|| panic!("measurement {name} missing; have {:?}", c.measurements))
 }
 
 fn vec_bits(v: &[Vec3]) -> Vec<[u64; 3]> {
-    v.iter().map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]).collect()
+    v.iter()
+        .map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
+        .collect()
 }
 
 fn f64_bits(v: &[f64]) -> Vec<u64> {
@@ -120,16 +133,27 @@ pub fn assert_same_particle_bits(a: &Particles, b: &Particles, what: &str) {
     assert_eq!(a.id, b.id, "{what}: ids");
     assert_eq!(a.kind, b.kind, "{what}: kinds");
     assert_eq!(a.fixed, b.fixed, "{what}: fixed flags");
-    assert_eq!(f64_bits(&a.radius_m), f64_bits(&b.radius_m), "{what}: radius bits");
+    assert_eq!(
+        f64_bits(&a.radius_m),
+        f64_bits(&b.radius_m),
+        "{what}: radius bits"
+    );
     assert_eq!(f64_bits(&a.mass_kg), f64_bits(&b.mass_kg), "{what}: mass bits");
     for (name, x, y) in [
         ("position", &a.position_m, &b.position_m),
         ("velocity", &a.velocity_m_s, &b.velocity_m_s),
-        ("angular velocity", &a.angular_velocity_rad_s, &b.angular_velocity_rad_s),
+        (
+            "angular velocity",
+            &a.angular_velocity_rad_s,
+            &b.angular_velocity_rad_s,
+        ),
     ] {
         let (xb, yb) = (vec_bits(x), vec_bits(y));
         if let Some(k) = (0..xb.len()).find(|&k| xb[k] != yb[k]) {
-            panic!("{what}: {name} bits differ first at particle id {} ({:?} vs {:?})", a.id[k], x[k], y[k]);
+            panic!(
+                "{what}: {name} bits differ first at particle id {} ({:?} vs {:?})",
+                a.id[k], x[k], y[k]
+            );
         }
     }
 }
@@ -142,8 +166,16 @@ type ContactBits = (Vec<([u64; 2], HistoryBits)>, Vec<((u64, u16), HistoryBits)>
 /// Bits of a contact history, sorted by key (the row order carries no meaning).
 fn contact_bits(c: &ContactState) -> ContactBits {
     let h = |s: Vec3, m: Vec3| [s.x, s.y, s.z, m.x, m.y, m.z].map(f64::to_bits);
-    let mut pairs: Vec<_> = c.pairs.iter().map(|(k, v)| (*k, h(v.shear_force_n, v.rolling_moment_n_m))).collect();
-    let mut walls: Vec<_> = c.walls.iter().map(|(k, v)| (*k, h(v.shear_force_n, v.rolling_moment_n_m))).collect();
+    let mut pairs: Vec<_> = c
+        .pairs
+        .iter()
+        .map(|(k, v)| (*k, h(v.shear_force_n, v.rolling_moment_n_m)))
+        .collect();
+    let mut walls: Vec<_> = c
+        .walls
+        .iter()
+        .map(|(k, v)| (*k, h(v.shear_force_n, v.rolling_moment_n_m)))
+        .collect();
     pairs.sort();
     walls.sort();
     (pairs, walls)
@@ -163,7 +195,11 @@ pub fn assert_same_contact_bits(a: &ContactState, b: &ContactState, what: &str) 
 /// step bits, particle bits and contact history bits.
 pub fn assert_same_state(a: &Checkpoint, b: &Checkpoint, what: &str) {
     assert_eq!(a.state.step, b.state.step, "{what}: step");
-    assert_eq!(a.state.time_s.to_bits(), b.state.time_s.to_bits(), "{what}: time bits");
+    assert_eq!(
+        a.state.time_s.to_bits(),
+        b.state.time_s.to_bits(),
+        "{what}: time bits"
+    );
     assert_eq!(a.state.dt_s.to_bits(), b.state.dt_s.to_bits(), "{what}: dt bits");
     assert_same_particle_bits(&a.state.particles, &b.state.particles, what);
     assert_same_contact_bits(&a.contacts, &b.contacts, what);
@@ -175,7 +211,15 @@ pub fn assert_same_state(a: &Checkpoint, b: &Checkpoint, what: &str) {
 /// bounded by `max_time_s`, plus `settle_extra` YAML lines (indented two spaces)
 /// under `settle:`.
 pub fn small_config(count: usize, pack_z_max_m: f64, max_time_s: f64, settle_extra: &str) -> String {
-    scene_config(&Scene { count, pack_z_max_m, max_time_s, ..Scene::default() }, settle_extra)
+    scene_config(
+        &Scene {
+            count,
+            pack_z_max_m,
+            max_time_s,
+            ..Scene::default()
+        },
+        settle_extra,
+    )
 }
 
 /// The knobs of [`scene_config`].
@@ -201,7 +245,16 @@ pub struct Scene {
 
 impl Default for Scene {
     fn default() -> Self {
-        Scene { radius_m: 0.005, box_xy_m: 0.06, box_z_m: 0.3, count: 100, pack_z_max_m: 0.06, max_time_s: 0.1, modulus_pa: None, checkpoint_interval_s: 0.01 }
+        Scene {
+            radius_m: 0.005,
+            box_xy_m: 0.06,
+            box_z_m: 0.3,
+            count: 100,
+            pack_z_max_m: 0.06,
+            max_time_s: 0.1,
+            modulus_pa: None,
+            checkpoint_interval_s: 0.01,
+        }
     }
 }
 

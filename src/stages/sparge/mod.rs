@@ -100,8 +100,9 @@ fn soil_skeleton(settled: &Particles, config: &Config) -> (Particles, u64) {
         return (p, 0);
     }
     let nozzle = nozzle_box(config);
-    let keep: Vec<bool> =
-        (0..p.len()).map(|i| nozzle.distance_m(p.position_m[i]) >= p.radius_m[i]).collect();
+    let keep: Vec<bool> = (0..p.len())
+        .map(|i| nozzle.distance_m(p.position_m[i]) >= p.radius_m[i])
+        .collect();
     let removed = keep.iter().filter(|k| !**k).count() as u64;
     p.retain_mask(&keep);
     (p, removed)
@@ -111,7 +112,10 @@ fn soil_skeleton(settled: &Particles, config: &Config) -> (Particles, u64) {
 fn check_kept_free(config: &Config, settled: &Checkpoint, source: &str) -> anyhow::Result<()> {
     let made = config::load_str(&settled.config_yaml, source, &[])?.sparge;
     let s = &config.sparge;
-    if made.nozzle_mode != NozzleMode::KeptFree || made.nozzle_size_m != s.nozzle_size_m || made.nozzle_center_xy_m != s.nozzle_center_xy_m {
+    if made.nozzle_mode != NozzleMode::KeptFree
+        || made.nozzle_size_m != s.nozzle_size_m
+        || made.nozzle_center_xy_m != s.nozzle_center_xy_m
+    {
         bail!(
             "sparge.nozzle_mode: kept_free needs a sample packed and settled with it and the same sparge.nozzle_size_m and \
              nozzle_center_xy_m; {source} was settled with nozzle_mode {}, size {:?}, centre {:?} (use remove_soil or \
@@ -127,9 +131,10 @@ fn check_kept_free(config: &Config, settled: &Checkpoint, source: &str) -> anyho
 fn draw_radius(size: &SizeDistribution, rng: &mut ChaCha8Rng) -> f64 {
     match *size {
         SizeDistribution::Monosize { radius_m } => radius_m,
-        SizeDistribution::Uniform { min_radius_m, max_radius_m } => {
-            min_radius_m + (max_radius_m - min_radius_m) * rng.random::<f64>()
-        }
+        SizeDistribution::Uniform {
+            min_radius_m,
+            max_radius_m,
+        } => min_radius_m + (max_radius_m - min_radius_m) * rng.random::<f64>(),
     }
 }
 
@@ -171,7 +176,14 @@ impl Run {
         // Counted from the particles, not the ledger, so that the balance
         // injected = vented + in_box + lost checks one against the other.
         let in_box = engine.state.particles.count_of(ParticleKind::Bubble) as u64;
-        Counts { injected: self.record.injection.injection_time_s.len() as u64 + self.record.exits.len() as u64 + self.record.lost, vented: self.record.exits.len() as u64, in_box, lost: self.record.lost }
+        Counts {
+            injected: self.record.injection.injection_time_s.len() as u64
+                + self.record.exits.len() as u64
+                + self.record.lost,
+            vented: self.record.exits.len() as u64,
+            in_box,
+            lost: self.record.lost,
+        }
     }
 
     /// Schedules due injections and tries to place the waiting one.
@@ -183,31 +195,45 @@ impl Run {
         let due = (t / s.injection_interval_s).floor() as u64 + 1;
         while inj.requested < due {
             inj.requested += 1;
-            if inj.pending == 0 { inj.pending = 1 } else { inj.dropped += 1 }
+            if inj.pending == 0 {
+                inj.pending = 1
+            } else {
+                inj.dropped += 1
+            }
         }
         if inj.pending == 0 {
             return;
         }
         let r = draw_radius(&self.config.bubble.size, &mut self.rng);
         let p = &engine.state.particles;
-        let (lo, hi) = (self.nozzle.min_m + Vec3::new(r, r, r), self.nozzle.max_m - Vec3::new(r, r, r));
+        let (lo, hi) = (
+            self.nozzle.min_m + Vec3::new(r, r, r),
+            self.nozzle.max_m - Vec3::new(r, r, r),
+        );
         // The fixed soil near the nozzle is listed once; only what moves is scanned.
         let fixed = p.fixed_prefix_len();
         if self.scratch.fixed_near_nozzle.0 != fixed {
             let reach = self.config.bubble.size.max_radius_m();
-            let near = (0..fixed).filter(|&i| self.nozzle.distance_m(p.position_m[i]) < p.radius_m[i] + reach);
+            let near =
+                (0..fixed).filter(|&i| self.nozzle.distance_m(p.position_m[i]) < p.radius_m[i] + reach);
             self.scratch.fixed_near_nozzle = (fixed, near.collect());
         }
         let near = &mut self.scratch.near;
         near.clear();
         near.extend_from_slice(&self.scratch.fixed_near_nozzle.1);
-        near.extend((fixed..p.len()).filter(|&i| self.nozzle.distance_m(p.position_m[i]) < p.radius_m[i] + r));
+        near.extend(
+            (fixed..p.len()).filter(|&i| self.nozzle.distance_m(p.position_m[i]) < p.radius_m[i] + r),
+        );
         let cap = s.max_injection_overlap_fraction * r;
         for _ in 0..s.injection_attempts {
             let u = Vec3::new(self.rng.random(), self.rng.random(), self.rng.random());
             let axis = |k: usize| {
                 let (a, b) = (lo.axis(k), hi.axis(k));
-                if b > a { a + (b - a) * u.axis(k) } else { 0.5 * (self.nozzle.min_m.axis(k) + self.nozzle.max_m.axis(k)) }
+                if b > a {
+                    a + (b - a) * u.axis(k)
+                } else {
+                    0.5 * (self.nozzle.min_m.axis(k) + self.nozzle.max_m.axis(k))
+                }
             };
             let c = Vec3::new(axis(0), axis(1), axis(2));
             if largest_overlap_m(c, r, p, near, &engine.scene.walls) <= cap {
@@ -230,8 +256,7 @@ impl Run {
         let (surface_z, interior) = (self.surface_z_m, &self.interior);
         let leaving = |i: usize| {
             let x = p.position_m[i];
-            p.kind[i] == ParticleKind::Bubble
-                && (x.z + p.radius_m[i] >= surface_z || !interior.contains(x))
+            p.kind[i] == ParticleKind::Bubble && (x.z + p.radius_m[i] >= surface_z || !interior.contains(x))
         };
         // Bubbles follow the fixed soil: only they are scanned.
         let fixed = p.fixed_prefix_len();
@@ -250,11 +275,26 @@ impl Run {
             leaving_ids.push(id);
             let pos = p.position_m[i];
             if pos.z + p.radius_m[i] >= surface_z {
-                let k = self.record.injection.injection_time_s.binary_search_by_key(&id, |b| b.0).expect("every bubble has an injection time");
+                let k = self
+                    .record
+                    .injection
+                    .injection_time_s
+                    .binary_search_by_key(&id, |b| b.0)
+                    .expect("every bubble has an injection time");
                 let injected_at = self.record.injection.injection_time_s[k].1;
-                self.record.exits.push(Exit { id, x_m: pos.x, y_m: pos.y, time_s: t, injection_time_s: injected_at });
+                self.record.exits.push(Exit {
+                    id,
+                    x_m: pos.x,
+                    y_m: pos.y,
+                    time_s: t,
+                    injection_time_s: injected_at,
+                });
                 if (id - first) % every == 0 {
-                    self.record.track.push(TrackPoint { id, time_s: t, position_m: pos });
+                    self.record.track.push(TrackPoint {
+                        id,
+                        time_s: t,
+                        position_m: pos,
+                    });
                 }
             } else {
                 self.record.lost += 1;
@@ -275,17 +315,26 @@ impl Run {
 
     fn track(&mut self, engine: &Engine) {
         let p = &engine.state.particles;
-        let (every, first) = (self.config.sparge.trajectory_every_bubble, self.record.injection.first_bubble_id);
+        let (every, first) = (
+            self.config.sparge.trajectory_every_bubble,
+            self.record.injection.first_bubble_id,
+        );
         for i in 0..p.len() {
             if p.kind[i] == ParticleKind::Bubble && (p.id[i] - first) % every == 0 {
-                self.record.track.push(TrackPoint { id: p.id[i], time_s: engine.state.time_s, position_m: p.position_m[i] });
+                self.record.track.push(TrackPoint {
+                    id: p.id[i],
+                    time_s: engine.state.time_s,
+                    position_m: p.position_m[i],
+                });
             }
         }
     }
 
     fn snapshot(&mut self, engine: &Engine) {
         let p = &engine.state.particles;
-        let b: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == ParticleKind::Bubble).collect();
+        let b: Vec<usize> = (0..p.len())
+            .filter(|&i| p.kind[i] == ParticleKind::Bubble)
+            .collect();
         self.record.snapshots.push(Snapshot {
             time_s: engine.state.time_s,
             id: b.iter().map(|&i| p.id[i]).collect(),
@@ -304,29 +353,61 @@ fn sparge_time_step_s(config: &Config, soil: &Particles, scene: &Scene) -> anyho
     let size = &config.bubble.size;
     for (k, r) in [size.min_radius_m(), size.max_radius_m()].into_iter().enumerate() {
         let mass = config.bubble.density_kg_m3 * sphere_volume_m3(r);
-        probe.push(id + k as u64, ParticleKind::Bubble, r, mass, Vec3::new(0.0, 0.0, -1.0), Vec3::ZERO, false);
+        probe.push(
+            id + k as u64,
+            ParticleKind::Bubble,
+            r,
+            mass,
+            Vec3::new(0.0, 0.0, -1.0),
+            Vec3::ZERO,
+            false,
+        );
     }
-    let state = State { particles: probe, ..Default::default() };
+    let state = State {
+        particles: probe,
+        ..Default::default()
+    };
     choose_time_step_s(config, &state, scene)
 }
 
 /// Runs `sparge`.
 pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     refuse_overwrite(&options.output, options.force)?;
-    let input = checkpoint::read(&options.input).with_context(|| format!("reading {}", options.input.display()))?;
+    let input =
+        checkpoint::read(&options.input).with_context(|| format!("reading {}", options.input.display()))?;
     let source = options.input.display().to_string();
     let (config, state, contacts, record, rng_state, provenance) = if options.resume {
         if input.stage != "sparge" || input.status != Status::Periodic {
-            bail!("{source} is not a periodic sparge checkpoint (stage {}), so it cannot be resumed", input.stage);
+            bail!(
+                "{source} is not a periodic sparge checkpoint (stage {}), so it cannot be resumed",
+                input.stage
+            );
         }
-        let config = super::resumed_config(config::load_str(&input.config_yaml, &source, &[])?, options.config.as_ref())?;
+        let config = super::resumed_config(
+            config::load_str(&input.config_yaml, &source, &[])?,
+            options.config.as_ref(),
+        )?;
         let file = hdf5::File::open(&options.input).with_context(|| format!("opening {source}"))?;
-        let record = record::read_record_to_resume(&file, &options.input).with_context(|| format!("reading the sparge record of {source}"))?;
-        let rng = input.rng.with_context(|| format!("{source} has no generator state"))?;
-        (config, input.state.clone(), input.contacts.clone(), record, rng, super::resumed_provenance(&input.provenance))
+        let record = record::read_record_to_resume(&file, &options.input)
+            .with_context(|| format!("reading the sparge record of {source}"))?;
+        let rng = input
+            .rng
+            .with_context(|| format!("{source} has no generator state"))?;
+        (
+            config,
+            input.state.clone(),
+            input.contacts.clone(),
+            record,
+            rng,
+            super::resumed_provenance(&input.provenance),
+        )
     } else {
         if input.stage != "settle" || input.status != Status::Final {
-            bail!("{source} is not a settled sample (stage {}, {}): sparge starts from the result of settle", input.stage, input.status.as_str());
+            bail!(
+                "{source} is not a settled sample (stage {}, {}): sparge starts from the result of settle",
+                input.stage,
+                input.status.as_str()
+            );
         }
         let config = match &options.config {
             Some(c) => c.clone(),
@@ -339,8 +420,17 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         let mut record = Record::default();
         record.injection.first_bubble_id = soil.next_id();
         record.injection.removed_soil = removed;
-        let state = State { particles: soil, step: 0, time_s: 0.0, dt_s: 0.0 };
-        let rng = RngState { seed: config.seed, stream: SPARGE_STREAM, word_pos: 0 };
+        let state = State {
+            particles: soil,
+            step: 0,
+            time_s: 0.0,
+            dt_s: 0.0,
+        };
+        let rng = RngState {
+            seed: config.seed,
+            stream: SPARGE_STREAM,
+            word_pos: 0,
+        };
         let provenance = child_provenance(config.seed, &options.output, &options.input, &input)?;
         (config, state, ContactState::default(), record, rng, provenance)
     };
@@ -359,9 +449,15 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     let mut run = Run {
         nozzle: nozzle_box(&config),
         surface_z_m: scene.water.surface_z_m,
-        interior: Aabb { min_m: Vec3::new(-b.x_m / 2.0, -b.y_m / 2.0, 0.0), max_m: Vec3::new(b.x_m / 2.0, b.y_m / 2.0, b.z_m) },
+        interior: Aabb {
+            min_m: Vec3::new(-b.x_m / 2.0, -b.y_m / 2.0, 0.0),
+            max_m: Vec3::new(b.x_m / 2.0, b.y_m / 2.0, b.z_m),
+        },
         config,
-        scratch: Scratch { fixed_near_nozzle: (usize::MAX, Vec::new()), ..Default::default() },
+        scratch: Scratch {
+            fixed_near_nozzle: (usize::MAX, Vec::new()),
+            ..Default::default()
+        },
         record,
         rng,
     };
@@ -369,39 +465,48 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     create_parent_dir(&options.output)?;
     let periodic = periodic_path(&options.output);
     let config_yaml = config::to_yaml(&run.config);
-    let nozzle_center = Vec3::new(run.config.sparge.nozzle_center_xy_m[0], run.config.sparge.nozzle_center_xy_m[1], run.config.sparge.nozzle_size_m[2] / 2.0);
+    let nozzle_center = Vec3::new(
+        run.config.sparge.nozzle_center_xy_m[0],
+        run.config.sparge.nozzle_center_xy_m[1],
+        run.config.sparge.nozzle_size_m[2] / 2.0,
+    );
     let nozzle_size = Vec3::from_array(run.config.sparge.nozzle_size_m);
     let mode = nozzle_mode_name(run.config.sparge.nozzle_mode);
-    let write = |path: &Path, engine: &Engine, run: &Run, status: Status, force: bool| -> anyhow::Result<()> {
-        let counts = run.counts(engine);
-        let i = &run.record.injection;
-        let measurements = BTreeMap::from([
-            ("requested".to_string(), i.requested as f64),
-            ("injected".to_string(), counts.injected as f64),
-            ("dropped".to_string(), i.dropped as f64),
-            ("vented".to_string(), counts.vented as f64),
-            ("in_box".to_string(), counts.in_box as f64),
-            ("lost".to_string(), counts.lost as f64),
-            ("removed_soil".to_string(), i.removed_soil as f64),
-        ]);
-        let ckpt = Checkpoint {
-            stage: "sparge".into(),
-            status,
-            config_yaml: config_yaml.clone(),
-            state: engine.state.clone(),
-            contacts: engine.contact_state(),
-            walls: walls.clone(),
-            rng: Some(RngState { seed: run.config.seed, stream: SPARGE_STREAM, word_pos: run.rng.get_word_pos() }),
-            provenance: provenance.clone(),
-            measurements,
+    let write =
+        |path: &Path, engine: &Engine, run: &Run, status: Status, force: bool| -> anyhow::Result<()> {
+            let counts = run.counts(engine);
+            let i = &run.record.injection;
+            let measurements = BTreeMap::from([
+                ("requested".to_string(), i.requested as f64),
+                ("injected".to_string(), counts.injected as f64),
+                ("dropped".to_string(), i.dropped as f64),
+                ("vented".to_string(), counts.vented as f64),
+                ("in_box".to_string(), counts.in_box as f64),
+                ("lost".to_string(), counts.lost as f64),
+                ("removed_soil".to_string(), i.removed_soil as f64),
+            ]);
+            let ckpt = Checkpoint {
+                stage: "sparge".into(),
+                status,
+                config_yaml: config_yaml.clone(),
+                state: engine.state.clone(),
+                contacts: engine.contact_state(),
+                walls: walls.clone(),
+                rng: Some(RngState {
+                    seed: run.config.seed,
+                    stream: SPARGE_STREAM,
+                    word_pos: run.rng.get_word_pos(),
+                }),
+                provenance: provenance.clone(),
+                measurements,
+            };
+            checkpoint::write_with(path, &ckpt, force, |file| {
+                record::write_record(file, &run.record, nozzle_center, nozzle_size, mode)
+            })
+            .with_context(|| format!("writing {}", path.display()))?;
+            crate::xdmf::write_xdmf_sidecar(path)?;
+            Ok(())
         };
-        checkpoint::write_with(path, &ckpt, force, |file| {
-            record::write_record(file, &run.record, nozzle_center, nozzle_size, mode)
-        })
-        .with_context(|| format!("writing {}", path.display()))?;
-        crate::xdmf::write_xdmf_sidecar(path)?;
-        Ok(())
-    };
     if !options.resume {
         // A last good checkpoint exists from the first step on.
         write(&periodic, &engine, &run, Status::Periodic, true)?;
@@ -413,7 +518,8 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     let max_steps = (s.max_time_s / dt).ceil() as u64;
     let checkpoint_every = ((s.checkpoint_interval_s / dt).ceil() as u64).max(1);
     let bar = ProgressBar::new(max_steps).with_style(
-        ProgressStyle::with_template("sparge {bar:30} {percent:>3}%  {per_sec}  ETA {eta}  {msg}").expect("static template"),
+        ProgressStyle::with_template("sparge {bar:30} {percent:>3}%  {per_sec}  ETA {eta}  {msg}")
+            .expect("static template"),
     );
     bar.set_position(engine.state.step);
     let started = Instant::now();
@@ -426,7 +532,10 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         bubble_steps += run.record.injection.injection_time_s.len() as u64;
         if let Err(instability) = engine.step(false) {
             bar.abandon();
-            bail!("{instability}\nnothing was written for this state; the last good checkpoint is {}", periodic.display());
+            bail!(
+                "{instability}\nnothing was written for this state; the last good checkpoint is {}",
+                periodic.display()
+            );
         }
         run.vent(&mut engine);
         let t_out = Instant::now();
@@ -437,7 +546,10 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         if step % s.counters_every_steps == 0 {
             let c = run.counts(&engine);
             run.record.counters.push((engine.state.time_s, c));
-            bar.set_message(format!("injected {} vented {} in box {}", c.injected, c.vented, c.in_box));
+            bar.set_message(format!(
+                "injected {} vented {} in box {}",
+                c.injected, c.vented, c.in_box
+            ));
         }
         if step % 256 == 0 {
             bar.set_position(step);
@@ -457,8 +569,19 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         output_time += t_out.elapsed();
         if pause {
             bar.abandon();
-            let report = report(&engine, &run, periodic.clone(), started.elapsed(), output_time, bubble_steps);
-            return Ok(SpargeEnd::Paused { step, periodic, report });
+            let report = report(
+                &engine,
+                &run,
+                periodic.clone(),
+                started.elapsed(),
+                output_time,
+                bubble_steps,
+            );
+            return Ok(SpargeEnd::Paused {
+                step,
+                periodic,
+                report,
+            });
         }
     }
     bar.finish_and_clear();
@@ -476,11 +599,25 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     write(&options.output, &engine, &run, Status::Final, options.force)?;
     remove_periodic(&periodic)?;
     output_time += t_out.elapsed();
-    Ok(SpargeEnd::Finished(report(&engine, &run, options.output.clone(), started.elapsed(), output_time, bubble_steps)))
+    Ok(SpargeEnd::Finished(report(
+        &engine,
+        &run,
+        options.output.clone(),
+        started.elapsed(),
+        output_time,
+        bubble_steps,
+    )))
 }
 
 /// The report of a run so far, its result in `output`.
-fn report(engine: &Engine, run: &Run, output: PathBuf, wall_time: Duration, output_time: Duration, bubble_steps: u64) -> SpargeReport {
+fn report(
+    engine: &Engine,
+    run: &Run,
+    output: PathBuf,
+    wall_time: Duration,
+    output_time: Duration,
+    bubble_steps: u64,
+) -> SpargeReport {
     SpargeReport {
         output,
         counts: run.counts(engine),

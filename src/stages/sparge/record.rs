@@ -121,7 +121,10 @@ pub struct SnapshotFile {
 impl Record {
     /// Time of the last snapshot, s.
     pub fn last_snapshot_time_s(&self) -> Option<f64> {
-        self.snapshots.last().map(|s| s.time_s).or(self.earlier_snapshots.as_ref().map(|e| e.last_time_s))
+        self.snapshots
+            .last()
+            .map(|s| s.time_s)
+            .or(self.earlier_snapshots.as_ref().map(|e| e.last_time_s))
     }
 
     /// After a checkpoint with this record was written to `path`: its snapshots are
@@ -129,7 +132,11 @@ impl Record {
     pub fn snapshots_written_to(&mut self, path: &Path) {
         let count = self.earlier_snapshots.as_ref().map_or(0, |e| e.count) + self.snapshots.len();
         if let Some(last_time_s) = self.last_snapshot_time_s() {
-            self.earlier_snapshots = Some(SnapshotFile { path: path.to_path_buf(), count, last_time_s });
+            self.earlier_snapshots = Some(SnapshotFile {
+                path: path.to_path_buf(),
+                count,
+                last_time_s,
+            });
         }
         self.snapshots.clear();
     }
@@ -147,9 +154,24 @@ const TABLE_CHUNK_ROWS: usize = 4096;
 
 /// A table column with an unlimited first dimension (chunked, compressed), so h5py
 /// users can append to it; `width` 0 for a 1-D column, else the row width.
-fn growing_column<T: hdf5::H5Type + Copy>(g: &Group, name: &str, rows: usize, width: usize, flat: &[T], units: Option<&str>) -> hdf5::Result<()> {
-    let builder = g.new_dataset::<T>().chunk(if width == 0 { vec![TABLE_CHUNK_ROWS] } else { vec![TABLE_CHUNK_ROWS, width] });
-    let builder = if hdf5::filters::deflate_available() { builder.shuffle().deflate(4) } else { builder };
+fn growing_column<T: hdf5::H5Type + Copy>(
+    g: &Group,
+    name: &str,
+    rows: usize,
+    width: usize,
+    flat: &[T],
+    units: Option<&str>,
+) -> hdf5::Result<()> {
+    let builder = g.new_dataset::<T>().chunk(if width == 0 {
+        vec![TABLE_CHUNK_ROWS]
+    } else {
+        vec![TABLE_CHUNK_ROWS, width]
+    });
+    let builder = if hdf5::filters::deflate_available() {
+        builder.shuffle().deflate(4)
+    } else {
+        builder
+    };
     let ds = if width == 0 {
         let ds = builder.shape(0..).create(name)?;
         ds.resize(rows)?;
@@ -183,10 +205,22 @@ fn vec3_column(g: &Group, name: &str, v: impl Iterator<Item = Vec3>, units: &str
 }
 
 /// Writes the record's groups and the nozzle attributes into a checkpoint file.
-pub fn write_record(file: &File, r: &Record, nozzle_center_m: Vec3, nozzle_size_m: Vec3, mode: &str) -> hdf5::Result<()> {
+pub fn write_record(
+    file: &File,
+    r: &Record,
+    nozzle_center_m: Vec3,
+    nozzle_size_m: Vec3,
+    mode: &str,
+) -> hdf5::Result<()> {
     let root: &Group = file;
-    root.new_attr::<f64>().shape(3).create("nozzle_center_m")?.write(&nozzle_center_m.to_array())?;
-    root.new_attr::<f64>().shape(3).create("nozzle_size_m")?.write(&nozzle_size_m.to_array())?;
+    root.new_attr::<f64>()
+        .shape(3)
+        .create("nozzle_center_m")?
+        .write(&nozzle_center_m.to_array())?;
+    root.new_attr::<f64>()
+        .shape(3)
+        .create("nozzle_size_m")?
+        .write(&nozzle_size_m.to_array())?;
     str_attr(root, "nozzle_mode", mode)?;
 
     let g = file.create_group(EXITS)?;
@@ -194,7 +228,12 @@ pub fn write_record(file: &File, r: &Record, nozzle_center_m: Vec3, nozzle_size_
     f64_column(&g, "x_m", r.exits.iter().map(|e| e.x_m), "m")?;
     f64_column(&g, "y_m", r.exits.iter().map(|e| e.y_m), "m")?;
     f64_column(&g, "time_s", r.exits.iter().map(|e| e.time_s), "s")?;
-    f64_column(&g, "injection_time_s", r.exits.iter().map(|e| e.injection_time_s), "s")?;
+    f64_column(
+        &g,
+        "injection_time_s",
+        r.exits.iter().map(|e| e.injection_time_s),
+        "s",
+    )?;
 
     let g = file.create_group(TRAJECTORIES)?;
     u64_column(&g, "id", r.track.iter().map(|t| t.id))?;
@@ -218,7 +257,12 @@ pub fn write_record(file: &File, r: &Record, nozzle_center_m: Vec3, nozzle_size_
         scalar_attr(&sg, "time_s", s.time_s)?;
         dataset(&sg, "id", Array1::from_vec(s.id.clone()).view(), None)?;
         dataset(&sg, "kind", Array1::from_elem(s.id.len(), 1u8).view(), None)?;
-        dataset(&sg, "radius_m", Array1::from_vec(s.radius_m.clone()).view(), Some("m"))?;
+        dataset(
+            &sg,
+            "radius_m",
+            Array1::from_vec(s.radius_m.clone()).view(),
+            Some("m"),
+        )?;
         vec3_dataset(&sg, "position_m", s.position_m.iter().copied(), "m")?;
         vec3_dataset(&sg, "velocity_m_s", s.velocity_m_s.iter().copied(), "m/s")?;
     }
@@ -232,7 +276,12 @@ pub fn write_record(file: &File, r: &Record, nozzle_center_m: Vec3, nozzle_size_
     scalar_attr(&g, "removed_soil", i.removed_soil)?;
     scalar_attr(&g, "lost", r.lost)?;
     u64_column(&g, "bubble_id", i.injection_time_s.iter().map(|b| b.0))?;
-    f64_column(&g, "bubble_injection_time_s", i.injection_time_s.iter().map(|b| b.1), "s")?;
+    f64_column(
+        &g,
+        "bubble_injection_time_s",
+        i.injection_time_s.iter().map(|b| b.1),
+        "s",
+    )?;
     Ok(())
 }
 
@@ -242,12 +291,22 @@ fn copy_snapshots(from: &SnapshotFile, to: &Group) -> hdf5::Result<()> {
     let source = File::open(&from.path)?;
     for k in 0..from.count {
         let (src, dst) = (format!("{SNAPSHOTS}/{k:04}"), format!("{k:04}"));
-        let (src_c, dst_c) = (CString::new(src.as_str()).expect("no NUL"), CString::new(dst).expect("no NUL"));
+        let (src_c, dst_c) = (
+            CString::new(src.as_str()).expect("no NUL"),
+            CString::new(dst).expect("no NUL"),
+        );
         let default = hdf5_sys::h5p::H5P_DEFAULT;
         // SAFETY: both ids are open (held by `source` and `to`), the names are
         // NUL-terminated and live across the call; the library lock serialises it.
         let status = hdf5::sync::sync(|| unsafe {
-            hdf5_sys::h5o::H5Ocopy(source.id(), src_c.as_ptr(), to.id(), dst_c.as_ptr(), default, default)
+            hdf5_sys::h5o::H5Ocopy(
+                source.id(),
+                src_c.as_ptr(),
+                to.id(),
+                dst_c.as_ptr(),
+                default,
+                default,
+            )
         });
         if status < 0 {
             return Err(format!("copying {src} from {}", from.path.display()).into());
@@ -266,7 +325,10 @@ fn read_u64(g: &Group, name: &str) -> hdf5::Result<Vec<u64>> {
 
 fn read_vec3(g: &Group, name: &str) -> hdf5::Result<Vec<Vec3>> {
     let a: Array2<f64> = g.dataset(name)?.read_2d()?;
-    Ok(a.rows().into_iter().map(|r| Vec3::new(r[0], r[1], r[2])).collect())
+    Ok(a.rows()
+        .into_iter()
+        .map(|r| Vec3::new(r[0], r[1], r[2]))
+        .collect())
 }
 
 /// Reads the record of a sparge checkpoint, every snapshot included.
@@ -282,18 +344,55 @@ pub fn read_record_to_resume(file: &File, path: &Path) -> hdf5::Result<Record> {
 
 fn read_record_parts(file: &File, snapshots_left_in: Option<&Path>) -> hdf5::Result<Record> {
     let g = file.group(EXITS)?;
-    let (id, x, y, t, ti) = (read_u64(&g, "id")?, read_f64(&g, "x_m")?, read_f64(&g, "y_m")?, read_f64(&g, "time_s")?, read_f64(&g, "injection_time_s")?);
+    let (id, x, y, t, ti) = (
+        read_u64(&g, "id")?,
+        read_f64(&g, "x_m")?,
+        read_f64(&g, "y_m")?,
+        read_f64(&g, "time_s")?,
+        read_f64(&g, "injection_time_s")?,
+    );
     let exits = (0..id.len())
-        .map(|k| Exit { id: id[k], x_m: x[k], y_m: y[k], time_s: t[k], injection_time_s: ti[k] })
+        .map(|k| Exit {
+            id: id[k],
+            x_m: x[k],
+            y_m: y[k],
+            time_s: t[k],
+            injection_time_s: ti[k],
+        })
         .collect();
     let g = file.group(TRAJECTORIES)?;
-    let (id, t, p) = (read_u64(&g, "id")?, read_f64(&g, "time_s")?, read_vec3(&g, "position_m")?);
-    let track = (0..id.len()).map(|k| TrackPoint { id: id[k], time_s: t[k], position_m: p[k] }).collect();
+    let (id, t, p) = (
+        read_u64(&g, "id")?,
+        read_f64(&g, "time_s")?,
+        read_vec3(&g, "position_m")?,
+    );
+    let track = (0..id.len())
+        .map(|k| TrackPoint {
+            id: id[k],
+            time_s: t[k],
+            position_m: p[k],
+        })
+        .collect();
     let g = file.group(COUNTERS)?;
-    let (t, inj, ven, inb, lost) =
-        (read_f64(&g, "time_s")?, read_u64(&g, "injected")?, read_u64(&g, "vented")?, read_u64(&g, "in_box")?, read_u64(&g, "lost")?);
+    let (t, inj, ven, inb, lost) = (
+        read_f64(&g, "time_s")?,
+        read_u64(&g, "injected")?,
+        read_u64(&g, "vented")?,
+        read_u64(&g, "in_box")?,
+        read_u64(&g, "lost")?,
+    );
     let counters = (0..t.len())
-        .map(|k| (t[k], Counts { injected: inj[k], vented: ven[k], in_box: inb[k], lost: lost[k] }))
+        .map(|k| {
+            (
+                t[k],
+                Counts {
+                    injected: inj[k],
+                    vented: ven[k],
+                    in_box: inb[k],
+                    lost: lost[k],
+                },
+            )
+        })
         .collect();
     let g = file.group(SNAPSHOTS)?;
     let mut names = g.member_names()?;
@@ -302,7 +401,11 @@ fn read_record_parts(file: &File, snapshots_left_in: Option<&Path>) -> hdf5::Res
     let mut earlier_snapshots = None;
     if let (Some(path), Some(last)) = (snapshots_left_in, names.last()) {
         let last_time_s = g.group(last)?.attr("time_s")?.read_scalar()?;
-        earlier_snapshots = Some(SnapshotFile { path: path.to_path_buf(), count: names.len(), last_time_s });
+        earlier_snapshots = Some(SnapshotFile {
+            path: path.to_path_buf(),
+            count: names.len(),
+            last_time_s,
+        });
         names.clear();
     }
     for name in names {
@@ -327,5 +430,13 @@ fn read_record_parts(file: &File, snapshots_left_in: Option<&Path>) -> hdf5::Res
         injection_time_s: ids.into_iter().zip(times).collect(),
     };
     let lost = g.attr("lost")?.read_scalar()?;
-    Ok(Record { exits, track, counters, snapshots, earlier_snapshots, injection, lost })
+    Ok(Record {
+        exits,
+        track,
+        counters,
+        snapshots,
+        earlier_snapshots,
+        injection,
+        lost,
+    })
 }
