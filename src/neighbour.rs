@@ -6,7 +6,9 @@
 //! otherwise the few particles that moved more than a quarter of the skin are
 //! re-listed alone (bubbles kicked out of a crowded nozzle, at tens of m/s, would force a
 //! full rebuild every few steps), and only when there are many is everything
-//! rebuilt.
+//! rebuilt. A re-listing searches the moving grid of the last rebuild: every
+//! moving particle not re-listed or appended since is within a quarter skin of
+//! where it was binned; the others ("loose") are checked one by one.
 //!
 //! Fixed particles cost nothing they need not: they sit in a static grid built
 //! once (again only if the fixed set changes), sized for the moving–fixed reach;
@@ -25,9 +27,15 @@ use rayon::prelude::*;
 /// Particles per parallel chunk when building lists.
 const CHUNK: usize = 256;
 
-/// Most particles re-listed alone: each is checked against every moving particle,
-/// so beyond a few dozen a full rebuild is cheaper.
-const RELIST_LIMIT: usize = 32;
+/// Most particles re-listed alone. Each re-listing costs a merge of the lists (and
+/// of the contact slots) whatever its size; past a few hundred particles a rebuild
+/// is as cheap (free-flowing bubbles, 34,000 in the box: 256 left 73 rebuilds of
+/// 235 and halved the search time, 2048 bought no more; BENCHMARKS.md).
+const RELIST_LIMIT: usize = 256;
+
+/// Most loose particles (out of the moving grid's cells: re-listed or appended since
+/// the last rebuild) before a rebuild: each re-listing checks them all.
+const LOOSE_LIMIT: usize = 2048;
 
 /// Particles that moved more than this fraction of the skin are re-listed. Those
 /// left may then drift a skin between them before the next re-listing (at half,
@@ -120,6 +128,30 @@ impl CellGrid {
         }
     }
 
+    /// Drops the members with `keep[i] == false` and renumbers the rest by
+    /// `new_index` (their cells stay those of the build).
+    fn remove(&mut self, keep: &[bool], new_index: &[u32]) {
+        if self.cell_start.is_empty() {
+            return;
+        }
+        let mut out = 0;
+        let mut start = 0;
+        for c in 0..self.cell_start.len() - 1 {
+            let end = self.cell_start[c + 1] as usize;
+            self.cell_start[c] = out as u32;
+            for k in start..end {
+                let i = self.cell_particles[k] as usize;
+                if keep[i] {
+                    self.cell_particles[out] = new_index[i];
+                    out += 1;
+                }
+            }
+            start = end;
+        }
+        *self.cell_start.last_mut().expect("one more start than cells") = out as u32;
+        self.cell_particles.truncate(out);
+    }
+
     /// Calls `f(j)` for every member in the cells within `reach_m` of `p`'s cell.
     fn for_each_near(&self, p: Vec3, reach_m: f64, mut f: impl FnMut(u32)) {
         if self.cell_particles.is_empty() {
@@ -175,6 +207,13 @@ pub struct NeighbourList {
     skin_m: f64,
     /// Largest fixed radius at the last build, m.
     fixed_radius_max_m: f64,
+    /// Largest radius in the moving grid (moving at the last build), m.
+    moving_radius_max_m: f64,
+    /// Moving particles whose reference position is not the one the moving grid
+    /// binned them by (re-listed or appended since the last rebuild), and a mark
+    /// per particle. The others are within a quarter skin of their cell's binning.
+    loose: Vec<u32>,
+    loose_mark: Vec<bool>,
     /// Workspace of a re-listing: the particles, a mark per particle, new pairs.
     relisted: Vec<u32>,
     relisted_mark: Vec<bool>,
@@ -234,7 +273,7 @@ impl NeighbourList {
                 .filter(|&i| displacement_sq(i) > threshold_sq)
                 .map(|i| i as u32),
         );
-        if self.relisted.len() > RELIST_LIMIT {
+        if self.relisted.len() > RELIST_LIMIT || self.loose.len() + self.relisted.len() > LOOSE_LIMIT {
             self.rebuild(p, walls, skin_m);
             return Refresh::Rebuilt;
         }
@@ -264,16 +303,31 @@ impl NeighbourList {
                     }
                 });
         }
-        for &j in &self.moving {
-            let (pj, rj) = (p.position_m[j as usize], p.radius_m[j as usize]);
-            for &f in &self.relisted {
-                // A pair of two re-listed particles is found once, from its larger index.
-                if j == f || (mark[j as usize] && j < f) {
-                    continue;
-                }
-                let reach = rj + p.radius_m[f as usize] + 2.0 * skin;
-                if (p.position_m[f as usize] - pj).norm_sq() < reach * reach {
+        // Moving partners: the binned ones (not loose) drifted at most a quarter skin
+        // from where the moving grid put them, so the cells within that much more
+        // reach hold them all; the loose ones are checked one by one; pairs of two
+        // re-listed particles are found once, from the larger index.
+        let loose_mark = &self.loose_mark;
+        let within = |i: u32, f: u32| {
+            let reach = p.radius_m[i as usize] + p.radius_m[f as usize] + 2.0 * skin;
+            (p.position_m[i as usize] - p.position_m[f as usize]).norm_sq() < reach * reach
+        };
+        let grid_reach = self.moving_radius_max_m + (2.0 + RELIST_FRACTION) * skin;
+        for (k, &f) in self.relisted.iter().enumerate() {
+            let (pf, rf) = (p.position_m[f as usize], p.radius_m[f as usize]);
+            self.moving_grid.for_each_near(pf, rf + grid_reach, |j| {
+                if !mark[j as usize] && !loose_mark[j as usize] && within(j, f) {
                     new.push((j.min(f), j.max(f)));
+                }
+            });
+            for &j in &self.loose {
+                if !mark[j as usize] && within(j, f) {
+                    new.push((j.min(f), j.max(f)));
+                }
+            }
+            for &g in &self.relisted[..k] {
+                if within(g, f) {
+                    new.push((g, f));
                 }
             }
         }
@@ -307,6 +361,10 @@ impl NeighbourList {
         for &f in &self.relisted {
             self.reference_positions_m[f as usize] = p.position_m[f as usize];
             mark[f as usize] = false;
+            if !self.loose_mark[f as usize] {
+                self.loose_mark[f as usize] = true;
+                self.loose.push(f);
+            }
         }
         self.relists += 1;
     }
@@ -342,10 +400,12 @@ impl NeighbourList {
             }
         }
         self.pairs[start..].sort_unstable();
+        self.loose_mark.push(!p.fixed[j]);
         if p.fixed[j] {
             self.fixed.push(j as u32);
         } else {
             self.moving.push(j as u32);
+            self.loose.push(j as u32);
             for (w, wall) in walls.iter().enumerate() {
                 if wall.signed_distance_m(pj) < rj + skin_m {
                     self.wall_pairs.push((j as u32, w as u16));
@@ -382,6 +442,14 @@ impl NeighbourList {
         for i in &mut self.moving {
             *i = new_index[*i as usize];
         }
+        self.moving_grid.remove(keep, new_index);
+        self.loose.retain(|&i| kept(i));
+        for i in &mut self.loose {
+            *i = new_index[*i as usize];
+        }
+        let mut k = keep.iter();
+        self.loose_mark
+            .retain(|_| *k.next().expect("one flag per particle"));
         let mut k = keep.iter();
         self.reference_positions_m
             .retain(|_| *k.next().expect("one flag per particle"));
@@ -411,6 +479,10 @@ impl NeighbourList {
             }
         }
         self.fixed_radius_max_m = r_fixed;
+        self.moving_radius_max_m = r_moving;
+        self.loose.clear();
+        self.loose_mark.clear();
+        self.loose_mark.resize(n, false);
         let static_same = self.static_builds > 0
             && self.static_ids.len() == self.fixed.len()
             && self
@@ -587,7 +659,8 @@ mod tests {
     #[test]
     fn one_particle_may_drift_almost_a_skin_and_then_it_alone_is_relisted() {
         let skin = 0.001;
-        let mut p = scene(200, |id| id < 50, |_, _| 0.004);
+        let n = 50 + RELIST_LIMIT as u64 + 100;
+        let mut p = scene(n, |id| id < 50, |_, _| 0.004);
         let mut list = NeighbourList::default();
         list.rebuild(&p, &[], skin);
         p.position_m[120].x += 0.9 * skin;
@@ -608,13 +681,13 @@ mod tests {
             Refresh::Kept,
             "120 starts again from zero, 130 is 0.2 skin away"
         );
-        for i in 50..200 {
+        for i in 50..n as usize {
             p.position_m[i].z += 0.6 * skin;
         }
         assert_eq!(
             list.refresh(&p, &[], skin),
             Refresh::Rebuilt,
-            "150 particles past a quarter of the skin: a full rebuild"
+            "more than RELIST_LIMIT particles past a quarter of the skin: a full rebuild"
         );
         assert_eq!(list.pairs, brute(&p, skin));
     }
@@ -684,6 +757,79 @@ mod tests {
         assert!(
             kept > 100 && relisted > 20 && new_contacts > 100,
             "the test exercises kept lists ({kept} steps), re-listing ({relisted}) and new contacts ({new_contacts})"
+        );
+    }
+
+    /// Re-listing searches the moving grid of the last rebuild, so it must stay exact
+    /// while particles are appended (not in the grid), removed (the grid renumbered)
+    /// and re-listed again (out of their cells) between rebuilds.
+    #[test]
+    fn no_contact_is_missed_while_particles_come_and_go_between_rebuilds() {
+        let skin = 0.0004;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut p = Particles::default();
+        let mut heading = vec![];
+        let add = |p: &mut Particles, heading: &mut Vec<Vec3>, rng: &mut rand_chacha::ChaCha8Rng| {
+            let fixed = p.len() < 200;
+            let (r, side) = if fixed { (0.003, 0.05) } else { (0.001, 0.025) };
+            let pos = Vec3::new(rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()) * side;
+            let id = p.next_id();
+            p.push(id, ParticleKind::Bubble, r, 1.0, pos, Vec3::ZERO, fixed);
+            let d = Vec3::new(
+                rng.random::<f64>() - 0.5,
+                rng.random::<f64>() - 0.5,
+                rng.random::<f64>() - 0.5,
+            );
+            heading.push(d / d.norm());
+        };
+        for _ in 0..1200 {
+            add(&mut p, &mut heading, &mut rng);
+        }
+        let mut list = NeighbourList::default();
+        list.rebuild(&p, &[], skin);
+        let (mut relisted_with_loose, mut appended, mut removed) = (0, 0, 0);
+        for step in 0..300 {
+            for (i, (x, d)) in p.position_m.iter_mut().zip(&heading).enumerate().skip(200) {
+                *x += *d * if i % 97 == 0 { 0.3 * skin } else { 0.01 * skin };
+            }
+            if step % 3 == 0 {
+                add(&mut p, &mut heading, &mut rng);
+                if list.append_last(&p, &[], skin) {
+                    appended += 1;
+                }
+            }
+            if step % 7 == 0 {
+                let gone = 200 + (step * 13) % (p.len() - 200);
+                let keep: Vec<bool> = (0..p.len()).map(|i| i != gone).collect();
+                let new_index: Vec<u32> = (0..p.len()).map(|i| (i - (i > gone) as usize) as u32).collect();
+                if list.remove(&keep, &new_index) {
+                    removed += 1;
+                }
+                p.retain_mask(&keep);
+                heading.remove(gone);
+            }
+            let loose_before = list.loose.len();
+            if list.refresh(&p, &[], skin) == Refresh::Relisted && loose_before > 0 {
+                relisted_with_loose += 1;
+            }
+            assert!(
+                list.pairs.windows(2).all(|w| (w[0].1, w[0].0) < (w[1].1, w[1].0)),
+                "order stays (j, i), no duplicates"
+            );
+            for pair in brute(&p, 0.0) {
+                assert!(
+                    list.pairs
+                        .binary_search_by_key(&(pair.1, pair.0), |&(i, j)| (j, i))
+                        .is_ok(),
+                    "step {step}: touching pair {pair:?} not listed"
+                );
+            }
+        }
+        assert!(
+            relisted_with_loose > 20 && appended > 50 && removed > 20,
+            "the test exercises re-listing with loose particles ({relisted_with_loose}), appending \
+             ({appended}) and removal ({removed}) between rebuilds ({} in all)",
+            list.builds
         );
     }
 
