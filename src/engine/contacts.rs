@@ -15,7 +15,7 @@ use crate::math::Vec3;
 use crate::neighbour::NeighbourList;
 use crate::particles::Particles;
 use crate::physics::contact_law::{
-    rolling_resistance_linear, ContactCoefficients, ContactHistory, ContactKinematics,
+    normal_force_on_i_n, rolling_resistance_linear, ContactCoefficients, ContactHistory, ContactKinematics,
 };
 use crate::scene::{ContactKind, Scene, Wall};
 
@@ -508,6 +508,15 @@ fn pair_force(
         return None;
     }
     let n = d / dist;
+    *touching = true;
+    if coefficients.is_frictionless() {
+        // No shear, rolling or torque: the history stays zero and the spin is not read.
+        let normal_speed = (p.velocity_m_s[j] - p.velocity_m_s[i]).dot(n);
+        return Some(SlotForce {
+            force_on_i_n: normal_force_on_i_n(coefficients, n, overlap, normal_speed).0,
+            ..SlotForce::default()
+        });
+    }
     let arm_i = n * (p.radius_m[i] - 0.5 * overlap);
     let arm_j = n * -(p.radius_m[j] - 0.5 * overlap);
     let v_i = p.velocity_m_s[i] + p.angular_velocity_rad_s[i].cross(arm_i);
@@ -519,7 +528,6 @@ fn pair_force(
         relative_angular_velocity_rad_s: p.angular_velocity_rad_s[i] - p.angular_velocity_rad_s[j],
     };
     let out = rolling_resistance_linear(coefficients, &kin, dt_s, history);
-    *touching = true;
     Some(SlotForce {
         force_on_i_n: out.force_on_i_n,
         torque_on_i_n_m: arm_i.cross(out.tangential_force_on_i_n) + out.rolling_moment_on_i_n_m,
@@ -547,6 +555,14 @@ fn wall_force(
         return None;
     }
     let n = -inward;
+    *touching = true;
+    if coefficients.is_frictionless() {
+        let normal_speed = (-p.velocity_m_s[i]).dot(n);
+        return Some(SlotForce {
+            force_on_i_n: normal_force_on_i_n(coefficients, n, overlap, normal_speed).0,
+            ..SlotForce::default()
+        });
+    }
     let arm_i = n * (p.radius_m[i] - 0.5 * overlap);
     let v_i = p.velocity_m_s[i] + p.angular_velocity_rad_s[i].cross(arm_i);
     let kin = ContactKinematics {
@@ -556,7 +572,6 @@ fn wall_force(
         relative_angular_velocity_rad_s: p.angular_velocity_rad_s[i],
     };
     let out = rolling_resistance_linear(coefficients, &kin, dt_s, history);
-    *touching = true;
     Some(SlotForce {
         force_on_i_n: out.force_on_i_n,
         torque_on_i_n_m: arm_i.cross(out.tangential_force_on_i_n) + out.rolling_moment_on_i_n_m,

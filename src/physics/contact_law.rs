@@ -142,6 +142,44 @@ impl ContactCoefficients {
     }
 }
 
+impl ContactCoefficients {
+    /// μ = 0 and μ_r = 0: the shear and rolling limits are zero, so only the normal
+    /// force acts and a contact exerts no torque (MODEL.md §5, frictionless bubbles).
+    /// The engine then computes [`normal_force_on_i_n`] alone.
+    pub fn is_frictionless(&self) -> bool {
+        self.friction == 0.0 && self.rolling_limit_arm_m == 0.0
+    }
+}
+
+/// Normal force on body i (MODEL.md §2): the linear spring `k_n δ` on the overlap
+/// (compressive) plus the dashpot on the normal relative speed (`v_n > 0` opening),
+/// `n (−k_n δ + c_n v_n)`. Returns it with the linear part
+/// `k_n δ`, N, on which the Coulomb and rolling limits are set.
+///
+/// ```
+/// # use sparge_pipe::math::Vec3;
+/// # use sparge_pipe::physics::contact_law::*;
+/// let c = ContactCoefficients { normal_stiffness_n_m: 1000.0, normal_damping_n_s_m: 2.0, ..Default::default() };
+/// let (force, linear) = normal_force_on_i_n(&c, Vec3::new(0.0, 0.0, 1.0), 1e-3, -0.25);
+/// assert_eq!(linear, 1.0);
+/// // 1 N of spring plus 0.5 N of dashpot (closing at 0.25 m/s), pushing i away from j
+/// assert_eq!(force, Vec3::new(0.0, 0.0, -1.5));
+/// ```
+#[inline(always)]
+pub fn normal_force_on_i_n(
+    coefficients: &ContactCoefficients,
+    normal: Vec3,
+    overlap_m: f64,
+    normal_speed_m_s: f64,
+) -> (Vec3, f64) {
+    let c = coefficients;
+    let linear_normal_n = c.normal_stiffness_n_m * overlap_m;
+    (
+        normal * (-linear_normal_n + c.normal_damping_n_s_m * normal_speed_m_s),
+        linear_normal_n,
+    )
+}
+
 /// What the engine knows of a contact this step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactKinematics {
@@ -213,10 +251,9 @@ pub fn rolling_resistance_linear(
     let n = kinematics.normal;
     let c = coefficients;
 
-    // Normal: linear spring on the overlap (compressive) plus dashpot.
     let normal_speed_m_s = kinematics.relative_velocity_m_s.dot(n);
-    let linear_normal_n = c.normal_stiffness_n_m * kinematics.overlap_m;
-    let normal_force_on_i = n * (-linear_normal_n + c.normal_damping_n_s_m * normal_speed_m_s);
+    let (normal_force_on_i, linear_normal_n) =
+        normal_force_on_i_n(c, n, kinematics.overlap_m, normal_speed_m_s);
 
     // Shear: rotate the stored force into the current plane, then add the increment.
     let tangential_velocity = kinematics.relative_velocity_m_s.reject_from_unit(n);
@@ -352,5 +389,30 @@ mod tests {
             h.rolling_moment_n_m.x < 0.0,
             "the moment opposes the relative rotation"
         );
+    }
+
+    /// The engine's frictionless path computes the normal force alone; the full law
+    /// with μ = μ_r = 0 gives the same force and neither torque nor history.
+    #[test]
+    fn frictionless_contacts_exert_only_the_normal_force() {
+        let c = ContactCoefficients {
+            normal_stiffness_n_m: 52.4,
+            shear_stiffness_n_m: 52.4,
+            rolling_stiffness_n_m_rad: 1e-5,
+            normal_damping_n_s_m: 1e-4,
+            shear_damping_n_s_m: 1e-4,
+            ..Default::default()
+        };
+        assert!(c.is_frictionless());
+        let n = Vec3::new(0.3, -0.4, 0.866) / Vec3::new(0.3, -0.4, 0.866).norm();
+        let v = Vec3::new(0.7, 0.2, -1.1);
+        let mut h = ContactHistory::default();
+        let out = rolling_resistance_linear(&c, &kin(n, 2e-4, v, Vec3::new(5.0, 1.0, -3.0)), 1e-6, &mut h);
+        assert_eq!(out.force_on_i_n, normal_force_on_i_n(&c, n, 2e-4, v.dot(n)).0);
+        assert_eq!(out.tangential_force_on_i_n.norm(), 0.0);
+        assert_eq!(out.rolling_moment_on_i_n_m.norm(), 0.0);
+        assert_eq!(h.shear_force_n.norm() + h.rolling_moment_n_m.norm(), 0.0);
+        let rough = ContactCoefficients { friction: 0.4, ..c };
+        assert!(!rough.is_frictionless());
     }
 }
