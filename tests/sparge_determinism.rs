@@ -317,3 +317,66 @@ fn the_neighbour_skin_changes_the_speed_and_not_the_bits() {
         );
     }
 }
+
+/// Frictionless bubbles (μ = μ_r = 0 on every bubble contact, MODEL.md §5) take the
+/// engine's normal-force-only path: 1 and 2 threads still give the same bits, no
+/// bubble ever spins and no contact keeps a shear or rolling history.
+#[test]
+fn frictionless_bubbles_give_the_same_bits_for_1_and_2_threads_and_never_spin() {
+    let r = reference();
+    let mut sets = vec![];
+    for kind in ["soil_bubble", "bubble_bubble", "bubble_wall"] {
+        for coefficient in ["friction", "rolling_friction"] {
+            sets.push("--set".to_string());
+            sets.push(format!("contacts.{kind}.{coefficient}=0"));
+        }
+    }
+    let run = |threads: &str| {
+        let out = r.dir.join(format!("frictionless-{threads}.h5"));
+        let mut args = vec![
+            "--threads",
+            threads,
+            "sparge",
+            s(&r.settled),
+            "-o",
+            s(&out),
+            "--report-timers",
+        ];
+        args.extend(sets.iter().map(String::as_str));
+        let stdout = timed(&format!("frictionless, --threads {threads}"), || {
+            run_binary(&args)
+        });
+        (read_sparge(&out), stdout)
+    };
+    let (two, stdout) = run("2");
+    assert!(
+        stdout.contains("threads at work: up to 2"),
+        "the 2-thread run must split its steps:\n{stdout}"
+    );
+    let (one, _) = run("1");
+    assert_same_bits("frictionless, 1 thread vs 2 threads", &two, &one);
+    assert_ne!(
+        two.record.exits.len(),
+        r.result.record.exits.len(),
+        "frictionless bubbles vent differently from the default ones"
+    );
+    let p = &two.ckpt.state.particles;
+    assert!(
+        p.angular_velocity_rad_s.iter().all(|w| w.norm() == 0.0),
+        "a frictionless bubble spins"
+    );
+    let c = &two.ckpt.contacts;
+    assert!(!c.pairs.is_empty(), "the run ends with touching contacts");
+    for h in c
+        .pairs
+        .iter()
+        .map(|(_, h)| h)
+        .chain(c.walls.iter().map(|(_, h)| h))
+    {
+        assert_eq!(
+            h.shear_force_n.norm() + h.rolling_moment_n_m.norm(),
+            0.0,
+            "a frictionless history"
+        );
+    }
+}
