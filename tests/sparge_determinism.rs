@@ -229,7 +229,8 @@ fn one_and_two_threads_give_the_same_bits() {
 
 /// A run made for a shorter time (`sparge.max_time_s` 60 % of the reference's),
 /// paused, and resumed with `--set sparge.max_time_s` of the reference gives the
-/// reference's bits: the stop criteria may change on resume, and only they (any
+/// reference's bits, also with a thicker neighbour skin: the stop criteria and the
+/// skin may change on resume, and only they (any
 /// other key is refused, naming the ones allowed).
 #[test]
 fn a_resume_may_extend_the_run_time_and_nothing_else() {
@@ -278,9 +279,19 @@ fn a_resume_may_extend_the_run_time_and_nothing_else() {
         s(&out),
         "--set",
         "sparge.max_time_s=0.02",
+        "--set",
+        "numerics.skin_fraction=0.8",
     ]);
     let extended = read_sparge(&out);
-    assert_same_bits("run extended on resume vs uninterrupted", &r.result, &extended);
+    assert_same_bits(
+        "run extended (and its skin changed) on resume vs uninterrupted",
+        &r.result,
+        &extended,
+    );
+    assert!(
+        extended.ckpt.config_yaml.contains("skin_fraction: 0.8"),
+        "the new skin is recorded"
+    );
     assert!(
         extended.ckpt.provenance.resumed_by[0].contains("sparge.max_time_s=0.02"),
         "{:?}",

@@ -76,18 +76,21 @@ pub const PROGRAM_VERSION: &str = concat!(
 /// The configuration a resumed stage continues with: the checkpoint's own, or
 /// `given` when it differs from it only in the stop criteria (`sparge.max_time_s`,
 /// `sparge.max_vented`, `settle.max_time_s`), which decide when a run ends and not
-/// what it does before: a run extended so continues bit for bit as one started
-/// with the new criteria.
+/// what it does before, and in the neighbour skin (`numerics.skin_fraction`), which
+/// changes the speed and never the bits: a run so resumed continues bit for bit as
+/// one started with the new settings.
 pub fn resumed_config(stored: Config, given: Option<&Config>) -> anyhow::Result<Config> {
     let Some(given) = given else { return Ok(stored) };
     let mut rest = given.clone();
     rest.sparge.max_time_s = stored.sparge.max_time_s;
     rest.sparge.max_vented = stored.sparge.max_vented;
     rest.settle.max_time_s = stored.settle.max_time_s;
+    rest.numerics.skin_fraction = stored.numerics.skin_fraction;
     if rest != stored {
         bail!(
-            "--resume continues with the checkpoint's own configuration; only its stop criteria may change \
-             (--set sparge.max_time_s, sparge.max_vented or settle.max_time_s)"
+            "--resume continues with the checkpoint's own configuration; only its stop criteria and the \
+             neighbour skin may change (--set sparge.max_time_s, sparge.max_vented, settle.max_time_s or \
+             numerics.skin_fraction)"
         );
     }
     Ok(given.clone())
