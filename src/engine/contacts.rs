@@ -501,8 +501,15 @@ fn pair_force(
 ) -> Option<SlotForce> {
     let (i, j) = (i as usize, j as usize);
     let d = p.position_m[j] - p.position_m[i];
+    let reach = p.radius_m[i] + p.radius_m[j];
+    // Most candidates are apart: skip the square root for those clearly so (the
+    // margin leaves every borderline case to the exact test below).
+    if d.norm_sq() > reach * reach * (1.0 + 1e-9) {
+        separate(history, touching);
+        return None;
+    }
     let dist = d.norm();
-    let overlap = p.radius_m[i] + p.radius_m[j] - dist;
+    let overlap = reach - dist;
     if overlap <= 0.0 || dist == 0.0 {
         separate(history, touching);
         return None;
