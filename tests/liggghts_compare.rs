@@ -896,16 +896,12 @@ fn compare_bubble(bin: &Path, case: &BubbleCase) {
     let reach_m = GRAIN_RADIUS_M + BUBBLE_RADIUS_M + BUBBLE_GAP0_M;
     let mut particles = Particles::default();
     // The fixed grain first, as in `sparge` (a fixed prefix is not integrated).
-    let grain_mass_kg = sphere_mass_kg(GRAIN_RADIUS_M, GRAIN_DENSITY);
-    let id = particles.next_id();
-    particles.push(
-        id,
+    push_fixed_sphere(
+        &mut particles,
         ParticleKind::Soil,
         GRAIN_RADIUS_M,
-        grain_mass_kg,
+        GRAIN_DENSITY,
         Vec3::ZERO,
-        Vec3::ZERO,
-        true,
     );
     push_sphere(
         &mut particles,

@@ -402,14 +402,12 @@ fn bubble_on_fixed_grain_matches_analytic_collision() {
     let mut worst = (0.0f64, 0.0f64);
     for phase in entry_phases() {
         let mut particles = Particles::default();
-        particles.push(
-            0,
+        push_fixed_sphere(
+            &mut particles,
             ParticleKind::Soil,
             r_soil,
-            sphere_mass_kg(r_soil, SOIL_DENSITY),
+            SOIL_DENSITY,
             Vec3::ZERO,
-            Vec3::ZERO,
-            true,
         );
         push_sphere(
             &mut particles,

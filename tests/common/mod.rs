@@ -92,6 +92,21 @@ pub fn push_sphere(
     particles.len() - 1
 }
 
+/// Appends a fixed sphere at rest (next id; not integrated, as the soil in
+/// `sparge`) and returns its index.
+pub fn push_fixed_sphere(
+    particles: &mut Particles,
+    kind: ParticleKind,
+    radius_m: f64,
+    density_kg_m3: f64,
+    position_m: Vec3,
+) -> usize {
+    let id = particles.next_id();
+    let mass_kg = sphere_mass_kg(radius_m, density_kg_m3);
+    particles.push(id, kind, radius_m, mass_kg, position_m, Vec3::ZERO, true);
+    particles.len() - 1
+}
+
 /// The engine's automatic time step with the given safety factor:
 /// `safety × critical_time_step_s(particles, scene)`.
 pub fn dt_with_safety(particles: &Particles, scene: &Scene, safety: f64) -> f64 {
