@@ -175,7 +175,10 @@ impl ShareSums<'_> {
     fn add(&mut self, particle: usize, force_n: Vec3, torque_n_m: Vec3, magnitude_n: Option<f64>) {
         let k = particle - self.first;
         self.force_n[k] += force_n;
-        self.torque_n_m[k] += torque_n_m;
+        // Frictionless contacts exert none: spare the write (adding zero changes nothing).
+        if torque_n_m != Vec3::ZERO {
+            self.torque_n_m[k] += torque_n_m;
+        }
         if let Some(m) = magnitude_n {
             self.magnitude_sum_n[k] += m;
         }
