@@ -153,6 +153,18 @@ impl ContactTable {
     pub fn get(&self, kind: ContactKind) -> &ContactMaterial {
         &self.0[kind.index()]
     }
+
+    /// Whether a particle of `kind` can be made to spin: some contact it can form
+    /// has friction or rolling resistance. Frictionless bubbles never spin, so their
+    /// rotation is not integrated (MODEL.md §5).
+    pub fn can_spin(&self, kind: ParticleKind) -> bool {
+        [Some(ParticleKind::Soil), Some(ParticleKind::Bubble), None]
+            .into_iter()
+            .any(|other| {
+                let m = self.get(ContactKind::between(kind, other));
+                m.friction != 0.0 || m.rolling_friction != 0.0
+            })
+    }
 }
 
 fn material(p: &ContactParams) -> ContactMaterial {
@@ -258,6 +270,30 @@ pub fn box_walls(config: &Config) -> Vec<Wall> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_kinds_with_a_frictional_or_rolling_contact_can_spin() {
+        let mut c = Config::default();
+        let table = |c: &Config| Scene::from_config(c, 0.0, 1e-3).contacts;
+        assert!(table(&c).can_spin(ParticleKind::Bubble) && table(&c).can_spin(ParticleKind::Soil));
+        for p in [
+            &mut c.contacts.soil_bubble,
+            &mut c.contacts.bubble_bubble,
+            &mut c.contacts.bubble_wall,
+        ] {
+            (p.friction, p.rolling_friction) = (0.0, 0.0);
+        }
+        assert!(!table(&c).can_spin(ParticleKind::Bubble), "frictionless bubbles");
+        assert!(
+            table(&c).can_spin(ParticleKind::Soil),
+            "soil against soil still has friction"
+        );
+        c.contacts.bubble_wall.rolling_friction = 0.1;
+        assert!(
+            table(&c).can_spin(ParticleKind::Bubble),
+            "rolling resistance alone turns a bubble"
+        );
+    }
 
     #[test]
     fn box_wall_distance_and_normal_on_faces_edges_corners_and_inside() {

@@ -9,6 +9,7 @@ use super::contacts::ContactSums;
 use super::shares::{Disjoint, Shares};
 use super::{ForceBalance, Instability, State};
 use crate::math::Vec3;
+use crate::particles::ParticleKind;
 use crate::physics::fluid::{
     fully_immersed, gravity_and_buoyancy_n, sphere_inertia_kg_m2, stokes_drag_coefficient_n_s_m,
     LinearDragStep,
@@ -133,7 +134,9 @@ pub fn advance(
     let alpha = scene.local_damping;
     let limit = scene.max_step_displacement_fraction;
     let p = &mut state.particles;
-    let (mass, radius, fixed) = (&p.mass_kg, &p.radius_m, &p.fixed);
+    let (mass, radius, fixed, kind) = (&p.mass_kg, &p.radius_m, &p.fixed, &p.kind);
+    // Per particle kind: a kind no contact can turn keeps its spin (zero) untouched.
+    let spins = [ParticleKind::Soil, ParticleKind::Bubble].map(|k| scene.contacts.can_spin(k));
     let c = &work.contact;
     work.first_unstable.resize(shares.list().len(), None);
     let (position, velocity, spin) = (
@@ -173,22 +176,29 @@ pub fn advance(
                 unbalanced[k] = (force - v[k] * drag).norm();
                 applied[k] = c.magnitude_sum_n[i] + terms.body_force_n.norm() + drag * v[k].norm();
             }
-            let (force, torque) = if alpha > 0.0 {
-                (
-                    local_damping(force, v[k], alpha),
-                    local_damping(c.torque_n_m[i], w[k], alpha),
-                )
+            let force = if alpha > 0.0 {
+                local_damping(force, v[k], alpha)
             } else {
-                (force, c.torque_n_m[i])
+                force
             };
             v[k] = terms.drag_step.velocity_after(v[k], force);
-            w[k] += torque * terms.spin_gain;
+            if spins[kind[i] as usize] {
+                let torque = if alpha > 0.0 {
+                    local_damping(c.torque_n_m[i], w[k], alpha)
+                } else {
+                    c.torque_n_m[i]
+                };
+                w[k] += torque * terms.spin_gain;
+            }
             x[k] += v[k] * dt;
         }
         // Squared norms and no early exit: a plain loop the compiler streams through.
         let good = |k: usize| {
-            let reach = limit * radius[range.start + k];
-            x[k].is_finite() && w[k].is_finite() && v[k].norm_sq() * (dt * dt) <= reach * reach
+            let i = range.start + k;
+            let reach = limit * radius[i];
+            x[k].is_finite()
+                && (!spins[kind[i] as usize] || w[k].is_finite())
+                && v[k].norm_sq() * (dt * dt) <= reach * reach
         };
         *first_unstable = (0..range.len())
             .find(|&k| !(fixed[range.start + k] || good(k)))
