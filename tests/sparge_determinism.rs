@@ -102,47 +102,18 @@ fn assert_same_bits(what: &str, a: &SpargeFile, b: &SpargeFile) {
             k.map(|k| rb.exits[k])
         );
     }
-    let same = |name: &str, x: String, y: String| assert!(x == y, "{what}: {name} differ");
-    same(
-        "final particles",
-        format!("{:?}", a.ckpt.state),
-        format!("{:?}", b.ckpt.state),
-    );
-    same(
-        "contact history",
-        format!("{:?}", a.ckpt.contacts),
-        format!("{:?}", b.ckpt.contacts),
-    );
-    same(
-        "generator state",
-        format!("{:?}", a.ckpt.rng),
-        format!("{:?}", b.ckpt.rng),
-    );
-    same(
-        "/trajectories",
-        format!("{:?}", ra.track),
-        format!("{:?}", rb.track),
-    );
-    same(
-        "/counters",
-        format!("{:?}", ra.counters),
-        format!("{:?}", rb.counters),
-    );
-    same(
-        "/injection",
-        format!("{:?}", ra.injection),
-        format!("{:?}", rb.injection),
-    );
-    same(
-        "/snapshots",
-        format!("{:?}", ra.snapshots),
-        format!("{:?}", rb.snapshots),
-    );
-    same(
-        "measurements",
-        format!("{:?}", a.ckpt.measurements),
-        format!("{:?}", b.ckpt.measurements),
-    );
+    // Debug text prints every f64 so that it reads back to the same bits.
+    let same = |name: &str, x: &dyn std::fmt::Debug, y: &dyn std::fmt::Debug| {
+        assert!(format!("{x:?}") == format!("{y:?}"), "{what}: {name} differ")
+    };
+    same("final particles", &a.ckpt.state, &b.ckpt.state);
+    same("contact history", &a.ckpt.contacts, &b.ckpt.contacts);
+    same("generator state", &a.ckpt.rng, &b.ckpt.rng);
+    same("/trajectories", &ra.track, &rb.track);
+    same("/counters", &ra.counters, &rb.counters);
+    same("/injection", &ra.injection, &rb.injection);
+    same("/snapshots", &ra.snapshots, &rb.snapshots);
+    same("measurements", &a.ckpt.measurements, &b.ckpt.measurements);
 }
 
 /// `sparge --stop-at-step N` (N = 60 % of the run, not a checkpoint step) then
