@@ -160,10 +160,7 @@ impl ContactTable {
     pub fn can_spin(&self, kind: ParticleKind) -> bool {
         [Some(ParticleKind::Soil), Some(ParticleKind::Bubble), None]
             .into_iter()
-            .any(|other| {
-                let m = self.get(ContactKind::between(kind, other));
-                m.friction != 0.0 || m.rolling_friction != 0.0
-            })
+            .any(|other| !self.get(ContactKind::between(kind, other)).is_frictionless())
     }
 }
 

@@ -57,6 +57,14 @@ pub struct ContactMaterial {
     pub shear_damping_ratio: f64,
 }
 
+impl ContactMaterial {
+    /// μ = 0 and μ_r = 0: a contact of this material exerts no torque (see
+    /// [`ContactCoefficients::is_frictionless`]).
+    pub fn is_frictionless(&self) -> bool {
+        self.friction == 0.0 && self.rolling_friction == 0.0
+    }
+}
+
 /// Normal stiffness from the effective modulus (MODEL.md §2, deformability method):
 /// `k_n = π r² E* / L` with `r = min(R1, R2)`, `L = R1 + R2`. Pass `radius_j_m = None`
 /// for a wall (`r = R`, `L = R`).
