@@ -597,6 +597,16 @@ mod tests {
         p
     }
 
+    /// A unit vector in a random direction (of a cube's, near enough for a test).
+    fn random_direction(rng: &mut rand_chacha::ChaCha8Rng) -> Vec3 {
+        let d = Vec3::new(
+            rng.random::<f64>() - 0.5,
+            rng.random::<f64>() - 0.5,
+            rng.random::<f64>() - 0.5,
+        );
+        d / d.norm()
+    }
+
     #[test]
     fn grids_find_exactly_the_brute_force_pairs_with_mixed_fixed_particles() {
         let p = scene(800, |id| id % 3 == 0, |_, u| 0.004 + 0.008 * u);
@@ -708,16 +718,7 @@ mod tests {
             let pos = Vec3::new(rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()) * side;
             p.push(id, ParticleKind::Bubble, r, 1.0, pos, Vec3::ZERO, fixed);
         }
-        let heading: Vec<Vec3> = (0..p.len())
-            .map(|_| {
-                let d = Vec3::new(
-                    rng.random::<f64>() - 0.5,
-                    rng.random::<f64>() - 0.5,
-                    rng.random::<f64>() - 0.5,
-                );
-                d / d.norm()
-            })
-            .collect();
+        let heading: Vec<Vec3> = (0..p.len()).map(|_| random_direction(&mut rng)).collect();
         let mut list = NeighbourList::default();
         list.rebuild(&p, &[], skin);
         let (mut kept, mut relisted, mut new_contacts) = (0, 0, 0);
@@ -775,12 +776,7 @@ mod tests {
             let pos = Vec3::new(rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()) * side;
             let id = p.next_id();
             p.push(id, ParticleKind::Bubble, r, 1.0, pos, Vec3::ZERO, fixed);
-            let d = Vec3::new(
-                rng.random::<f64>() - 0.5,
-                rng.random::<f64>() - 0.5,
-                rng.random::<f64>() - 0.5,
-            );
-            heading.push(d / d.norm());
+            heading.push(random_direction(rng));
         };
         for _ in 0..1200 {
             add(&mut p, &mut heading, &mut rng);
