@@ -549,3 +549,52 @@ fn kept_free_nozzle_stays_empty_through_pack_and_settle_and_takes_the_bubbles() 
     );
     assert!(!dir.path().join("refused.h5").exists());
 }
+
+/// A step longer than the injection interval places every bubble due in it while
+/// the nozzle has room (issue 11: the overdamped reading's long step must keep the
+/// source's rate), each clear of those placed before it in the same step; the
+/// accounting still adds up.
+#[test]
+fn a_step_longer_than_the_interval_places_every_bubble_due_in_it() {
+    let s = shared();
+    let dir = s.output.parent().unwrap().join("several_per_step");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut c = s.config.clone();
+    let dt = 2e-6;
+    c.numerics.time_step = sparge_pipe::config::TimeStepConfig::Fixed {
+        dt_s: dt,
+        unchecked: false,
+    };
+    c.sparge.injection_interval_s = dt / 4.0;
+    c.sparge.max_time_s = 6.0 * dt;
+    c.sparge.counters_every_steps = 1;
+    let c = checked(c);
+    let output = dir.join("sparge.h5");
+    let _ = std::fs::remove_file(&output);
+    let report = run_to_end(&options(&s.settled, &output, Some(c.clone())));
+    let result = read_sparge(&output);
+    // Due at the starts of steps 0..=5: 1 + 4 per later step.
+    assert_eq!(report.requested, 1 + 4 * (report.steps - 1));
+    assert_eq!(
+        report.counts.injected, report.requested,
+        "the emptied nozzle has room for all"
+    );
+    assert_eq!(report.dropped, 0);
+    // New bubbles of one step do not overlap one another by more than the cap, up to
+    // the distance they moved since (one step at most at the injection speed).
+    let p = &result.ckpt.state.particles;
+    let bubbles = of_kind(p, ParticleKind::Bubble);
+    let r = bubble_radius_m(&c);
+    let moved = 2.0 * c.sparge.injection_velocity_m_s * dt * report.steps as f64;
+    for (n, &i) in bubbles.iter().enumerate() {
+        for &j in &bubbles[n + 1..] {
+            let overlap = 2.0 * r - (p.position_m[i] - p.position_m[j]).norm();
+            assert!(
+                overlap <= c.sparge.max_injection_overlap_fraction * r + moved,
+                "bubbles {} and {} overlap by {overlap:e} m",
+                p.id[i],
+                p.id[j]
+            );
+        }
+    }
+}

@@ -302,8 +302,10 @@ impl Default for ContactTableConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, tag = "mode", rename_all = "snake_case")]
 pub enum TimeStepConfig {
-    /// dt = safety × min over the scene's contact kinds of sqrt(m_c / k_n), taken at
-    /// the lightest particle and the stiffest contact.
+    /// dt = safety × min over the scene's contact kinds of the critical step
+    /// max(sqrt(m_c / k_n), c_c / k_n), taken at the lightest particle and the
+    /// stiffest contact; c_c / k_n (the overdamped bound) counts only for bubbles that
+    /// do not spin (frictionless), whose Stokes drag always acts (docs/MODEL.md).
     Auto {
         /// Safety factor, in (0, 1]. Default 0.05: a collision then takes about 60
         /// steps and restitution is within 1 % for β = 0.1 (BENCHMARKS.md); at 0.2
@@ -311,7 +313,7 @@ pub enum TimeStepConfig {
         #[serde(default = "default_safety")]
         safety: f64,
     },
-    /// A fixed time step; must not exceed the stable limit sqrt(m_c / k_n).
+    /// A fixed time step; must not exceed the critical step max(sqrt(m_c / k_n), c_c / k_n).
     Fixed {
         /// Time step, s.
         dt_s: f64,

@@ -137,7 +137,7 @@ fn check_numerics(n: &NumericsConfig) -> Check {
                 return fail(
                     "numerics.time_step.safety",
                     num(safety),
-                    "must be in (0, 1] (dimensionless, a fraction of sqrt(m_c/k_n))",
+                    "must be in (0, 1] (dimensionless, a fraction of the critical step max(sqrt(m_c/k_n), c_c/k_n))",
                 );
             }
         }

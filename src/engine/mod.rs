@@ -19,7 +19,7 @@ mod timestep;
 
 pub use contacts::ContactState;
 pub use shares::set_min_share_work;
-pub use timestep::critical_time_step_s;
+pub use timestep::{contact_critical_time_step_s, critical_time_step_s, stable_step_limit_s};
 
 use crate::neighbour::{NeighbourList, Refresh};
 use crate::particles::Particles;

@@ -71,7 +71,9 @@ pub fn choose_time_step_s(config: &Config, state: &State, scene: &Scene) -> anyh
             "configuration",
             None,
             "numerics.time_step.dt_s",
-            format!("{dt_s:e} s is above the stable limit sqrt(m_c/k_n) = {critical:.3e} s of this scene"),
+            format!(
+                "{dt_s:e} s is above the critical step max(sqrt(m_c/k_n), c_c/k_n) = {critical:.3e} s of this scene"
+            ),
         )
         .into()),
         TimeStepConfig::Fixed { dt_s, .. } => Ok(dt_s),

@@ -7,10 +7,12 @@
 //!
 //! Injection policy (MODEL.md §7): one injection is due every interval from t = 0;
 //! a due bubble is placed at a random position inside the nozzle box where it
-//! overlaps no body by more than `max_injection_overlap_fraction` of its radius,
-//! trying `injection_attempts` positions per step; while the nozzle is full, one due
-//! injection waits and further ones are dropped, so the rate falls instead of
-//! bursting later. Requested, injected and dropped are all reported.
+//! overlaps no body (nor a bubble placed earlier in the step) by more than
+//! `max_injection_overlap_fraction` of its radius, trying `injection_attempts`
+//! positions; a step places as many as came due in it (several when the step is
+//! longer than the interval). While the nozzle is full, one due injection waits and
+//! further ones are dropped, so the rate falls instead of bursting later. Requested,
+//! injected and dropped are all reported.
 
 pub mod record;
 
@@ -150,6 +152,41 @@ fn largest_overlap_m(c: Vec3, r: f64, p: &Particles, near: &[usize], walls: &[Wa
     worst
 }
 
+/// A random position inside `nozzle` for a bubble of radius `r` where it overlaps
+/// the `near` particles and the walls by at most `cap_m`, in at most `attempts` tries.
+#[allow(clippy::too_many_arguments)] // the nozzle's geometry and what is near it
+fn find_room(
+    rng: &mut ChaCha8Rng,
+    nozzle: &Aabb,
+    r: f64,
+    cap_m: f64,
+    attempts: u32,
+    p: &Particles,
+    near: &[usize],
+    walls: &[Wall],
+) -> Option<Vec3> {
+    let (lo, hi) = (
+        nozzle.min_m + Vec3::new(r, r, r),
+        nozzle.max_m - Vec3::new(r, r, r),
+    );
+    for _ in 0..attempts {
+        let u = Vec3::new(rng.random(), rng.random(), rng.random());
+        let axis = |k: usize| {
+            let (a, b) = (lo.axis(k), hi.axis(k));
+            if b > a {
+                a + (b - a) * u.axis(k)
+            } else {
+                0.5 * (nozzle.min_m.axis(k) + nozzle.max_m.axis(k))
+            }
+        };
+        let c = Vec3::new(axis(0), axis(1), axis(2));
+        if largest_overlap_m(c, r, p, near, walls) <= cap_m {
+            return Some(c);
+        }
+    }
+    None
+}
+
 /// Everything of the run that is not the engine: config, record, generator.
 struct Run {
     config: Config,
@@ -186,34 +223,29 @@ impl Run {
         }
     }
 
-    /// Schedules due injections and tries to place the waiting one.
+    /// Schedules due injections and places this step's: the one left waiting (at
+    /// most one), then those newly due, at most as many as came due in the step (at
+    /// least one). The first that finds no room waits; the rest are dropped. So the
+    /// rate keeps the source's interval when the step is longer than it, and a full
+    /// nozzle lowers the rate instead of bursting later.
     fn inject(&mut self, engine: &mut Engine) {
         let s = &self.config.sparge;
-        let t = engine.state.time_s;
         let inj = &mut self.record.injection;
         // Injection k is due at k × interval; count those due by now.
-        let due = (t / s.injection_interval_s).floor() as u64 + 1;
-        while inj.requested < due {
-            inj.requested += 1;
-            if inj.pending == 0 {
-                inj.pending = 1
-            } else {
-                inj.dropped += 1
-            }
-        }
-        if inj.pending == 0 {
+        let due = (engine.state.time_s / s.injection_interval_s).floor() as u64 + 1;
+        let newly_due = due.saturating_sub(inj.requested);
+        inj.requested += newly_due;
+        let queued = (inj.pending + newly_due).min(newly_due.max(1));
+        inj.dropped += inj.pending + newly_due - queued;
+        inj.pending = 0;
+        if queued == 0 {
             return;
         }
-        let r = draw_radius(&self.config.bubble.size, &mut self.rng);
-        let p = &engine.state.particles;
-        let (lo, hi) = (
-            self.nozzle.min_m + Vec3::new(r, r, r),
-            self.nozzle.max_m - Vec3::new(r, r, r),
-        );
         // The fixed soil near the nozzle is listed once; only what moves is scanned.
+        let reach = self.config.bubble.size.max_radius_m();
+        let p = &engine.state.particles;
         let fixed = p.fixed_prefix_len();
         if self.scratch.fixed_near_nozzle.0 != fixed {
-            let reach = self.config.bubble.size.max_radius_m();
             let near =
                 (0..fixed).filter(|&i| self.nozzle.distance_m(p.position_m[i]) < p.radius_m[i] + reach);
             self.scratch.fixed_near_nozzle = (fixed, near.collect());
@@ -222,29 +254,33 @@ impl Run {
         near.clear();
         near.extend_from_slice(&self.scratch.fixed_near_nozzle.1);
         near.extend(
-            (fixed..p.len()).filter(|&i| self.nozzle.distance_m(p.position_m[i]) < p.radius_m[i] + r),
+            (fixed..p.len()).filter(|&i| self.nozzle.distance_m(p.position_m[i]) < p.radius_m[i] + reach),
         );
-        let cap = s.max_injection_overlap_fraction * r;
-        for _ in 0..s.injection_attempts {
-            let u = Vec3::new(self.rng.random(), self.rng.random(), self.rng.random());
-            let axis = |k: usize| {
-                let (a, b) = (lo.axis(k), hi.axis(k));
-                if b > a {
-                    a + (b - a) * u.axis(k)
-                } else {
-                    0.5 * (self.nozzle.min_m.axis(k) + self.nozzle.max_m.axis(k))
-                }
-            };
-            let c = Vec3::new(axis(0), axis(1), axis(2));
-            if largest_overlap_m(c, r, p, near, &engine.scene.walls) <= cap {
-                let id = p.next_id().max(inj.first_bubble_id);
-                let mass = self.config.bubble.density_kg_m3 * sphere_volume_m3(r);
-                let v0 = Vec3::new(0.0, 0.0, s.injection_velocity_m_s);
-                engine.push_particle(id, ParticleKind::Bubble, r, mass, c, v0, false);
-                inj.injection_time_s.push((id, t));
-                inj.pending = 0;
+        for placed in 0..queued {
+            let r = draw_radius(&self.config.bubble.size, &mut self.rng);
+            let room = find_room(
+                &mut self.rng,
+                &self.nozzle,
+                r,
+                s.max_injection_overlap_fraction * r,
+                s.injection_attempts,
+                &engine.state.particles,
+                near,
+                &engine.scene.walls,
+            );
+            let Some(c) = room else {
+                inj.pending = 1;
+                inj.dropped += queued - placed - 1;
                 return;
-            }
+            };
+            let p = &engine.state.particles;
+            let id = p.next_id().max(inj.first_bubble_id);
+            let mass = self.config.bubble.density_kg_m3 * sphere_volume_m3(r);
+            let v0 = Vec3::new(0.0, 0.0, s.injection_velocity_m_s);
+            engine.push_particle(id, ParticleKind::Bubble, r, mass, c, v0, false);
+            inj.injection_time_s.push((id, engine.state.time_s));
+            // The next bubble of this step must not land on this one.
+            near.push(engine.state.particles.len() - 1);
         }
     }
 

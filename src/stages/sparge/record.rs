@@ -78,7 +78,8 @@ pub struct Injection {
     /// Due injections waiting for room in the nozzle (at most 1: a full nozzle
     /// lowers the rate rather than bursting later).
     pub pending: u64,
-    /// Due injections dropped because one was already waiting.
+    /// Due injections dropped: one was already waiting, or one of the same step
+    /// found no room.
     pub dropped: u64,
     /// Id of the first bubble (bubble ids follow the soil's).
     pub first_bubble_id: u64,
