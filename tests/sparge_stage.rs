@@ -598,3 +598,31 @@ fn a_step_longer_than_the_interval_places_every_bubble_due_in_it() {
         }
     }
 }
+
+/// `full_nozzle: drop`: no bubble ever waits; each due bubble is either injected or
+/// dropped, and a crowded nozzle (here a rate ten times the shared run's) drops some.
+#[test]
+fn the_drop_policy_tries_each_due_bubble_once_and_keeps_none_waiting() {
+    let s = shared();
+    let dir = s.output.parent().unwrap().join("drop_policy");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut c = s.config.clone();
+    c.sparge.full_nozzle = sparge_pipe::config::FullNozzle::Drop;
+    c.sparge.injection_interval_s /= 10.0;
+    c.sparge.max_time_s = 0.004;
+    let c = checked(c);
+    let output = dir.join("sparge.h5");
+    let _ = std::fs::remove_file(&output);
+    let report = run_to_end(&options(&s.settled, &output, Some(c)));
+    let file = hdf5::File::open(&output).unwrap();
+    let pending: u64 = file
+        .group("injection")
+        .unwrap()
+        .attr("pending")
+        .unwrap()
+        .read_scalar()
+        .unwrap();
+    assert_eq!(pending, 0);
+    assert_eq!(report.requested, report.counts.injected + report.dropped);
+    assert!(report.dropped > 0 && report.counts.injected > 0, "{report:?}");
+}

@@ -517,6 +517,21 @@ pub enum NozzleMode {
     KeptFree,
 }
 
+/// When a due bubble finds no room in the nozzle (MODEL.md §7: injection needs a
+/// policy).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FullNozzle {
+    /// It waits and is tried again every step (`injection_attempts` positions per
+    /// step); due bubbles arriving while one waits are dropped. A shorter step tries
+    /// more often, so the rate a crowded nozzle admits depends on the step.
+    WaitOne,
+    /// Each due bubble is tried once, with `injection_attempts` positions, in the step
+    /// it comes due, and dropped if none fits: the same tries per second at any step
+    /// (for comparing time steps, and for the overdamped reading's long step).
+    Drop,
+}
+
 /// Whether the soil moves during `sparge`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -548,8 +563,11 @@ pub struct SpargeConfig {
     /// Largest overlap of a new bubble with any body, as a fraction of its radius;
     /// a crowded nozzle waits instead of ejecting bubbles (MODEL.md §7). Default 0.25.
     pub max_injection_overlap_fraction: f64,
-    /// Random positions tried per due injection before it waits for room. Default 20.
+    /// Random positions tried per due injection before it waits for room (or is
+    /// dropped, see `full_nozzle`). Default 20.
     pub injection_attempts: u32,
+    /// What a due bubble that finds no room does: `wait_one` (default) or `drop`.
+    pub full_nozzle: FullNozzle,
     /// Cundall local damping of the bubbles, in [0, 1). Default 0 (none).
     pub local_damping: f64,
     /// Stop at this simulated time, s. Default 0.5.
@@ -580,6 +598,7 @@ impl Default for SpargeConfig {
             injection_velocity_m_s: 1.0,
             max_injection_overlap_fraction: 0.25,
             injection_attempts: 20,
+            full_nozzle: FullNozzle::WaitOne,
             local_damping: 0.0,
             max_time_s: 0.5,
             max_vented: None,

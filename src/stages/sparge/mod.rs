@@ -19,7 +19,7 @@ pub mod record;
 pub use super::periodic_path;
 use super::{child_provenance, create_parent_dir, refuse_overwrite, remove_periodic, StageEnd, StageOptions};
 use crate::checkpoint::{self, Checkpoint, RngState, Status};
-use crate::config::{self, Config, NozzleMode, SizeDistribution, SoilMotion};
+use crate::config::{self, Config, FullNozzle, NozzleMode, SizeDistribution, SoilMotion};
 use crate::engine::{ContactState, Engine, PhaseTimers, State};
 use crate::math::Vec3;
 use crate::particles::{ParticleKind, Particles};
@@ -223,11 +223,12 @@ impl Run {
         }
     }
 
-    /// Schedules due injections and places this step's: the one left waiting (at
-    /// most one), then those newly due, at most as many as came due in the step (at
-    /// least one). The first that finds no room waits; the rest are dropped. So the
-    /// rate keeps the source's interval when the step is longer than it, and a full
-    /// nozzle lowers the rate instead of bursting later.
+    /// Schedules due injections and places this step's. `wait_one`: the one left
+    /// waiting (at most one), then those newly due, at most as many as came due in the
+    /// step (at least one); the first that finds no room waits, the rest are dropped.
+    /// `drop`: each newly due one, dropped when it finds no room. So the rate keeps
+    /// the source's interval when the step is longer than it, and a full nozzle
+    /// lowers the rate instead of bursting later.
     fn inject(&mut self, engine: &mut Engine) {
         let s = &self.config.sparge;
         let inj = &mut self.record.injection;
@@ -235,7 +236,12 @@ impl Run {
         let due = (engine.state.time_s / s.injection_interval_s).floor() as u64 + 1;
         let newly_due = due.saturating_sub(inj.requested);
         inj.requested += newly_due;
-        let queued = (inj.pending + newly_due).min(newly_due.max(1));
+        let wait_one = s.full_nozzle == FullNozzle::WaitOne;
+        let queued = if wait_one {
+            (inj.pending + newly_due).min(newly_due.max(1))
+        } else {
+            newly_due
+        };
         inj.dropped += inj.pending + newly_due - queued;
         inj.pending = 0;
         if queued == 0 {
@@ -269,9 +275,13 @@ impl Run {
                 &engine.scene.walls,
             );
             let Some(c) = room else {
-                inj.pending = 1;
-                inj.dropped += queued - placed - 1;
-                return;
+                if wait_one {
+                    inj.pending = 1;
+                    inj.dropped += queued - placed - 1;
+                    return;
+                }
+                inj.dropped += 1;
+                continue;
             };
             let p = &engine.state.particles;
             let id = p.next_id().max(inj.first_bubble_id);
