@@ -18,7 +18,7 @@ mod sparge_support;
 use sparge_pipe::checkpoint::{self, Checkpoint};
 use sparge_pipe::config::{Config, NozzleMode};
 use sparge_pipe::particles::ParticleKind;
-use sparge_pipe::stages::sparge::{nozzle_box, SpargeReport};
+use sparge_pipe::stages::sparge::{nozzle_box, periodic_path, sparge, SpargeEnd, SpargeReport};
 use sparge_support::*;
 use std::collections::BTreeSet;
 use std::path::PathBuf;
@@ -625,4 +625,36 @@ fn the_drop_policy_tries_each_due_bubble_once_and_keeps_none_waiting() {
     assert_eq!(pending, 0);
     assert_eq!(report.requested, report.counts.injected + report.dropped);
     assert!(report.dropped > 0 && report.counts.injected > 0, "{report:?}");
+}
+
+/// Regression (issue 15, found while calibrating): starting a sparge run afresh onto
+/// the output of a paused one replaced its periodic checkpoint with a new step-0 one,
+/// losing the paused run's progress. It is refused, naming `--resume`, and the paused
+/// checkpoint is left as it was; `--force` starts over.
+#[test]
+fn a_fresh_run_does_not_replace_a_paused_runs_checkpoint_without_force() {
+    let s = shared();
+    let dir = s.output.parent().unwrap().join("paused_then_fresh");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let output = dir.join("sparge.h5");
+    let mut paused = options(&s.settled, &output, None);
+    paused.stop_at_step = Some(20);
+    assert!(matches!(sparge(&paused), Ok(SpargeEnd::Paused { .. })));
+    let periodic = periodic_path(&output);
+    let before = checkpoint::file_sha256(&periodic).unwrap();
+    let err = sparge(&options(&s.settled, &output, None)).expect_err("a fresh start over a paused run");
+    let message = format!("{err:#}");
+    assert!(
+        message.contains("--resume") && message.contains("--force"),
+        "{message}"
+    );
+    assert_eq!(
+        checkpoint::file_sha256(&periodic).unwrap(),
+        before,
+        "the paused run was touched"
+    );
+    let mut forced = options(&s.settled, &output, None);
+    (forced.force, forced.stop_at_step) = (true, Some(5));
+    assert!(matches!(sparge(&forced), Ok(SpargeEnd::Paused { step: 5, .. })));
 }

@@ -141,6 +141,24 @@ pub fn refuse_overwrite(path: &Path, force: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Refuses what a dynamic stage must not replace without `--force`: its result, and
+/// (starting afresh) the periodic checkpoint of a paused run, whose progress would be
+/// lost: that one is continued with `--resume`.
+pub fn refuse_overwrite_run(options: &StageOptions) -> anyhow::Result<()> {
+    refuse_overwrite(&options.output, options.force)?;
+    let periodic = periodic_path(&options.output);
+    if !options.resume && !options.force && periodic.exists() {
+        bail!(
+            "{} holds a paused run of {}: continue it with --resume {}, or pass --force to start over \
+             (the paused run is then lost)",
+            periodic.display(),
+            options.output.display(),
+            periodic.display()
+        );
+    }
+    Ok(())
+}
+
 /// Removes a periodic checkpoint superseded by the stage's result, with its
 /// ParaView sidecar.
 pub fn remove_periodic(periodic: &Path) -> anyhow::Result<()> {

@@ -6,7 +6,7 @@
 //! by `--resume` ends in the same particle state, bit for bit, as one run.
 
 use super::{
-    child_provenance, create_parent_dir, periodic_path, refuse_overwrite, remove_periodic, StageEnd,
+    child_provenance, create_parent_dir, periodic_path, refuse_overwrite_run, remove_periodic, StageEnd,
     StageOptions,
 };
 use crate::checkpoint::{self, Checkpoint, Status};
@@ -72,7 +72,8 @@ pub fn choose_time_step_s(config: &Config, state: &State, scene: &Scene) -> anyh
             None,
             "numerics.time_step.dt_s",
             format!(
-                "{dt_s:e} s is above the critical step max(sqrt(m_c/k_n), c_c/k_n) = {critical:.3e} s of this scene"
+                "{dt_s:e} s is above the stable limit of this scene, the critical step \
+                 max(sqrt(m_c/k_n), c_c/k_n) = {critical:.3e} s"
             ),
         )
         .into()),
@@ -143,7 +144,7 @@ pub fn measure_sample(engine: &Engine, config: &Config) -> BTreeMap<String, f64>
 
 /// Runs `settle`.
 pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
-    refuse_overwrite(&options.output, options.force)?;
+    refuse_overwrite_run(options)?;
     let input =
         checkpoint::read(&options.input).with_context(|| format!("reading {}", options.input.display()))?;
     let (config, state, history, provenance) = if options.resume {

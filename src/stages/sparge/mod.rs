@@ -17,7 +17,9 @@
 pub mod record;
 
 pub use super::periodic_path;
-use super::{child_provenance, create_parent_dir, refuse_overwrite, remove_periodic, StageEnd, StageOptions};
+use super::{
+    child_provenance, create_parent_dir, refuse_overwrite_run, remove_periodic, StageEnd, StageOptions,
+};
 use crate::checkpoint::{self, Checkpoint, RngState, Status};
 use crate::config::{self, Config, FullNozzle, NozzleMode, SizeDistribution, SoilMotion};
 use crate::engine::{ContactState, Engine, PhaseTimers, State};
@@ -418,7 +420,7 @@ fn sparge_time_step_s(config: &Config, soil: &Particles, scene: &Scene) -> anyho
 
 /// Runs `sparge`.
 pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
-    refuse_overwrite(&options.output, options.force)?;
+    refuse_overwrite_run(options)?;
     let input =
         checkpoint::read(&options.input).with_context(|| format!("reading {}", options.input.display()))?;
     let source = options.input.display().to_string();
