@@ -41,3 +41,21 @@ ensure_liggghts() {
         return 1
     fi
 }
+
+# ParaView's pvpython (Debian python3-paraview, recommended by paraview) and, for a
+# machine without a display, xvfb-run (xvfb, with xauth): tests/paraview.rs loads
+# every kind of XDMF sidecar in ParaView and renders an image. Returns non-zero
+# when they cannot be installed (the test then skips with a notice).
+ensure_paraview() {
+    if command -v pvpython >/dev/null && { [ -n "${DISPLAY:-}" ] || command -v xvfb-run >/dev/null; }; then
+        return 0
+    fi
+    if command -v apt-get >/dev/null; then
+        echo "installing ParaView and xvfb (paraview python3-paraview xvfb xauth) for tests/paraview.rs ..." >&2
+        as_root apt-get update -qq && as_root env DEBIAN_FRONTEND=noninteractive \
+            apt-get install -y -qq paraview python3-paraview xvfb xauth >/dev/null
+    else
+        echo "ParaView not found: install pvpython and xvfb-run for tests/paraview.rs" >&2
+        return 1
+    fi
+}
