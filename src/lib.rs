@@ -18,6 +18,7 @@ pub mod measure;
 pub mod neighbour;
 pub mod particles;
 pub mod physics;
+pub mod run_env;
 pub mod scene;
 pub mod stages;
 pub mod xdmf;

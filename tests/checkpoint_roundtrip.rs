@@ -82,6 +82,11 @@ fn sample(stage: &str, parent: Option<(&str, &str, &str)>) -> Checkpoint {
             resumed_by: vec![
                 "sparge-pipe 0.1.0 (commit x): sparge-pipe settle --resume a.periodic.h5".to_string(),
             ],
+            run_started_utc: Some("2026-12-15T17:20:11Z".to_string()),
+            host: Some("node-17".to_string()),
+            threads: Some(2),
+            wall_time_s: Some(3600.25),
+            invocation_started: None,
         },
         measurements,
     }
@@ -346,4 +351,57 @@ fn summary_follows_the_provenance_chain() {
     .unwrap();
     let text = checkpoint::summary(&orphan).unwrap();
     assert!(text.contains("missing"), "{text}");
+}
+
+/// Run date, host, threads and wall time were added to the provenance (issue 14):
+/// a file written before, without them, still reads, with `None` for each.
+#[test]
+fn files_without_the_run_environment_still_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("old.h5");
+    checkpoint::write(&path, &sample("settle", None), false).unwrap();
+    {
+        let f = hdf5::File::open_rw(&path).unwrap();
+        let g = f.group("provenance").unwrap();
+        for name in ["run_started_utc", "host", "threads", "wall_time_s"] {
+            g.delete_attr(name).unwrap();
+        }
+        f.unlink("measurement_units").unwrap();
+    }
+    let p = checkpoint::read(&path).unwrap().provenance;
+    assert_eq!(
+        (p.run_started_utc, p.host, p.threads, p.wall_time_s),
+        (None, None, None, None)
+    );
+}
+
+/// The wall time recorded is the earlier invocations' plus this one's so far; each
+/// measurement's unit is stored beside it, from the suffix of its name.
+#[test]
+fn wall_time_accumulates_and_measurements_carry_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("settle.h5");
+    let mut ckpt = sample("settle", None);
+    ckpt.provenance.wall_time_s = Some(10.0);
+    ckpt.provenance.invocation_started = Some(std::time::Instant::now() - std::time::Duration::from_secs(2));
+    ckpt.measurements.insert("bed_height_m".into(), 0.2);
+    ckpt.measurements.insert("preparation_end_time_s".into(), 1.5);
+    checkpoint::write(&path, &ckpt, false).unwrap();
+    let wall = checkpoint::read(&path).unwrap().provenance.wall_time_s.unwrap();
+    assert!((12.0..13.0).contains(&wall), "{wall}");
+    let f = hdf5::File::open(&path).unwrap();
+    let units = f.group("measurement_units").unwrap();
+    let unit = |name: &str| -> String {
+        units
+            .attr(name)
+            .unwrap()
+            .read_scalar::<hdf5::types::VarLenUnicode>()
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(units.attr_names().unwrap().len(), ckpt.measurements.len());
+    assert_eq!(unit("bed_height_m"), "m");
+    assert_eq!(unit("preparation_end_time_s"), "s");
+    assert_eq!(checkpoint::measurement_unit("porosity"), "1");
+    assert_eq!(checkpoint::measurement_unit("rise_speed_m_s"), "m/s");
 }

@@ -62,7 +62,17 @@ WALLS = {
 }
 RNG_ATTRS = {"algorithm": STR, "seed": U64, "stream": U64, "word_pos_hi": U64, "word_pos_lo": U64}
 PROVENANCE_ATTRS = {"program_version": STR, "seed": U64, "command_line": STR}
-PROVENANCE_OPTIONAL = {"parent_path": STR, "parent_sha256": STR, "parent_stage": STR}
+PROVENANCE_OPTIONAL = {
+    "parent_path": STR,
+    "parent_sha256": STR,
+    "parent_stage": STR,
+    "resumed_by": STR,
+    # Recorded since issue 14; absent in older files.
+    "run_started_utc": STR,
+    "host": STR,
+    "threads": U64,
+    "wall_time_s": F64,
+}
 
 problems = []
 
@@ -181,6 +191,14 @@ def main(path, expected):
                 aid = g.attrs.get_id(name)
                 if aid.shape != () or not dtype_matches(aid.dtype, F64):
                     problem(f"/measurements.attrs[{name}]: {aid.dtype} {aid.shape}, expected scalar f8")
+            # Each measurement's unit (files since issue 14).
+            if "measurement_units" in f:
+                units = f["measurement_units"].attrs
+                if set(units) != set(g.attrs):
+                    problem(f"/measurement_units: names {sorted(units)} != /measurements {sorted(g.attrs)}")
+                for name in units:
+                    if not isinstance(units[name], str):
+                        problem(f"/measurement_units.attrs[{name}]: not a string")
 
         if expected is not None:
             for symbol, want in zip("NMKW", expected):

@@ -92,6 +92,11 @@ fn sample(n: u64, with_parent: bool) -> Checkpoint {
             parent_stage: with_parent.then(|| "pack".into()),
             command_line: "sparge-pipe settle".into(),
             resumed_by: Vec::new(),
+            run_started_utc: Some("2026-12-15T17:20:11Z".into()),
+            host: Some("node-17".into()),
+            threads: Some(2),
+            wall_time_s: Some(12.5),
+            invocation_started: None,
         },
         measurements: [("porosity".to_string(), 0.39), ("bed_height_m".to_string(), 0.2)]
             .into_iter()

@@ -173,6 +173,14 @@ fn a_run_split_by_resume_gives_the_same_bits_as_one_run() {
         "{resumes:?}"
     );
     assert!(r.result.ckpt.provenance.resumed_by.is_empty());
+    // The run environment: started when the first invocation did, wall time summed.
+    let p = &split.ckpt.provenance;
+    assert!(
+        p.run_started_utc.as_deref().is_some_and(|d| d.ends_with('Z')),
+        "{p:?}"
+    );
+    assert!(p.host.is_some() && p.threads.is_some_and(|t| t >= 1), "{p:?}");
+    assert!(p.wall_time_s.is_some_and(|w| w > 0.0), "{p:?}");
     assert!(
         split.ckpt.provenance.program_version.contains("(commit "),
         "{}",

@@ -62,11 +62,25 @@ pub const PARENT_PATH: &str = "parent_path";
 pub const PARENT_SHA256: &str = "parent_sha256";
 pub const PARENT_STAGE: &str = "parent_stage";
 pub const COMMAND_LINE: &str = "command_line";
+pub const RUN_STARTED_UTC: &str = "run_started_utc";
+pub const HOST: &str = "host";
+pub const THREADS: &str = "threads";
+pub const WALL_TIME_S: &str = "wall_time_s";
 
 pub const MEASUREMENTS: &str = "measurements";
+/// One string attribute per measurement: its unit (`crate::checkpoint::measurement_unit`).
+pub const MEASUREMENT_UNITS: &str = "measurement_units";
 
 /// Attribute giving the unit of a dataset.
 pub const UNITS: &str = "units";
 
 /// Groups written by this module; anything else at the root is a stage's extra.
-pub const CORE_GROUPS: [&str; 6] = [PARTICLES, CONTACTS, WALLS, RNG, PROVENANCE, MEASUREMENTS];
+pub const CORE_GROUPS: [&str; 7] = [
+    PARTICLES,
+    CONTACTS,
+    WALLS,
+    RNG,
+    PROVENANCE,
+    MEASUREMENTS,
+    MEASUREMENT_UNITS,
+];

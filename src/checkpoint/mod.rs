@@ -37,6 +37,50 @@ pub struct Provenance {
     pub command_line: String,
     /// Each resume that continued it: "version: command line", oldest first.
     pub resumed_by: Vec<String>,
+    /// When the run started (its first invocation), UTC ISO 8601
+    /// (`2026-12-15T17:20:11Z`); `None` in files written before it was recorded.
+    pub run_started_utc: Option<String>,
+    /// Host name of the machine of the latest invocation (`None`: older file).
+    pub host: Option<String>,
+    /// Worker threads of the latest invocation (`None`: older file).
+    pub threads: Option<u64>,
+    /// Wall time of the run's invocations before this one, s (as read from a
+    /// file: all of it up to that checkpoint). The writer records this plus the
+    /// time since `invocation_started`.
+    pub wall_time_s: Option<f64>,
+    /// When this invocation started; not stored (workspace, not state).
+    pub invocation_started: Option<std::time::Instant>,
+}
+
+impl Provenance {
+    /// The wall time to record in a checkpoint written now, s: earlier
+    /// invocations plus this one so far (`None` when neither is known).
+    pub fn wall_time_now_s(&self) -> Option<f64> {
+        match (self.wall_time_s, self.invocation_started) {
+            (None, None) => None,
+            (before, started) => {
+                Some(before.unwrap_or(0.0) + started.map_or(0.0, |s| s.elapsed().as_secs_f64()))
+            }
+        }
+    }
+}
+
+/// The unit of a measurement, from the suffix of its name (the convention of the
+/// whole file): `_m_s` m/s, `_m` m, `_s` s, `_deg` deg, `_kg` kg, `_pa` Pa,
+/// anything else `1` (ratios, fractions, counts, yes/no).
+pub fn measurement_unit(name: &str) -> &'static str {
+    const SUFFIXES: [(&str, &str); 6] = [
+        ("_m_s", "m/s"),
+        ("_m", "m"),
+        ("_s", "s"),
+        ("_deg", "deg"),
+        ("_kg", "kg"),
+        ("_pa", "Pa"),
+    ];
+    SUFFIXES
+        .iter()
+        .find(|(suffix, _)| name.ends_with(suffix))
+        .map_or("1", |(_, unit)| unit)
 }
 
 /// State of the value-stable random generator (ChaCha8Rng).

@@ -252,6 +252,12 @@ pub(super) fn read_provenance(r: &Reader, file: &hdf5::File) -> Result<Provenanc
             .opt_str_attr(&g, l::PROVENANCE, l::RESUMED_BY)?
             .map(|lines| lines.lines().map(str::to_string).collect())
             .unwrap_or_default(),
+        // Recorded since run date, host, threads and wall time were: optional.
+        run_started_utc: r.opt_str_attr(&g, l::PROVENANCE, l::RUN_STARTED_UTC)?,
+        host: r.opt_str_attr(&g, l::PROVENANCE, l::HOST)?,
+        threads: r.opt_scalar_attr(&g, l::PROVENANCE, l::THREADS)?,
+        wall_time_s: r.opt_scalar_attr(&g, l::PROVENANCE, l::WALL_TIME_S)?,
+        invocation_started: None,
     })
 }
 
@@ -325,6 +331,19 @@ impl Reader<'_> {
             .scalar_attr::<VarLenUnicode>(loc, group, name)?
             .as_str()
             .to_string())
+    }
+
+    pub(super) fn opt_scalar_attr<T: H5Type>(
+        &self,
+        loc: &Location,
+        group: &str,
+        name: &str,
+    ) -> Result<Option<T>, CheckpointError> {
+        if self.has_attr(loc, group, name)? {
+            self.scalar_attr(loc, group, name).map(Some)
+        } else {
+            Ok(None)
+        }
     }
 
     pub(super) fn opt_str_attr(

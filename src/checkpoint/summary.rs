@@ -103,6 +103,14 @@ fn describe(out: &mut String, path: &Path, c: &Checkpoint, extra_groups: &[Strin
     for resume in &c.provenance.resumed_by {
         writeln!(out, "resumed by:   {resume}")?;
     }
+    let p = &c.provenance;
+    if let (Some(date), Some(host)) = (&p.run_started_utc, &p.host) {
+        let threads = p.threads.map_or(String::new(), |t| format!(", {t} threads"));
+        let wall = p
+            .wall_time_s
+            .map_or(String::new(), |w| format!(", wall time {w:.1} s"));
+        writeln!(out, "run:          started {date} on {host}{threads}{wall}")?;
+    }
     writeln!(out, "provenance:")?;
     chain(out, path, &c.provenance)
 }

@@ -462,10 +462,23 @@ fn write_layout(file: &hdf5::File, ckpt: &Checkpoint) -> hdf5::Result<()> {
     if !pv.resumed_by.is_empty() {
         str_attr(&g, l::RESUMED_BY, &pv.resumed_by.join("\n"))?;
     }
+    for (name, value) in [(l::RUN_STARTED_UTC, &pv.run_started_utc), (l::HOST, &pv.host)] {
+        if let Some(value) = value {
+            str_attr(&g, name, value)?;
+        }
+    }
+    if let Some(threads) = pv.threads {
+        scalar_attr(&g, l::THREADS, threads)?;
+    }
+    if let Some(wall) = pv.wall_time_now_s() {
+        scalar_attr(&g, l::WALL_TIME_S, wall)?;
+    }
 
     let g = file.create_group(l::MEASUREMENTS)?;
+    let units = file.create_group(l::MEASUREMENT_UNITS)?;
     for (name, &value) in &ckpt.measurements {
         scalar_attr(&g, name, value)?;
+        str_attr(&units, name, super::measurement_unit(name))?;
     }
     Ok(())
 }

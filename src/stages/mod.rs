@@ -96,13 +96,36 @@ pub fn resumed_config(stored: Config, given: Option<&Config>) -> anyhow::Result<
     Ok(given.clone())
 }
 
-/// The provenance of a resumed run: its own, plus this invocation.
+/// The provenance of a resumed run: its own, plus this invocation (its line in
+/// `resumed_by`, its host and threads, its wall time added to the stored one).
 pub fn resumed_provenance(stored: &Provenance) -> Provenance {
     let mut provenance = stored.clone();
     provenance
         .resumed_by
         .push(format!("{PROGRAM_VERSION}: {}", command_line()));
-    provenance
+    this_invocation(provenance)
+}
+
+/// The provenance of a new run of a first stage (no parent): this program, this
+/// command line, started now.
+pub fn new_run_provenance(seed: u64) -> Provenance {
+    this_invocation(Provenance {
+        program_version: PROGRAM_VERSION.to_string(),
+        seed,
+        command_line: command_line(),
+        run_started_utc: Some(crate::run_env::utc_now()),
+        ..Default::default()
+    })
+}
+
+/// `p` with this invocation's host, thread count and start.
+fn this_invocation(p: Provenance) -> Provenance {
+    Provenance {
+        host: Some(crate::run_env::host_name()),
+        threads: Some(crate::run_env::threads()),
+        invocation_started: Some(std::time::Instant::now()),
+        ..p
+    }
 }
 
 /// The command line of this process, for provenance.
@@ -120,16 +143,13 @@ pub fn child_provenance(
     parent: &Checkpoint,
 ) -> anyhow::Result<Provenance> {
     Ok(Provenance {
-        program_version: PROGRAM_VERSION.to_string(),
-        seed,
         parent_path: Some(relative_to_dir_of(output, parent_path).display().to_string()),
         parent_sha256: Some(
             checkpoint::file_sha256(parent_path)
                 .with_context(|| format!("checksumming {}", parent_path.display()))?,
         ),
         parent_stage: Some(parent.stage.clone()),
-        command_line: command_line(),
-        resumed_by: Vec::new(),
+        ..new_run_provenance(seed)
     })
 }
 

@@ -5,7 +5,7 @@
 //! ChaCha8Rng seeded from the configuration's seed (stream 0), so the same seed gives
 //! the same packing on any machine; its state is recorded in the checkpoint.
 
-use crate::checkpoint::{self, Checkpoint, Provenance, RngState, Status};
+use crate::checkpoint::{self, Checkpoint, RngState, Status};
 use crate::config::{Config, PackAmount, SizeDistribution};
 use crate::engine::{ContactState, State};
 use crate::math::Vec3;
@@ -243,6 +243,7 @@ pub fn pack(config: &Config) -> Result<PackOutcome, PackError> {
 /// Packs a configuration and writes the `pack` checkpoint to `output`.
 pub fn pack_to_file(config: &Config, output: &Path, force: bool) -> anyhow::Result<PackOutcome> {
     super::refuse_overwrite(output, force)?;
+    let provenance = super::new_run_provenance(config.seed);
     let outcome = pack(config)?;
     let mut measurements = BTreeMap::new();
     measurements.insert("requested_count".to_string(), outcome.particles.len() as f64);
@@ -267,12 +268,7 @@ pub fn pack_to_file(config: &Config, output: &Path, force: bool) -> anyhow::Resu
             .chain(kept_free_nozzle(config))
             .collect(),
         rng: Some(outcome.rng),
-        provenance: Provenance {
-            program_version: super::PROGRAM_VERSION.to_string(),
-            seed: config.seed,
-            command_line: super::command_line(),
-            ..Default::default()
-        },
+        provenance,
         measurements,
     };
     super::create_parent_dir(output)?;

@@ -1,0 +1,76 @@
+//! The environment of a run, for provenance: the date (UTC), the host name and the
+//! worker thread count. Read once per invocation by `stages` into the checkpoint's
+//! provenance (docs/CHECKPOINT.md); never used by the simulation itself.
+
+use std::time::{SystemTime, UNIX_EPOCH};
+
+/// `time` as UTC ISO 8601 to the second, e.g. `2026-12-15T17:20:11Z`.
+pub fn utc_iso8601(time: SystemTime) -> String {
+    let secs = time.duration_since(UNIX_EPOCH).map_or(0, |d| d.as_secs());
+    let (days, rest) = ((secs / 86_400) as i64, secs % 86_400);
+    let (y, m, d) = civil_from_days(days);
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        rest / 3600,
+        rest / 60 % 60,
+        rest % 60
+    )
+}
+
+/// Now, as [`utc_iso8601`].
+pub fn utc_now() -> String {
+    utc_iso8601(SystemTime::now())
+}
+
+/// Gregorian (year, month, day) of a day count since 1970-01-01 (H. Hinnant's
+/// `civil_from_days`).
+fn civil_from_days(z: i64) -> (i64, u32, u32) {
+    let z = z + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    (y, m, d)
+}
+
+/// This machine's host name (the kernel's, else `/etc/hostname`, else `$HOSTNAME`),
+/// or `unknown`.
+pub fn host_name() -> String {
+    ["/proc/sys/kernel/hostname", "/etc/hostname"]
+        .iter()
+        .filter_map(|p| std::fs::read_to_string(p).ok())
+        .map(|s| s.trim().to_string())
+        .chain(std::env::var("HOSTNAME").ok())
+        .find(|s| !s.is_empty())
+        .unwrap_or_else(|| "unknown".to_string())
+}
+
+/// Worker threads of the current thread pool (`--threads`; default all cores).
+pub fn threads() -> u64 {
+    rayon::current_num_threads() as u64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    #[test]
+    fn dates_in_utc() {
+        let at = |s: u64| utc_iso8601(UNIX_EPOCH + Duration::from_secs(s));
+        assert_eq!(at(0), "1970-01-01T00:00:00Z");
+        // 2000-02-29 (a leap day of a century leap year) 12:34:56.
+        assert_eq!(at(951_827_696), "2000-02-29T12:34:56Z");
+        assert_eq!(at(1_781_544_011), "2026-06-15T17:20:11Z");
+        assert_eq!(at(4_107_542_399), "2100-02-28T23:59:59Z");
+    }
+
+    #[test]
+    fn a_host_name_is_never_empty() {
+        assert!(!host_name().is_empty());
+    }
+}
