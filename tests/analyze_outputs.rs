@@ -35,6 +35,19 @@ fn one_result_writes_tables_hdf5_and_valid_pngs() {
     );
     let w: Vec<f64> = h5.dataset("angle/half_width_m").unwrap().read_raw().unwrap();
     assert_eq!(w.len(), 40);
+    let text_attr = |name: &str| -> String {
+        h5.attr(name)
+            .unwrap_or_else(|_| panic!("analysis.h5 has no {name}"))
+            .read_scalar::<hdf5::types::VarLenUnicode>()
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(text_attr("program_version"), sparge_pipe::stages::PROGRAM_VERSION);
+    assert_eq!(
+        text_attr("source_sha256"),
+        sparge_pipe::checkpoint::file_sha256(&input).unwrap()
+    );
+    assert!(text_attr("analyzed_utc").ends_with('Z'));
     let alpha: f64 = h5.attr("alpha_deg").unwrap().read_scalar().unwrap();
     assert_eq!(alpha, a.angle.fit.unwrap().alpha_deg);
     let text = analyze::output::terminal_summary(&a);

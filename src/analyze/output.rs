@@ -261,6 +261,17 @@ fn nan(v: Option<f64>) -> f64 {
     v.unwrap_or(f64::NAN)
 }
 
+/// The `program_version` attribute of the analysed file, when it has one.
+fn source_program_version(path: &Path) -> Option<String> {
+    let f = hdf5::File::open(path).ok()?;
+    let v = f
+        .attr("program_version")
+        .ok()?
+        .read_scalar::<VarLenUnicode>()
+        .ok()?;
+    Some(v.as_str().to_string())
+}
+
 /// Writes `analysis.h5`: the summary as root attributes, raw profiles as datasets.
 pub fn write_analysis_h5(a: &Analysis, path: &Path) -> Result<()> {
     write_h5(a, path).with_context(|| format!("writing {}", path.display()))
@@ -269,6 +280,15 @@ pub fn write_analysis_h5(a: &Analysis, path: &Path) -> Result<()> {
 fn write_h5(a: &Analysis, path: &Path) -> Result<()> {
     let file = hdf5::File::create(path).map_err(h5err)?;
     str_attr(&file, "format", "sparge-pipe analysis")?;
+    // Provenance: which program analysed which file (its checksum), when and how.
+    str_attr(&file, "program_version", crate::stages::PROGRAM_VERSION)?;
+    let sha = crate::checkpoint::file_sha256(&a.path)?;
+    str_attr(&file, "source_sha256", &sha)?;
+    if let Some(v) = source_program_version(&a.path) {
+        str_attr(&file, "source_program_version", &v)?;
+    }
+    str_attr(&file, "analyzed_utc", &crate::run_env::utc_now())?;
+    str_attr(&file, "command_line", &crate::stages::command_line())?;
     for r in summary_rows(a) {
         match &r.value {
             Value::Num(v) => f64_attr(&file, &r.key, *v)?,
