@@ -23,10 +23,15 @@ const CUT_GRAIN_POINTS: usize = 24;
 
 /// Mean height of the bed surface, m (see module docs). `None` without particles.
 pub fn bed_height_m(particles: &Particles, footprint: &Aabb) -> Option<f64> {
-    if particles.is_empty() {
+    bed_height_of(&particles.position_m, &particles.radius_m, footprint)
+}
+
+/// [`bed_height_m`] of plain arrays (centres and radii). `None` when empty.
+pub fn bed_height_of(position_m: &[Vec3], radius_m: &[f64], footprint: &Aabb) -> Option<f64> {
+    if position_m.is_empty() {
         return None;
     }
-    let r_max = particles.radius_m.iter().cloned().fold(0.0, f64::max);
+    let r_max = radius_m.iter().cloned().fold(0.0, f64::max);
     let cell = 2.0 * r_max;
     let d = footprint.max_m - footprint.min_m;
     let (nx, ny) = (
@@ -34,7 +39,7 @@ pub fn bed_height_m(particles: &Particles, footprint: &Aabb) -> Option<f64> {
         ((d.y / cell).ceil() as usize).max(1),
     );
     let mut top = vec![f64::NEG_INFINITY; nx * ny];
-    for (p, r) in particles.position_m.iter().zip(&particles.radius_m) {
+    for (p, r) in position_m.iter().zip(radius_m) {
         let ix = (((p.x - footprint.min_m.x) / cell).floor().max(0.0) as usize).min(nx - 1);
         let iy = (((p.y - footprint.min_m.y) / cell).floor().max(0.0) as usize).min(ny - 1);
         let t = &mut top[iy * nx + ix];

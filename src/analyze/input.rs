@@ -100,6 +100,10 @@ pub struct SpargeResult {
     pub trajectories: Trajectories,
     /// Running counts.
     pub counters: Counters,
+    /// Mean height of the soil bed surface, m, from the soil of `/particles`
+    /// (`measure::bed_height_m`); `None` without soil there (not needed: figures
+    /// only).
+    pub bed_height_m: Option<f64>,
 }
 
 impl SpargeResult {
@@ -209,7 +213,30 @@ fn read(path: &Path) -> Result<SpargeResult> {
         exits,
         trajectories,
         counters,
+        bed_height_m: bed_height_m(&file, box_m),
     })
+}
+
+/// The bed surface of the soil rows of `/particles`, if any.
+fn bed_height_m(file: &hdf5::File, box_m: [f64; 3]) -> Option<f64> {
+    let g = file.group("particles").ok()?;
+    let kind: Vec<u8> = g.dataset("kind").ok()?.read_raw().ok()?;
+    let r: Vec<f64> = g.dataset("radius_m").ok()?.read_raw().ok()?;
+    let p: Vec<f64> = g.dataset("position_m").ok()?.read_raw().ok()?;
+    if r.len() != kind.len() || p.len() != 3 * kind.len() {
+        return None;
+    }
+    let soil: Vec<usize> = (0..kind.len()).filter(|&i| kind[i] == 0).collect();
+    let positions: Vec<crate::math::Vec3> = soil
+        .iter()
+        .map(|&i| crate::math::Vec3::new(p[3 * i], p[3 * i + 1], p[3 * i + 2]))
+        .collect();
+    let radii: Vec<f64> = soil.iter().map(|&i| r[i]).collect();
+    let footprint = crate::stages::pack::Aabb {
+        min_m: crate::math::Vec3::new(-0.5 * box_m[0], -0.5 * box_m[1], 0.0),
+        max_m: crate::math::Vec3::new(0.5 * box_m[0], 0.5 * box_m[1], box_m[2]),
+    };
+    crate::measure::bed_height_of(&positions, &radii, &footprint)
 }
 
 fn missing(what: &str) -> anyhow::Error {

@@ -24,8 +24,8 @@ pub use input::SpargeResult;
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 
-/// All options of `analyze`.
-#[derive(Clone, Debug, Default)]
+/// All options of `analyze`. The default writes SVG too (as `run` does).
+#[derive(Clone, Debug)]
 pub struct AnalyzeOptions {
     /// Time behaviour and the statistics window.
     pub time: timing::TimeOptions,
@@ -35,6 +35,20 @@ pub struct AnalyzeOptions {
     pub roi: roi::RoiOptions,
     /// Also write SVG next to each PNG.
     pub svg: bool,
+    /// Size, DPI and text size of the figures.
+    pub figures: plot::FigureStyle,
+}
+
+impl Default for AnalyzeOptions {
+    fn default() -> Self {
+        AnalyzeOptions {
+            time: Default::default(),
+            angle: Default::default(),
+            roi: Default::default(),
+            svg: true,
+            figures: Default::default(),
+        }
+    }
 }
 
 /// Everything measured on one result.
@@ -62,6 +76,8 @@ pub struct Analysis {
     pub nozzle_size_m: [f64; 3],
     /// Water surface height, m.
     pub surface_z_m: f64,
+    /// Bed surface height, m (None: no soil in the file).
+    pub bed_height_m: Option<f64>,
 }
 
 /// Measures one read result.
@@ -78,6 +94,7 @@ pub fn analyze(r: &SpargeResult, opt: &AnalyzeOptions) -> Analysis {
         nozzle_center_m: r.nozzle_center_m,
         nozzle_size_m: r.nozzle_size_m,
         surface_z_m: r.surface_z_m,
+        bed_height_m: r.bed_height_m,
         time,
         angle,
         roi,
@@ -98,6 +115,6 @@ pub fn write_outputs(a: &Analysis, dir: &Path, opt: &AnalyzeOptions) -> Result<(
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     output::write_summary_csv(a, &dir.join("summary.csv"))?;
     output::write_analysis_h5(a, &dir.join("analysis.h5"))?;
-    plot::write_figures(a, dir, opt.svg)?;
+    plot::write_figures(a, dir, opt.svg, &opt.figures)?;
     Ok(())
 }

@@ -4,11 +4,13 @@
 //! Owns reading the swept value from each result's `config_yaml` (`--sweep-key`,
 //! a dotted key such as `pack.amount.porosity`; a missing or non-numeric value is an
 //! error naming the file) and the sweep outputs `sweep.csv`, `sweep_alpha.png/svg`,
-//! `sweep_width.png/svg`. Without a key, results are placed by their order.
+//! `sweep_width.png/svg`. Without a key, results are placed by their order. The x
+//! axis names the key with its unit ([`axis_label`]); results that did not reach a
+//! steady state are drawn apart (hollow, orange, not joined: [`split_by_steady`]).
 
 use super::output::{csv_field, fmt_num, summary_rows, Value};
 use super::plot::{
-    chart, draw_legend, figure, register_font, span, write_png, Axes, DrawResult, FIGURE_SIZE,
+    chart, draw_legend, figure, register_font, span, write_png, Axes, DrawResult, FigureStyle,
 };
 use super::{Analysis, SpargeResult};
 use anyhow::{anyhow, bail, Result};
@@ -41,7 +43,13 @@ pub fn sweep_value(r: &SpargeResult, key: &str) -> Result<f64> {
 }
 
 /// Writes `sweep.csv` and the sweep figures into `dir`.
-pub fn write_sweep(entries: &[SweepEntry], key: Option<&str>, dir: &Path, svg: bool) -> Result<()> {
+pub fn write_sweep(
+    entries: &[SweepEntry],
+    key: Option<&str>,
+    dir: &Path,
+    svg: bool,
+    style: &FigureStyle,
+) -> Result<()> {
     let param = key.unwrap_or("index");
     let mut csv = String::new();
     if let Some(first) = entries.first() {
@@ -70,10 +78,40 @@ pub fn write_sweep(entries: &[SweepEntry], key: Option<&str>, dir: &Path, svg: b
         }
     }
     std::fs::write(dir.join("sweep.csv"), csv)?;
-    figure!(dir, "sweep_alpha", svg, |r| draw_sweep_alpha(r, entries, param));
-    figure!(dir, "sweep_width", svg, |r| draw_sweep_width(r, entries, param));
+    let label = axis_label(key);
+    figure!(dir, "sweep_alpha", svg, style, |r| draw_sweep_alpha(
+        r, entries, &label
+    ));
+    figure!(dir, "sweep_width", svg, style, |r| draw_sweep_width(
+        r, entries, &label
+    ));
     Ok(())
 }
+
+/// The x-axis title of a sweep: the key with the unit of its last part, from the
+/// suffix (`bubble.size.radius_m` → `bubble.size.radius_m (m)`, a key without a unit
+/// suffix is dimensionless: `pack.amount.porosity (–)`); without a key the position.
+pub fn axis_label(key: Option<&str>) -> String {
+    match key {
+        None => "position in the sweep (order of the files)".to_string(),
+        Some(k) => {
+            let last = k.rsplit('.').next().unwrap_or(k);
+            match crate::checkpoint::measurement_unit(last) {
+                "1" => format!("{k} (–)"),
+                unit => format!("{k} ({unit})"),
+            }
+        }
+    }
+}
+
+/// The entries that reached a steady state and those that did not (drawn apart:
+/// a transient result is not a point of the curve).
+pub fn split_by_steady(entries: &[SweepEntry]) -> (Vec<&SweepEntry>, Vec<&SweepEntry>) {
+    entries.iter().partition(|e| e.analysis.time.steady.reached)
+}
+
+/// Orange of the results that are not steady.
+const TRANSIENT: RGBColor = RGBColor(230, 120, 0);
 
 /// The one-screen sweep table.
 pub fn terminal_table(entries: &[SweepEntry], key: Option<&str>) -> String {
@@ -138,25 +176,30 @@ fn draw_sweep_alpha<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let pts: Vec<(f64, f64, f64)> = entries
-        .iter()
-        .filter_map(|e| {
-            let a = &e.analysis.angle;
-            a.fit
-                .map(|f| (e.param, f.alpha_deg, a.alpha_err_deg.unwrap_or(0.0)))
-        })
-        .collect();
-    let lo = pts.iter().map(|p| p.1 - p.2).fold(0.0, f64::min);
-    let hi = pts.iter().map(|p| p.1 + p.2).fold(1.0, f64::max) * 1.1;
+    let points = |set: &[&SweepEntry]| -> Vec<(f64, f64, f64)> {
+        set.iter()
+            .filter_map(|e| {
+                let a = &e.analysis.angle;
+                a.fit
+                    .map(|f| (e.param, f.alpha_deg, a.alpha_err_deg.unwrap_or(0.0)))
+            })
+            .collect()
+    };
+    let (steady, transient) = split_by_steady(entries);
+    let (pts, loose) = (points(&steady), points(&transient));
+    let all = pts.iter().chain(&loose);
+    let lo = all.clone().map(|p| p.1 - p.2).fold(0.0, f64::min);
+    let hi = all.map(|p| p.1 + p.2).fold(1.0, f64::max) * 1.1;
     let axes = Axes {
         x_desc: param,
-        y_desc: "α (deg)",
+        y_desc: "α (deg), bootstrap ±1σ",
         y_label_area_px: 70,
         grid: true,
+        equal_aspect: false,
     };
-    let caption = format!("Aeration angle against {param}");
+    let caption = "Aeration angle".to_string();
     let mut c = chart(root, &caption, param_span(entries), span(lo, hi), axes)?;
-    for &(x, y, e) in &pts {
+    for &(x, y, e) in pts.iter().chain(&loose) {
         c.draw_series(std::iter::once(PathElement::new(
             vec![(x, y - e), (x, y + e)],
             BLACK.stroke_width(1),
@@ -166,7 +209,19 @@ where
         pts.iter().map(|p| (p.0, p.1)),
         BLUE.stroke_width(2),
     ))?;
-    c.draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 5, BLUE.filled())))?;
+    c.draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 5, BLUE.filled())))?
+        .label("steady state")
+        .legend(|(x, y)| Circle::new((x + 9, y), 5, BLUE.filled()));
+    if !loose.is_empty() {
+        c.draw_series(
+            loose
+                .iter()
+                .map(|p| Circle::new((p.0, p.1), 6, TRANSIENT.stroke_width(2))),
+        )?
+        .label("NOT steady (transient): not on the curve")
+        .legend(|(x, y)| Circle::new((x + 9, y), 6, TRANSIENT.stroke_width(2)));
+    }
+    draw_legend(&mut c, SeriesLabelPosition::UpperLeft)?;
     Ok(())
 }
 
@@ -194,27 +249,41 @@ where
         y_desc: "centred window width (m)",
         y_label_area_px: 70,
         grid: true,
+        equal_aspect: false,
     };
-    let caption = format!("Effective aeration width against {param}");
+    let caption = "Effective aeration width".to_string();
+    let (steady, transient) = split_by_steady(entries);
     let mut c = chart(root, &caption, param_span(entries), span(0.0, hi), axes)?;
     let colours = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
     for (i, &s) in shares.iter().enumerate() {
         let col = colours[i % colours.len()];
-        let pts: Vec<(f64, f64)> = entries
-            .iter()
-            .filter_map(|e| {
-                e.analysis
-                    .roi
-                    .windows
-                    .iter()
-                    .find(|w| (w.share - s).abs() < 1e-9)
-                    .map(|w| (e.param, 2.0 * w.half_width_m))
-            })
-            .collect();
+        let width = |set: &[&SweepEntry]| -> Vec<(f64, f64)> {
+            set.iter()
+                .filter_map(|e| {
+                    e.analysis
+                        .roi
+                        .windows
+                        .iter()
+                        .find(|w| (w.share - s).abs() < 1e-9)
+                        .map(|w| (e.param, 2.0 * w.half_width_m))
+                })
+                .collect()
+        };
+        let pts = width(&steady);
         c.draw_series(LineSeries::new(pts.clone(), col.stroke_width(2)))?
             .label(format!("{:.0} % of exits", 100.0 * s))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
         c.draw_series(pts.into_iter().map(|p| Circle::new(p, 4, col.filled())))?;
+        c.draw_series(
+            width(&transient)
+                .into_iter()
+                .map(|p| Circle::new(p, 6, TRANSIENT.stroke_width(2))),
+        )?;
+    }
+    if !transient.is_empty() {
+        c.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+            .label("NOT steady (transient): not on the curves")
+            .legend(|(x, y)| Circle::new((x + 9, y), 6, TRANSIENT.stroke_width(2)));
     }
     draw_legend(&mut c, SeriesLabelPosition::UpperLeft)?;
     Ok(())

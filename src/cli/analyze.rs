@@ -47,6 +47,15 @@ pub struct AnalyzeArgs {
     /// Do not write SVG copies of the figures.
     #[arg(long)]
     pub no_svg: bool,
+    /// Figure size in pixels, WIDTHxHEIGHT.
+    #[arg(long, default_value = "900x600")]
+    pub figure_size: String,
+    /// Resolution recorded in the PNGs, dots per inch (how large they print).
+    #[arg(long, default_value_t = 150)]
+    pub dpi: u32,
+    /// Factor on every text size of the figures.
+    #[arg(long, default_value_t = 1.0)]
+    pub font_scale: f64,
 }
 
 /// Runs `analyze`.
@@ -57,8 +66,15 @@ pub fn run(args: AnalyzeArgs) -> Result<()> {
     if !(args.bin_width_m.is_finite() && args.bin_width_m > 0.0) {
         bail!("--bin-width-m must be positive (got {})", args.bin_width_m);
     }
+    let figures = analyze::plot::FigureStyle {
+        size_px: analyze::plot::FigureStyle::parse_size(&args.figure_size)?,
+        dpi: args.dpi,
+        font_scale: args.font_scale,
+    }
+    .validated()?;
     let mut opt = AnalyzeOptions {
         svg: !args.no_svg,
+        figures,
         ..Default::default()
     };
     opt.angle.share = args.share;
@@ -103,7 +119,13 @@ pub fn run(args: AnalyzeArgs) -> Result<()> {
     if args.sweep_key.is_some() {
         entries.sort_by(|a, b| a.param.total_cmp(&b.param));
     }
-    sweep::write_sweep(&entries, args.sweep_key.as_deref(), &args.out, opt.svg)?;
+    sweep::write_sweep(
+        &entries,
+        args.sweep_key.as_deref(),
+        &args.out,
+        opt.svg,
+        &opt.figures,
+    )?;
     println!();
     print!("{}", sweep::terminal_table(&entries, args.sweep_key.as_deref()));
     println!("outputs in {}", args.out.display());
