@@ -18,7 +18,6 @@ use crate::particles::ParticleKind;
 use crate::scene::{kept_free_nozzle, ContactKind, Scene};
 use crate::stages::pack::Aabb;
 use anyhow::{bail, Context};
-use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -224,13 +223,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         measurements,
     };
 
-    let bar = ProgressBar::new(max_steps).with_style(
-        ProgressStyle::with_template(
-            "settle {bar:30} {percent:>3}% of max time  {per_sec}  ETA {eta}  {msg}",
-        )
-        .expect("static template"),
-    );
-    bar.set_position(engine.state.step);
+    let bar = super::progress::stage_bar("settle", max_steps, engine.state.step, dt);
     let started = Instant::now();
     let _listening = super::interrupt::listen();
     let first_step = engine.state.step;

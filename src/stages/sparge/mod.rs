@@ -30,7 +30,6 @@ use crate::scene::{Scene, Wall};
 use crate::stages::pack::Aabb;
 use crate::stages::settle::choose_time_step_s;
 use anyhow::{bail, Context};
-use indicatif::{ProgressBar, ProgressStyle};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use record::{Counts, Exit, Record, Snapshot, TrackPoint};
@@ -565,11 +564,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     let dt = engine.state.dt_s;
     let max_steps = (s.max_time_s / dt).ceil() as u64;
     let checkpoint_every = ((s.checkpoint_interval_s / dt).ceil() as u64).max(1);
-    let bar = ProgressBar::new(max_steps).with_style(
-        ProgressStyle::with_template("sparge {bar:30} {percent:>3}%  {per_sec}  ETA {eta}  {msg}")
-            .expect("static template"),
-    );
-    bar.set_position(engine.state.step);
+    let bar = super::progress::stage_bar("sparge", max_steps, engine.state.step, dt);
     let started = Instant::now();
     let _listening = super::interrupt::listen();
     let mut output_time = Duration::ZERO;
