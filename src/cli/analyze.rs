@@ -15,7 +15,8 @@ pub struct AnalyzeArgs {
     #[arg(required = true)]
     pub files: Vec<PathBuf>,
     /// Output directory (one subdirectory per file for a sweep).
-    #[arg(short, long)]
+    // `-o/--output` in every subcommand; the old `--out` is a hidden alias.
+    #[arg(short = 'o', long = "output", alias = "out", value_name = "OUTPUT_DIR")]
     pub out: PathBuf,
     /// Share of passages the lateral extent contains (aeration angle).
     #[arg(long, default_value_t = 0.9)]

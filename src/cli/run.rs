@@ -10,7 +10,8 @@ pub struct RunArgs {
     #[command(flatten)]
     config: ConfigArgs,
     /// Output directory (default: output.dir of the pipeline).
-    #[arg(short, long)]
+    // `-o/--output` in every subcommand; the old `--output-dir` is a hidden alias.
+    #[arg(short = 'o', long = "output", alias = "output-dir", value_name = "OUTPUT_DIR")]
     output_dir: Option<PathBuf>,
     /// Replace outputs that exist but are out of date (made from another
     /// configuration or parent); stages whose output is up to date are still skipped.
