@@ -12,8 +12,9 @@
 # below 0.1 % of a radius, the time step is 3 times longer), the time step uses
 # safety 0.2 (restitution within about 2.6 %, BENCHMARKS.md),
 # the water surface sits just above the bed so bubbles vent soon. Everything not
-# written here takes the MODEL.md defaults (src/config/schema.rs); the fully
-# resolved configuration is in every output file (h5py: f.attrs["config_yaml"]).
+# written here takes the MODEL.md defaults (src/config/schema.rs): `sparge-pipe
+# config defaults --config pipelines/demo.yaml` prints the fully resolved
+# configuration, each key with its unit and meaning.
 version: 1
 seed: 42
 

@@ -132,3 +132,25 @@ fn every_subcommand_spells_the_output_option_the_same() {
         "--out is still accepted: {err}"
     );
 }
+
+/// `config defaults` prints the resolved configuration of a file with --set
+/// applied, each key under its doc; the text is a configuration file again.
+#[test]
+fn config_defaults_prints_every_key_with_its_meaning() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("pipelines/demo.yaml");
+    let out = Command::new(env!("CARGO_BIN_EXE_sparge-pipe"))
+        .args(["config", "defaults", "--config"])
+        .arg(&file)
+        .args(["--set", "seed=7"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("# Seed of every random draw"), "{text}");
+    assert!(text.contains("\nseed: 7\n"), "{text}");
+    // demo.yaml's grains and a default it does not set, with their units.
+    assert!(text.contains("    # Radius, m.\n    radius_m: 0.01\n"), "{text}");
+    assert!(text.contains("m/s²") && text.contains("Default 9.81"), "{text}");
+    let back = config::load_str(&text, "printed", &[]).unwrap();
+    assert_eq!(back, config::load(&file, &["seed=7".to_string()]).unwrap());
+}

@@ -1,6 +1,7 @@
 //! Subcommands. Each file defines its clap `Args` and a `run` that calls the library.
 
 mod analyze;
+mod config;
 mod inspect;
 mod pack;
 mod run;
@@ -35,6 +36,9 @@ enum Command {
     Inspect(inspect::InspectArgs),
     /// Measure aeration angle, radius of influence and time behaviour of sparge results.
     Analyze(analyze::AnalyzeArgs),
+    /// Show the configuration: `config defaults` prints every key, resolved, with its
+    /// meaning, unit and default.
+    Config(config::ConfigCmdArgs),
 }
 
 /// Runs the parsed command line.
@@ -67,6 +71,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
         Command::Run(args) => run::run(args),
         Command::Inspect(args) => inspect::run(args),
         Command::Analyze(args) => analyze::run(args),
+        Command::Config(args) => config::run(args),
     }
 }
 
