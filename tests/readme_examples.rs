@@ -92,6 +92,9 @@ fn the_readme_examples_run_on_a_small_scene() {
         "out/sweep/summary.csv",
         "out/bubble-0.0005/sparge.h5",
         "out/bubble-sweep/summary.csv",
+        // `run`'s analyze writes SVG as well as PNG, as `analyze` does.
+        "out/phi040/analysis/plume_side.svg",
+        "out/phi040/analysis/plume_side.png",
     ] {
         assert!(dir.path().join(made).exists(), "{made} not made");
     }
