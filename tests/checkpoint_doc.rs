@@ -1,8 +1,9 @@
 //! docs/CHECKPOINT.md names everything the stages write, and nothing more: its
 //! tables are parsed and compared with the groups, datasets and attributes of real
 //! files of every stage (pack; settle with a preparation phase, final and periodic;
-//! sparge final, periodic, and resumed), and each dataset's `units` attribute with
-//! the table's units column.
+//! sparge final, periodic, and resumed), each dataset's `units` attribute with the
+//! table's units column, and each measurement's unit (`/measurement_units`) with the
+//! measurements table's.
 
 mod sparge_support;
 
@@ -10,7 +11,7 @@ use sparge_pipe::config::PreparationFriction;
 use sparge_pipe::stages::settle::{settle, SettleEnd, SettleOptions};
 use sparge_pipe::stages::sparge::{sparge, SpargeEnd};
 use sparge_support::{make_settled, options, run_to_end, scene_config};
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -75,7 +76,8 @@ fn parse_doc(text: &str) -> BTreeMap<Key, Option<String>> {
                 continue;
             }
             (_, "attribute") => {
-                table = Some((Kind::Attribute, None));
+                // The measurements' table has a unit column.
+                table = Some((Kind::Attribute, cells.iter().position(|c| *c == "unit")));
                 continue;
             }
             _ => {}
@@ -215,6 +217,16 @@ fn the_checkpoint_document_names_everything_the_stages_write() {
             };
             if key.1 == Kind::Dataset {
                 assert_eq!(units, doc_units, "{}: units of {key:?} (doc {d:?})", f.display());
+            }
+            if key.0 == "/measurements" {
+                let stored = str_attr(&file.group("measurement_units").unwrap(), &key.2);
+                assert_eq!(
+                    &stored,
+                    doc_units,
+                    "{}: unit of measurement {}",
+                    f.display(),
+                    key.2
+                );
             }
         }
         held.extend(here);
