@@ -14,7 +14,8 @@
 # the water surface sits just above the bed so bubbles vent soon. Everything not
 # written here takes the MODEL.md defaults (src/config/schema.rs): `sparge-pipe
 # config defaults --config pipelines/demo.yaml` prints the fully resolved
-# configuration, each key with its unit and meaning.
+# configuration, each key with its unit and meaning; `sparge-pipe inspect --config
+# out/demo/settle.h5` the one an output file was made with.
 version: 1
 seed: 42
 

@@ -157,3 +157,24 @@ fn config_defaults_prints_every_key_with_its_meaning() {
     let back = config::load_str(&text, "printed", &[]).unwrap();
     assert_eq!(back, config::load(&file, &["seed=7".to_string()]).unwrap());
 }
+
+/// `inspect --config` prints a checkpoint's resolved configuration with the docs.
+#[test]
+fn inspect_config_prints_the_files_configuration_with_its_docs() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = sparge_support::scene_config();
+    let packed = dir.path().join("pack.h5");
+    sparge_pipe::stages::pack::pack_to_file(&c, &packed, false).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_sparge-pipe"))
+        .args(["inspect", "--config"])
+        .arg(&packed)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("# Seed of every random draw") && text.contains("\nseed: 7\n"),
+        "{text}"
+    );
+    assert_eq!(config::load_str(&text, "printed", &[]).unwrap(), c);
+}
