@@ -10,6 +10,10 @@ fn main() -> ExitCode {
     let args = cli::Cli::parse();
     match cli::run(args) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(err) if err.downcast_ref::<sparge_pipe::stages::Paused>().is_some() => {
+            eprintln!("paused: {err}");
+            ExitCode::from(sparge_pipe::stages::EXIT_PAUSED)
+        }
         Err(err) => {
             eprintln!("error: {err}");
             for cause in err.chain().skip(1) {

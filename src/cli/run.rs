@@ -2,6 +2,7 @@
 
 use super::ConfigArgs;
 use sparge_pipe::stages::pipeline::{run_pipeline, StageRun};
+use sparge_pipe::stages::Paused;
 use std::path::PathBuf;
 
 /// Arguments of `run`.
@@ -18,13 +19,13 @@ pub struct RunArgs {
     force: bool,
 }
 
-/// Runs `run`.
+/// Runs `run`. A paused stage ends it with [`Paused`] (exit status 75).
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let config = args.config.load()?;
     let dir = args
         .output_dir
         .unwrap_or_else(|| PathBuf::from(&config.output.dir));
-    run_pipeline(&config, &dir, args.force, &mut |stage| match stage {
+    let runs = run_pipeline(&config, &dir, args.force, &mut |stage| match stage {
         StageRun::Ran {
             stage,
             output,
@@ -38,5 +39,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             )
         }
     })?;
+    if let Some(StageRun::Paused { stage, .. }) = runs.last() {
+        return Err(Paused(format!(
+            "{stage:?} paused; run the same command again to continue"
+        ))
+        .into());
+    }
     Ok(())
 }

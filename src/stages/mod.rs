@@ -54,6 +54,17 @@ pub enum StageEnd<R> {
     },
 }
 
+/// Exit status of a command whose run paused with a periodic checkpoint
+/// (`EX_TEMPFAIL` of sysexits.h): running it again continues. A finished run exits
+/// 0, an error 1. Job scripts requeue on this status.
+pub const EXIT_PAUSED: u8 = 75;
+
+/// The error a command ends with when its run paused (the process then exits with
+/// [`EXIT_PAUSED`]); the text says how to continue.
+#[derive(Clone, Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct Paused(pub String);
+
 /// Path of the periodic checkpoint written beside `output` (`NAME.periodic.h5`).
 pub fn periodic_path(output: &Path) -> PathBuf {
     let stem = output

@@ -12,6 +12,7 @@ use crate::checkpoint::{self, Status};
 use crate::config::{self, Config, NozzleMode, StageName};
 use anyhow::{bail, Context};
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 /// What `run` did with one stage.
 #[derive(Clone, Debug)]
@@ -42,8 +43,9 @@ pub enum StageRun {
 }
 
 /// The parts of a configuration a stage's result depends on, as YAML: the keys a
-/// stage does not read are reset to their defaults before comparing.
-fn fingerprint(config: &Config, stage: StageName) -> String {
+/// stage does not read are reset to their defaults before comparing. (A study keys
+/// its shared settled samples by the settle fingerprint.)
+pub fn fingerprint(config: &Config, stage: StageName) -> String {
     let mut c = config.clone();
     let defaults = Config::default();
     c.output = defaults.output.clone();
@@ -123,11 +125,25 @@ pub fn run_pipeline(
     force: bool,
     report: &mut dyn FnMut(&StageRun),
 ) -> anyhow::Result<Vec<StageRun>> {
+    run_pipeline_from(config, dir, None, force, None, report)
+}
+
+/// Like [`run_pipeline`], with `input` as the parent of the first stage (a study
+/// runs its cases' sparge stages on a shared settled sample made elsewhere), and a
+/// dynamic stage still running at `deadline` paused with a periodic checkpoint.
+pub fn run_pipeline_from(
+    config: &Config,
+    dir: &Path,
+    input: Option<&Path>,
+    force: bool,
+    deadline: Option<Instant>,
+    report: &mut dyn FnMut(&StageRun),
+) -> anyhow::Result<Vec<StageRun>> {
     let mut runs = Reported {
         runs: Vec::new(),
         report,
     };
-    let mut parent: Option<PathBuf> = None;
+    let mut parent: Option<PathBuf> = input.map(Path::to_path_buf);
     for &stage in &config.output.stages {
         let output = stage_output(dir, stage);
         if stage == StageName::Analyze {
@@ -188,7 +204,7 @@ pub fn run_pipeline(
                     output: output.clone(),
                     force: true,
                     stop_at_step: None,
-                    wall_time_limit: None,
+                    wall_time_limit: deadline.map(|d| d.saturating_duration_since(Instant::now())),
                 };
                 let end = if stage == StageName::Settle {
                     summarise(settle::settle(&options)?, settle::describe)
