@@ -20,4 +20,5 @@ pub mod particles;
 pub mod physics;
 pub mod scene;
 pub mod stages;
+pub mod study;
 pub mod xdmf;

@@ -6,6 +6,7 @@ mod pack;
 mod run;
 mod settle;
 mod sparge;
+mod study;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
@@ -35,6 +36,8 @@ enum Command {
     Inspect(inspect::InspectArgs),
     /// Measure aeration angle, radius of influence and time behaviour of sparge results.
     Analyze(analyze::AnalyzeArgs),
+    /// A whole study from one file: plan, run (all cases or --task N), status, collect.
+    Study(study::StudyArgs),
 }
 
 /// Runs the parsed command line.
@@ -67,6 +70,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
         Command::Run(args) => run::run(args),
         Command::Inspect(args) => inspect::run(args),
         Command::Analyze(args) => analyze::run(args),
+        Command::Study(args) => study::run(args),
     }
 }
 

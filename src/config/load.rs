@@ -154,6 +154,29 @@ pub fn key_error(
     }
 }
 
+/// Parses `text` into any schema type `T` (e.g. a study file), with the same
+/// one-line errors naming `source_name`, the line and the key as a configuration's;
+/// also returns the spanned tree, for the lines of values found wrong later.
+pub(crate) fn parse_typed<T: serde::de::DeserializeOwned>(
+    source_name: &str,
+    text: &str,
+) -> Result<(T, Node), ConfigError> {
+    let source = ConfigSource::new(source_name, text, &[]);
+    let tree = parse_tree(text).map_err(|e| source.file_error(&e, None))?;
+    let text = if matches!(tree.value, Value::Null) {
+        "{}"
+    } else {
+        text
+    };
+    let typed = serde_saphyr::from_str::<T>(text).map_err(|e| source.file_error(&e, Some(&tree)))?;
+    Ok((typed, tree))
+}
+
+/// The YAML text of a node (block style), e.g. to pass it as a `--set` value.
+pub(crate) fn node_yaml(node: &Node) -> String {
+    serde_saphyr::to_string(node).unwrap_or_default()
+}
+
 /// The text and overrides a configuration was built from.
 #[derive(Clone, Debug)]
 pub struct ConfigSource {
@@ -287,7 +310,8 @@ impl ConfigSource {
         serde_saphyr::from_str::<Config>(text).map_err(|e| self.file_error(&e, Some(tree)))
     }
 
-    fn file_error(&self, err: &serde_saphyr::Error, tree: Option<&Node>) -> ConfigError {
+    /// A parse or schema error of the file's text, at the line and key it names.
+    pub(crate) fn file_error(&self, err: &serde_saphyr::Error, tree: Option<&Node>) -> ConfigError {
         let (key, line) = match (tree, err.location()) {
             (Some(tree), Some(loc)) => {
                 let (key, line) = key_at(tree, loc.line(), loc.column(), &bare_message(err));
@@ -535,23 +559,24 @@ fn join(prefix: &str, key: &str) -> String {
 
 /// Parses YAML text into a [`Node`] tree. Non-finite floats pass here, so that the
 /// strict parse into `Config` that rejects them can still be given its key.
-fn parse_tree(text: &str) -> Result<Node, serde_saphyr::Error> {
+pub(crate) fn parse_tree(text: &str) -> Result<Node, serde_saphyr::Error> {
     let options = serde_saphyr::options! {
         non_finite_float_policy: serde_saphyr::NonFiniteFloatPolicy::PassThrough,
     };
     serde_saphyr::from_str_with_options::<Node>(text, options)
 }
 
-/// A YAML node with its position (line 0: made by an override).
+/// A YAML node with its position (line 0: made by an override). Also read by
+/// `crate::study` for the lines of a study file's values.
 #[derive(Clone, Debug)]
-struct Node {
-    value: Value,
-    line: u64,
+pub(crate) struct Node {
+    pub(crate) value: Value,
+    pub(crate) line: u64,
     col: u64,
 }
 
 #[derive(Clone, Debug)]
-enum Value {
+pub(crate) enum Value {
     Null,
     Bool(bool),
     Int(i64),
@@ -566,11 +591,11 @@ enum Value {
 }
 
 #[derive(Clone, Debug)]
-struct Entry {
-    key: String,
-    key_line: u64,
+pub(crate) struct Entry {
+    pub(crate) key: String,
+    pub(crate) key_line: u64,
     key_col: u64,
-    value: Node,
+    pub(crate) value: Node,
 }
 
 /// A place in the tree that sits at a given position.
@@ -582,7 +607,7 @@ struct Hit {
 
 impl Node {
     /// The entry at a dotted key path.
-    fn find(&self, path: &str) -> Option<&Entry> {
+    pub(crate) fn find(&self, path: &str) -> Option<&Entry> {
         let mut segments = path.split('.');
         let mut entry = self.child(segments.next()?)?;
         for segment in segments {
@@ -599,7 +624,7 @@ impl Node {
     }
 
     /// The value as it would be written in a message, for scalars.
-    fn scalar_text(&self) -> Option<String> {
+    pub(crate) fn scalar_text(&self) -> Option<String> {
         match &self.value {
             Value::Null => Some("null".into()),
             Value::Bool(b) => Some(b.to_string()),

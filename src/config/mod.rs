@@ -10,5 +10,6 @@ mod validate;
 pub use load::{
     key_error, load, load_str, load_with_source, to_yaml, ConfigError, ConfigSource, ErrorOrigin, TAG_KEYS,
 };
+pub(crate) use load::{node_yaml, parse_typed, Node, Value};
 pub use schema::*;
 pub use validate::validate;

@@ -1,0 +1,191 @@
+//! `sparge-pipe study plan|run|status|collect STUDY.yaml`: a whole study from one
+//! file (docs/STUDIES.md).
+
+use sparge_pipe::stages::pipeline::StageRun;
+use sparge_pipe::stages::Paused;
+use sparge_pipe::study::{self, CaseEnd, CaseState, Study};
+use std::path::PathBuf;
+
+/// Arguments of `study`.
+#[derive(Debug, clap::Args)]
+pub struct StudyArgs {
+    #[command(subcommand)]
+    action: Action,
+}
+
+#[derive(Debug, clap::Subcommand)]
+enum Action {
+    /// List the cases (task index, directory, swept values) with their state.
+    Plan(FileArg),
+    /// Run every case, or one with --task; up-to-date stages are skipped, paused
+    /// ones continued. Exits 75 when a case paused (run again to continue).
+    Run(RunStudyArgs),
+    /// Count the cases by state (done, paused, running, failed, changed, missing).
+    Status(FileArg),
+    /// Write OUTPUT_DIR/collect/study.csv and the sweep figures.
+    Collect(FileArg),
+}
+
+#[derive(Debug, clap::Args)]
+struct FileArg {
+    /// The study file.
+    study: PathBuf,
+}
+
+#[derive(Debug, clap::Args)]
+struct RunStudyArgs {
+    /// The study file.
+    study: PathBuf,
+    /// Run only the case with this task index (0-based; a job array's task id).
+    #[arg(long)]
+    task: Option<usize>,
+    /// Pause after this many seconds of wall time (the running stage writes its
+    /// periodic checkpoint; the exit status is then 75).
+    #[arg(long)]
+    wall_time_limit_s: Option<f64>,
+}
+
+/// Runs `study`.
+pub fn run(args: StudyArgs) -> anyhow::Result<()> {
+    match args.action {
+        Action::Plan(a) => plan(&study::load_study(&a.study)?),
+        Action::Status(a) => status(&study::load_study(&a.study)?),
+        Action::Run(a) => {
+            let deadline = a
+                .wall_time_limit_s
+                .map(|s| std::time::Instant::now() + std::time::Duration::from_secs_f64(s.max(0.0)));
+            run_study(&study::load_study(&a.study)?, a.task, deadline)
+        }
+        Action::Collect(a) => {
+            let s = study::load_study(&a.study)?;
+            let c = study::collect::collect(&s)?;
+            println!(
+                "{} cases: {} with a settled sample, {} with an analysed sparge result; table {}",
+                s.cases.len(),
+                c.measured,
+                c.analysed,
+                c.table.display()
+            );
+            Ok(())
+        }
+    }
+}
+
+fn plan(s: &Study) -> anyhow::Result<()> {
+    println!(
+        "{} cases in {} (tasks 0..{})",
+        s.cases.len(),
+        s.output_dir.display(),
+        s.cases.len().saturating_sub(1)
+    );
+    for c in &s.cases {
+        let values: Vec<String> = c
+            .assignments
+            .iter()
+            .map(|a| format!("{}={}", a.key, a.value_text))
+            .collect();
+        println!(
+            "{:>4}  {:<8} {:<32} {}",
+            c.index,
+            study::case_state(s, c).as_str(),
+            c.name,
+            values.join(" ")
+        );
+    }
+    Ok(())
+}
+
+fn status(s: &Study) -> anyhow::Result<()> {
+    let states = [
+        CaseState::Done,
+        CaseState::Paused,
+        CaseState::Running,
+        CaseState::Failed,
+        CaseState::Changed,
+        CaseState::Missing,
+    ];
+    let per_case: Vec<CaseState> = s.cases.iter().map(|c| study::case_state(s, c)).collect();
+    let counts: Vec<String> = states
+        .iter()
+        .map(|st| {
+            format!(
+                "{} {}",
+                per_case.iter().filter(|&&x| x == *st).count(),
+                st.as_str()
+            )
+        })
+        .collect();
+    println!("{} cases: {}", s.cases.len(), counts.join(", "));
+    for (c, st) in s.cases.iter().zip(&per_case) {
+        if *st != CaseState::Done {
+            println!("{:>4}  {:<8} {}", c.index, st.as_str(), c.name);
+        }
+    }
+    Ok(())
+}
+
+fn run_study(s: &Study, task: Option<usize>, deadline: Option<std::time::Instant>) -> anyhow::Result<()> {
+    let cases: Vec<_> = match task {
+        Some(t) => match s.cases.get(t) {
+            Some(c) => vec![c],
+            None => anyhow::bail!(
+                "--task {t}: {} has {} cases (tasks 0..{})",
+                s.path.display(),
+                s.cases.len(),
+                s.cases.len().saturating_sub(1)
+            ),
+        },
+        None => s.cases.iter().collect(),
+    };
+    let (mut simulated, mut paused, mut busy) = (0, 0, 0);
+    for case in &cases {
+        let mut report = |r: &StageRun| match r {
+            StageRun::Ran {
+                stage,
+                output,
+                summary,
+            } => println!("[{}] {stage:?}: {summary}\n  -> {}", case.name, output.display()),
+            StageRun::UpToDate { stage, output } => {
+                println!("[{}] {stage:?}: up to date, {}", case.name, output.display())
+            }
+            StageRun::Paused { stage, periodic } => {
+                println!("[{}] {stage:?}: paused at {}", case.name, periodic.display())
+            }
+        };
+        match study::run_case(s, case, deadline, &mut report, &mut |n| {
+            println!("[{}] {n}", case.name)
+        })? {
+            CaseEnd::Done { simulated: true } => simulated += 1,
+            CaseEnd::Done { simulated: false } => {}
+            CaseEnd::Paused => {
+                paused += 1;
+                // A pause (signal, wall-time limit) ends the study run, not just this case.
+                if sparge_pipe::stages::interrupt::stop_requested() || deadline.is_some() {
+                    break;
+                }
+            }
+            CaseEnd::Busy => busy += 1,
+        }
+    }
+    if paused > 0 {
+        return Err(Paused(format!(
+            "{paused} of {} cases paused; run `sparge-pipe study run {}` again to continue",
+            cases.len(),
+            s.path.display()
+        ))
+        .into());
+    }
+    if simulated == 0 && busy == 0 {
+        println!(
+            "nothing to do: all {} cases are up to date (no simulation work done)",
+            cases.len()
+        );
+    } else {
+        println!(
+            "{} cases: {simulated} simulated, {} up to date, {busy} run by another process",
+            cases.len(),
+            cases.len() - simulated - busy
+        );
+    }
+    Ok(())
+}

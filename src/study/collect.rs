@@ -1,0 +1,152 @@
+//! `study collect`: one table of every case, and the sweep figures.
+//!
+//! Owns `OUTPUT_DIR/collect/study.csv` (one row per case: task, name, state, the
+//! swept parameters, then the settled sample's measurements, the sparge counts and
+//! the analysis quantities of `analyze`'s summary, each number with its `_err`
+//! column where it has one) and the sweep figures against the measured porosity
+//! (`analyze`'s sweep code, `collect/sweep_*.png`). A case without an output
+//! leaves its columns empty. To add a column: a name in [`SAMPLE_COLUMNS`],
+//! [`SPARGE_COLUMNS`] or [`ANALYSIS_COLUMNS`].
+
+use super::file::Study;
+use super::run::{case_state, stage_outputs};
+use crate::analyze::output::{csv_field, fmt_num, summary_rows, Value};
+use crate::analyze::sweep::{write_sweep, SweepEntry};
+use crate::analyze::{analyze, AnalyzeOptions, SpargeResult};
+use crate::checkpoint;
+use crate::config::StageName;
+use anyhow::Context;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Measurements of the settled sample, by their checkpoint names.
+pub const SAMPLE_COLUMNS: &[&str] = &["porosity", "bed_height_m", "coordination_number", "converged"];
+
+/// Counts of the sparge result (MODEL.md §7), by their checkpoint names.
+pub const SPARGE_COLUMNS: &[&str] = &[
+    "requested",
+    "injected",
+    "dropped",
+    "vented",
+    "in_box",
+    "removed_soil",
+];
+
+/// Quantities of `analyze`'s summary (docs/ANALYZE.md), by their summary names.
+pub const ANALYSIS_COLUMNS: &[&str] = &[
+    "alpha_deg",
+    "alpha_ci95_low_deg",
+    "alpha_ci95_high_deg",
+    "width_50pct_m",
+    "width_80pct_m",
+    "width_95pct_m",
+    "x_sigma_m",
+    "hist_normal_r2",
+    "ks_p_value",
+    "ad_p_value",
+    "steady_reached",
+];
+
+/// What `collect` wrote.
+#[derive(Clone, Debug)]
+pub struct Collected {
+    /// The table.
+    pub table: PathBuf,
+    /// Cases with a row of measurements (a settled sample at least).
+    pub measured: usize,
+    /// Cases with an analysed sparge result (in the figures).
+    pub analysed: usize,
+}
+
+/// One table cell per column name (empty: not measured).
+type Cells = BTreeMap<String, String>;
+
+/// Writes the study's table (and figures when some case has a sparge result).
+pub fn collect(study: &Study) -> anyhow::Result<Collected> {
+    let out = study.output_dir.join("collect");
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let mut header: Vec<String> = ["task", "case", "state"].iter().map(|s| s.to_string()).collect();
+    header.extend(study.keys.iter().cloned());
+    header.extend(SAMPLE_COLUMNS.iter().map(|s| s.to_string()));
+    header.extend(SPARGE_COLUMNS.iter().map(|s| s.to_string()));
+    for c in ANALYSIS_COLUMNS {
+        header.push(c.to_string());
+        if matches!(*c, "alpha_deg" | "x_sigma_m") {
+            header.push(format!("{c}_err"));
+        }
+    }
+    let mut lines = vec![header.iter().map(|h| csv_field(h)).collect::<Vec<_>>().join(",")];
+    let (mut measured, mut entries) = (0, Vec::new());
+    for case in &study.cases {
+        let mut cells = Cells::new();
+        cells.insert("task".into(), case.index.to_string());
+        cells.insert("case".into(), case.name.clone());
+        cells.insert("state".into(), case_state(study, case).as_str().into());
+        for a in &case.assignments {
+            cells.insert(a.key.clone(), a.value_text.clone());
+        }
+        let outputs = stage_outputs(study, case);
+        let output = |stage: StageName| outputs.iter().find(|(s, _)| *s == stage).map(|(_, p)| p.clone());
+        let mut porosity = None;
+        if let Some(settled) = output(StageName::Settle).filter(|p| p.exists()) {
+            let c = read_measurements(&settled)?;
+            porosity = c.get("porosity").copied();
+            put_numbers(&mut cells, &c, SAMPLE_COLUMNS);
+            measured += 1;
+        }
+        if let Some(sparged) = output(StageName::Sparge).filter(|p| p.exists()) {
+            put_numbers(&mut cells, &read_measurements(&sparged)?, SPARGE_COLUMNS);
+            let r = SpargeResult::open(&sparged)?;
+            let analysis = analyze(&r, &AnalyzeOptions::default());
+            for row in summary_rows(&analysis) {
+                if ANALYSIS_COLUMNS.contains(&row.key.as_str()) {
+                    let text = match &row.value {
+                        Value::Num(v) => fmt_num(*v),
+                        Value::Missing => String::new(),
+                        Value::Text(t) => t.clone(),
+                    };
+                    cells.insert(row.key.clone(), text);
+                    if let Some(e) = row.err {
+                        cells.insert(format!("{}_err", row.key), fmt_num(e));
+                    }
+                }
+            }
+            entries.push(SweepEntry {
+                param: porosity.unwrap_or(case.index as f64),
+                analysis,
+            });
+        }
+        lines.push(
+            header
+                .iter()
+                .map(|h| csv_field(cells.get(h).map_or("", String::as_str)))
+                .collect::<Vec<_>>()
+                .join(","),
+        );
+    }
+    let table = out.join("study.csv");
+    super::sample::write_atomically(&table, &(lines.join("\n") + "\n"))?;
+    let analysed = entries.len();
+    if !entries.is_empty() {
+        write_sweep(&entries, Some("porosity"), &out, false)?;
+    }
+    Ok(Collected {
+        table,
+        measured,
+        analysed,
+    })
+}
+
+fn read_measurements(path: &Path) -> anyhow::Result<BTreeMap<String, f64>> {
+    Ok(checkpoint::read(path)
+        .with_context(|| format!("reading {}", path.display()))?
+        .measurements)
+}
+
+fn put_numbers(cells: &mut Cells, m: &BTreeMap<String, f64>, names: &[&str]) {
+    for &n in names {
+        if let Some(v) = m.get(n) {
+            cells.insert(n.to_string(), fmt_num(*v));
+        }
+    }
+}

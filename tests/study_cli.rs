@@ -1,0 +1,261 @@
+//! `sparge-pipe study` through the built binary, on `pipelines/demo-study.yaml`
+//! (4 cases of a 200-grain sample, about a second in all): the plan, a run that
+//! shares one settled sample between the cases that need the same soil, a second
+//! run that does no simulation work, a changed sparging key that reruns sparging
+//! only, one task alone, two tasks started together on one missing sample (it is
+//! made once), a paused run's exit status 75, and the collected table.
+
+mod support;
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use support::{read, sparge, BIN};
+
+const DEMO: &str = include_str!("../pipelines/demo-study.yaml");
+
+/// The demo study written into `dir` as `study.yaml`, with `edit` applied to its text.
+fn write_study(dir: &Path, edit: impl Fn(&str) -> String) {
+    std::fs::write(dir.join("study.yaml"), edit(DEMO)).unwrap();
+}
+
+fn count(haystack: &str, needle: &str) -> usize {
+    haystack.matches(needle).count()
+}
+
+/// The plan lists the four cases (2 nozzles × 2 seeds) by task index with
+/// directory names from their parameters; a run makes two samples (one per seed),
+/// not four; a second run does nothing and says so; `status` says all done; a
+/// changed sparging key reruns sparging only; the table has one row per case.
+#[test]
+fn a_study_runs_shares_samples_skips_what_is_done_and_collects() {
+    let tmp = support::tempdir();
+    let dir = tmp.path();
+    write_study(dir, str::to_string);
+    let plan = sparge(dir, &["study", "plan", "study.yaml"]).expect_ok("plan");
+    assert!(plan.stdout.contains("4 cases"), "{}", plan.stdout);
+    for (i, name) in [
+        "nozzle0.01x0.01x0.01-seed1",
+        "nozzle0.01x0.01x0.01-seed2",
+        "nozzle0.02x0.01x0.01-seed1",
+        "nozzle0.02x0.01x0.01-seed2",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let line = plan
+            .stdout
+            .lines()
+            .find(|l| l.contains(name))
+            .unwrap_or_else(|| panic!("{name}: {}", plan.stdout));
+        assert!(
+            line.trim_start().starts_with(&format!("{i} ")) && line.contains("missing"),
+            "{line}"
+        );
+    }
+
+    let first = sparge(dir, &["study", "run", "study.yaml", "--threads", "1"]).expect_ok("first study run");
+    assert_eq!(
+        count(&first.stdout, "Pack: packed"),
+        2,
+        "one sample per seed:\n{}",
+        first.stdout
+    );
+    assert_eq!(count(&first.stdout, "Sparge: sparged"), 4, "{}", first.stdout);
+    let case = dir.join("out/demo-study/nozzle0.02x0.01x0.01-seed2");
+    assert!(case.join("config.yaml").exists() && case.join("sparge.h5").exists());
+    let sparged = read(&case.join("sparge.h5"));
+    assert!(
+        sparged.config_yaml.contains("0.02"),
+        "the case's nozzle is in its result"
+    );
+    let resolved = std::fs::read_to_string(case.join("config.yaml")).unwrap();
+    let resolved = sparge_pipe::config::load_str(&resolved, "config.yaml", &[]).unwrap();
+    assert_eq!(resolved.seed, 2);
+    assert_eq!(resolved.sparge.nozzle_size_m, [0.02, 0.01, 0.01]);
+    let same_soil = std::fs::read_link(case.join("sample")).unwrap();
+    let other = std::fs::read_link(dir.join("out/demo-study/nozzle0.01x0.01x0.01-seed2/sample")).unwrap();
+    assert_eq!(
+        same_soil, other,
+        "cases differing in a sparge key share their sample"
+    );
+
+    let second = sparge(dir, &["study", "run", "study.yaml"]).expect_ok("second study run");
+    assert!(second.stdout.contains("no simulation work"), "{}", second.stdout);
+    assert!(!second.stdout.contains("Sparge: sparged") && !second.stdout.contains("Settle: settled"));
+    let status = sparge(dir, &["study", "status", "study.yaml"]).expect_ok("status");
+    assert!(status.stdout.starts_with("4 cases: 4 done"), "{}", status.stdout);
+
+    // One sparging key changed: every case sparges again, no sample is remade.
+    write_study(dir, |t| {
+        t.replace(
+            "max_time_s: 0.01\n    checkpoint_interval_s: 0.005",
+            "max_time_s: 0.012\n    checkpoint_interval_s: 0.005",
+        )
+    });
+    let status = sparge(dir, &["study", "status", "study.yaml"]).expect_ok("status after the change");
+    assert!(status.stdout.starts_with("4 cases: 0 done"), "{}", status.stdout);
+    assert!(status.stdout.contains("4 changed"), "{}", status.stdout);
+    let third = sparge(dir, &["study", "run", "study.yaml"]).expect_ok("run after a sparge change");
+    assert_eq!(
+        count(&third.stdout, "Sparge: sparged 0.0120 s"),
+        4,
+        "{}",
+        third.stdout
+    );
+    assert_eq!(count(&third.stdout, "Settle: up to date"), 4, "{}", third.stdout);
+    assert_eq!(count(&third.stdout, "Pack: up to date"), 4, "{}", third.stdout);
+
+    let collect = sparge(dir, &["study", "collect", "study.yaml"]).expect_ok("collect");
+    assert!(
+        collect.stdout.contains("4 with an analysed sparge result"),
+        "{}",
+        collect.stdout
+    );
+    let table = std::fs::read_to_string(dir.join("out/demo-study/collect/study.csv")).unwrap();
+    let lines: Vec<&str> = table.lines().collect();
+    assert_eq!(lines.len(), 5, "{table}");
+    let header: Vec<&str> = lines[0].split(',').collect();
+    for col in [
+        "case",
+        "sparge.nozzle_size_m",
+        "seed",
+        "porosity",
+        "bed_height_m",
+        "requested",
+        "injected",
+        "dropped",
+        "vented",
+        "alpha_deg",
+        "alpha_deg_err",
+        "width_50pct_m",
+        "steady_reached",
+    ] {
+        assert!(header.contains(&col), "{col} missing from {header:?}");
+    }
+    let row: Vec<&str> = lines[4].split(',').collect();
+    let cell = |c: &str| row[header.iter().position(|h| *h == c).unwrap()];
+    assert_eq!(cell("case"), "nozzle0.02x0.01x0.01-seed2");
+    assert_eq!(cell("seed"), "2");
+    assert_eq!(cell("state"), "done");
+    let porosity: f64 = cell("porosity").parse().unwrap();
+    let settled = read(&case.join(&same_soil).join("settle.h5"));
+    let measured = support::measurement(&settled, "porosity");
+    assert!(
+        (porosity - measured).abs() < 1e-9 * measured,
+        "the measured porosity {measured}, not a requested one"
+    );
+    assert_eq!(
+        cell("requested"),
+        format!(
+            "{}",
+            support::measurement(&read(&case.join("sparge.h5")), "requested")
+        )
+    );
+    assert!(dir.join("out/demo-study/collect/sweep_alpha.png").exists());
+}
+
+/// `--task N` runs case N alone; two tasks that need the same missing sample,
+/// started together, make it once (one packs and settles, the other waits and
+/// finds it up to date), and both sparge it.
+#[test]
+fn two_tasks_started_together_make_their_shared_sample_once() {
+    let tmp = support::tempdir();
+    let dir = tmp.path();
+    write_study(dir, str::to_string);
+    // Tasks 0 and 2: the two nozzles of seed 1, one soil.
+    let start = |task: &str| {
+        Command::new(BIN)
+            .args(["study", "run", "study.yaml", "--threads", "1", "--task", task])
+            .current_dir(dir)
+            .env("HDF5_USE_FILE_LOCKING", "FALSE")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (a, b) = (start("0"), start("2"));
+    let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+    assert!(a.status.success() && b.status.success(), "{a:?}\n{b:?}");
+    let out = format!(
+        "{}{}",
+        String::from_utf8_lossy(&a.stdout),
+        String::from_utf8_lossy(&b.stdout)
+    );
+    assert_eq!(count(&out, "Pack: packed"), 1, "{out}");
+    assert_eq!(
+        count(&out, "Settle: settled") + count(&out, "Settle: did NOT settle"),
+        1,
+        "{out}"
+    );
+    assert_eq!(count(&out, "Settle: up to date"), 1, "{out}");
+    assert_eq!(count(&out, "Sparge: sparged"), 2, "{out}");
+    let samples: Vec<_> = std::fs::read_dir(dir.join("out/demo-study/samples"))
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().is_dir())
+        .collect();
+    assert_eq!(samples.len(), 1, "one soil, one sample");
+    assert!(
+        !dir.join("out/demo-study/nozzle0.01x0.01x0.01-seed2").exists(),
+        "task 1 was not run"
+    );
+
+    let bad = sparge(dir, &["study", "run", "study.yaml", "--task", "4"]).expect_failure("task out of range");
+    assert!(bad.stderr.contains("has 4 cases (tasks 0..3)"), "{}", bad.stderr);
+}
+
+/// A study run that pauses (here at once, `--wall-time-limit-s 0`) exits with 75
+/// (EX_TEMPFAIL, for job scripts to requeue), `status` reports the case paused
+/// (and case 3, which shares its paused sample), and running again finishes it
+/// with exit 0.
+#[test]
+fn a_paused_study_run_exits_75_and_the_next_run_finishes_it() {
+    let tmp = support::tempdir();
+    let dir = tmp.path();
+    write_study(dir, str::to_string);
+    let paused = sparge(
+        dir,
+        &[
+            "study",
+            "run",
+            "study.yaml",
+            "--task",
+            "1",
+            "--wall-time-limit-s",
+            "0",
+        ],
+    );
+    assert_eq!(paused.code, Some(75), "{paused:?}");
+    assert!(
+        paused.stderr.contains("paused: 1 of 1 cases paused"),
+        "{}",
+        paused.stderr
+    );
+    let status = sparge(dir, &["study", "status", "study.yaml"]).expect_ok("status");
+    assert!(status.stdout.contains("2 paused"), "{}", status.stdout);
+    let done = sparge(dir, &["study", "run", "study.yaml", "--task", "1"]).expect_ok("continued");
+    assert!(done.stdout.contains("Sparge: sparged"), "{}", done.stdout);
+}
+
+/// Mistakes in a study file are one line naming the file, the line and the key.
+#[test]
+fn a_study_file_mistake_names_file_line_and_key() {
+    let tmp = support::tempdir();
+    let dir = tmp.path();
+    write_study(dir, |t| {
+        t.replace("key: sparge.nozzle_size_m", "key: sparge.nozzle_size")
+    });
+    let line = DEMO
+        .lines()
+        .position(|l| l.contains("key: sparge.nozzle_size_m"))
+        .unwrap()
+        + 1;
+    let e = sparge(dir, &["study", "plan", "study.yaml"]).expect_failure("bad key");
+    assert!(
+        e.stderr.contains(&format!(
+            "study.yaml:{line}: sparge.nozzle_size: unknown field `nozzle_size`"
+        )),
+        "{}",
+        e.stderr
+    );
+}
