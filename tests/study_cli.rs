@@ -259,3 +259,44 @@ fn a_study_file_mistake_names_file_line_and_key() {
         e.stderr
     );
 }
+
+/// With stderr not a terminal (a batch log), a running stage writes plain progress
+/// lines (here every step check, `--log-interval-s 0`): simulated time, steps, its
+/// counts, the rate and an ETA.
+#[test]
+fn batch_logs_get_plain_progress_lines() {
+    let tmp = support::tempdir();
+    let dir = tmp.path();
+    write_study(dir, str::to_string);
+    let run = sparge(
+        dir,
+        &[
+            "--log-interval-s",
+            "0",
+            "study",
+            "run",
+            "study.yaml",
+            "--task",
+            "1",
+        ],
+    )
+    .expect_ok("run");
+    let settle = run
+        .stderr
+        .lines()
+        .find(|l| l.starts_with("settle: t "))
+        .unwrap_or_else(|| panic!("{}", run.stderr));
+    assert!(
+        settle.contains("mechanical ratio") && settle.contains("steps/s") && settle.contains("ETA"),
+        "{settle}"
+    );
+    let sparge = run
+        .stderr
+        .lines()
+        .find(|l| l.starts_with("sparge: t "))
+        .unwrap_or_else(|| panic!("{}", run.stderr));
+    assert!(
+        sparge.contains("in the box") && sparge.contains("vented"),
+        "{sparge}"
+    );
+}

@@ -18,6 +18,10 @@ pub struct Cli {
     /// Worker threads (default: all cores; the result does not depend on it).
     #[arg(long, global = true)]
     pub threads: Option<usize>,
+    /// Seconds between plain progress lines on stderr when it is not a terminal
+    /// (batch logs); the progress bar is used on a terminal.
+    #[arg(long, global = true, default_value_t = sparge_pipe::stages::progress::DEFAULT_LOG_INTERVAL_S)]
+    pub log_interval_s: f64,
     #[command(subcommand)]
     command: Command,
 }
@@ -46,6 +50,13 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     // start on a worker thread instead of waking the pool from outside at every
     // call, which dominated the cost of a step for small scenes.
     sparge_pipe::stages::interrupt::install_handler()?;
+    if !(cli.log_interval_s >= 0.0 && cli.log_interval_s.is_finite()) {
+        anyhow::bail!(
+            "--log-interval-s {}: expected a number of seconds >= 0",
+            cli.log_interval_s
+        );
+    }
+    sparge_pipe::stages::progress::set_log_interval(std::time::Duration::from_secs_f64(cli.log_interval_s));
     if let Some(value) = std::env::var_os("SPARGE_MIN_SHARE_WORK") {
         let items = value
             .to_str()

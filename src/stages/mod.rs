@@ -9,6 +9,7 @@
 pub mod interrupt;
 pub mod pack;
 pub mod pipeline;
+pub mod progress;
 pub mod settle;
 pub mod sparge;
 

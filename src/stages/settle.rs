@@ -234,6 +234,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     let started = Instant::now();
     let _listening = super::interrupt::listen();
     let first_step = engine.state.step;
+    let mut progress = super::progress::ProgressLog::new(first_step);
     let mut balance = ForceBalance::default();
     let mut converged = false;
     while engine.state.step < max_steps {
@@ -276,6 +277,15 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         }
         if step % 256 == 0 {
             bar.set_position(step);
+            let details = format!("mechanical ratio {:.2e}", balance.ratio());
+            progress.tick(
+                "settle",
+                step,
+                max_steps,
+                engine.state.time_s,
+                s.max_time_s,
+                &details,
+            );
         }
         let pause = options.stop_at_step == Some(step)
             || options

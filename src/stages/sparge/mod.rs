@@ -572,6 +572,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     bar.set_position(engine.state.step);
     let started = Instant::now();
     let _listening = super::interrupt::listen();
+    let mut progress = super::progress::ProgressLog::new(engine.state.step);
     let mut output_time = Duration::ZERO;
     let mut bubble_steps = 0u64;
     while engine.state.step < max_steps && s.max_vented.is_none_or(|n| (run.record.exits.len() as u64) < n) {
@@ -601,6 +602,21 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         }
         if step % 256 == 0 {
             bar.set_position(step);
+            let details = match run.record.counters.last() {
+                Some((_, c)) => format!(
+                    "injected {}, in the box {}, vented {}",
+                    c.injected, c.in_box, c.vented
+                ),
+                None => "no counters yet".to_string(),
+            };
+            progress.tick(
+                "sparge",
+                step,
+                max_steps,
+                engine.state.time_s,
+                s.max_time_s,
+                &details,
+            );
         }
         let pause = options.stop_at_step == Some(step)
             || options.wall_time_limit.is_some_and(|l| started.elapsed() >= l)
