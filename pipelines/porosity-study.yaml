@@ -1,50 +1,31 @@
-# The porosity study's soil sample (MODEL.md §4): 10 mm radius monosize grains in
-# the full box (0.6 x 0.12 x 0.8 m), here the porosity-0.40 row of the study,
-# 5,035 grains; the settled bed is then about 0.5 m deep under water.
+# The source's porosity study, "as published" (MODEL.md §4, §6): monosize 10 mm
+# grains in the 0.6 x 0.12 x 0.8 m box, the grain count of each nominal porosity
+# taken the PFC way, (1 - n) x region volume / grain volume, so the beds differ in
+# height; each bed is settled, sparged with the current bubble parameters and
+# analysed. The porosity reported (study collect) is the one measured in the
+# settled bed, never the nominal one.
 #
-# Run:   sparge-pipe run --config pipelines/porosity-study.yaml
-# Other rows of the study (0.30, 0.35, 0.45 use 6,074, 5,454, 4,616 grains):
-#        sparge-pipe run --config pipelines/porosity-study.yaml \
-#          --set pack.amount.count=6074 --set output.dir=out/porosity-0.30
+#   sparge-pipe study plan    pipelines/porosity-study.yaml
+#   sparge-pipe study run     pipelines/porosity-study.yaml      # or --task N (0..3)
+#   scripts/slurm/submit      pipelines/porosity-study.yaml --time=48:00:00
+#   sparge-pipe study collect pipelines/porosity-study.yaml      # out/porosity-study/collect/
 #
-# The porosity is measured in the settled sample (sampling box away from walls and
-# bed surface), never taken from the requested value. The pack region reaches above
-# the box top (z_max_m 1.2) so that random sequential addition has room to place
-# every grain (about 24 % of the region is solid); soil sees no top wall and falls
-# into the box when gravity starts.
-version: 1
-seed: 42
+# Only one soil sample (pack and settle) of this size takes hours on 2 cores
+# (BENCHMARKS.md), the sparging more. The base, porosity-sample.yaml, is the
+# 0.40 row as a pipeline file of its own.
+#
+# The "by measured porosity" reading (beds of one height whose measured porosity
+# spans the reachable range) needs a target bed porosity, not implemented yet
+# (docs/STUDIES.md).
+base: porosity-sample.yaml
+output_dir: out/porosity-study
 
-box:
-  x_m: 0.6
-  y_m: 0.12
-  z_m: 0.8
+set:
+  output.stages: [pack, settle, sparge, analyze]
 
-soil:
-  density_kg_m3: 1650
-  size:
-    kind: monosize
-    radius_m: 0.01
-
-pack:
-  amount:
-    count: 5035
-  region:
-    z_min_m: 0.0
-    z_max_m: 1.2
-
-numerics:
-  # dt = 0.2 sqrt(m / k_n) (the issue's benchmark setting) = 0.283 sqrt(m_c / k_n)
-  # for two equal grains, about 1.9e-5 s here (restitution error a few %, see
-  # BENCHMARKS.md); use the default 0.05 for a reference run.
-  time_step:
-    mode: auto
-    safety: 0.283
-
-settle:
-  ratio_limit: 1.0e-5
-  max_time_s: 10.0
-
-output:
-  dir: out/porosity-0.40
-  stages: [pack, settle]
+axes:
+  - cases:
+      - {name: phi0.30, set: {pack.amount.count: 6074}}
+      - {name: phi0.35, set: {pack.amount.count: 5454}}
+      - {name: phi0.40, set: {pack.amount.count: 5035}}
+      - {name: phi0.45, set: {pack.amount.count: 4616}}

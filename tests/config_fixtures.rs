@@ -1,6 +1,7 @@
 //! Configuration fixtures in the lumol-input style: every `tests/config/good/*.yaml`
-//! and `pipelines/*.yaml` must load, every `tests/config/bad/*.yaml` must fail with
-//! the message its `# error:` comment gives (see `tests/config/README.md`).
+//! and `pipelines/*.yaml` must load (`pipelines/*-study.yaml` as study files, every
+//! case's configuration), every `tests/config/bad/*.yaml` must fail with the
+//! message its `# error:` comment gives (see `tests/config/README.md`).
 
 use sparge_pipe::config::{load, load_str, to_yaml};
 use std::path::{Path, PathBuf};
@@ -54,8 +55,68 @@ fn good_fixtures_load_and_round_trip() {
 #[test]
 fn pipelines_load_and_round_trip() {
     for path in yaml_files("pipelines") {
-        check_good(&path);
+        if path
+            .file_stem()
+            .is_some_and(|s| s.to_string_lossy().ends_with("-study"))
+        {
+            let study = sparge_pipe::study::load_study(&path).unwrap_or_else(|e| panic!("{e}"));
+            assert!(!study.cases.is_empty(), "{}", path.display());
+            for case in &study.cases {
+                let back = load_str(&to_yaml(&case.config), "resolved", &[]).unwrap();
+                assert_eq!(back, case.config, "{}: {}", path.display(), case.name);
+            }
+        } else {
+            check_good(&path);
+        }
     }
+}
+
+/// The shipped porosity study is the source's "as published" reading: the counts
+/// 6,074, 5,454, 5,035 and 4,616 for the nominal porosities 0.30 to 0.45, in the
+/// full box, each case packed, settled, sparged and analysed; the nozzle study
+/// shares one sample among the nozzles of a seed.
+#[test]
+fn the_shipped_studies_are_the_documented_ones() {
+    use sparge_pipe::config::{PackAmount, StageName};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let s = sparge_pipe::study::load_study(&root.join("pipelines/porosity-study.yaml")).unwrap();
+    let rows: Vec<(&str, PackAmount)> = s
+        .cases
+        .iter()
+        .map(|c| (c.name.as_str(), c.config.pack.amount.clone()))
+        .collect();
+    assert_eq!(
+        rows,
+        [
+            ("phi0.30", PackAmount::Count(6074)),
+            ("phi0.35", PackAmount::Count(5454)),
+            ("phi0.40", PackAmount::Count(5035)),
+            ("phi0.45", PackAmount::Count(4616)),
+        ]
+    );
+    for c in &s.cases {
+        assert_eq!(
+            [c.config.r#box.x_m, c.config.r#box.y_m, c.config.r#box.z_m],
+            [0.6, 0.12, 0.8]
+        );
+        assert_eq!(c.config.soil.size.max_radius_m(), 0.01);
+        assert_eq!(
+            c.config.output.stages,
+            [
+                StageName::Pack,
+                StageName::Settle,
+                StageName::Sparge,
+                StageName::Analyze
+            ]
+        );
+    }
+    let n = sparge_pipe::study::load_study(&root.join("pipelines/nozzle-study.yaml")).unwrap();
+    let keys: std::collections::BTreeSet<String> = n
+        .cases
+        .iter()
+        .map(|c| sparge_pipe::study::sample::sample_key(&c.config))
+        .collect();
+    assert_eq!((n.cases.len(), keys.len()), (6, 2));
 }
 
 #[test]

@@ -28,6 +28,10 @@ struct StudyFile {
     /// study file's name without extension).
     #[serde(default)]
     output_dir: Option<String>,
+    /// Configuration keys (dotted) set in every case, over the base (e.g. the
+    /// stages of a study whose base pipeline file only packs and settles).
+    #[serde(default)]
+    set: Option<Node>,
     /// Sweep axes, combined as a product in this order (the last varies fastest).
     #[serde(default)]
     axes: Vec<Spanned<AxisSpec>>,
@@ -145,6 +149,22 @@ pub fn load_study_str(text: &str, path: &Path) -> Result<Study, ConfigError> {
     let base = base_source(&file, &tree, text, path)?;
     let mut axes: Vec<Vec<Point>> = Vec::new();
     let mut keys = Vec::new();
+    let common = match file.set.as_ref().map(|n| &n.value) {
+        None | Some(Value::Null) => Vec::new(),
+        Some(Value::Map(entries)) => entries
+            .iter()
+            .map(|e| assignment(&e.key, &e.value, e.value.line.max(e.key_line), e.key_line))
+            .collect(),
+        Some(_) => {
+            let line = tree.find("set").map(|e| e.key_line);
+            return Err(file_error(
+                &name,
+                line,
+                Some("set"),
+                "expected a mapping of dotted keys to values",
+            ));
+        }
+    };
     for axis in &file.axes {
         axes.push(axis_points(&name, axis, &mut keys)?);
     }
@@ -202,15 +222,20 @@ pub fn load_study_str(text: &str, path: &Path) -> Result<Study, ConfigError> {
                 ),
             ));
         }
-        let mut overrides: Vec<String> = point.sets.iter().map(Assignment::set_arg).collect();
+        let mut overrides: Vec<String> = common
+            .iter()
+            .chain(&point.sets)
+            .map(Assignment::set_arg)
+            .collect();
         let dir = output_dir.join(&case_name);
         overrides.push(format!(
             "output.dir='{}'",
             dir.display().to_string().replace('\'', "''")
         ));
+        let blamed: Vec<Assignment> = common.iter().chain(&point.sets).cloned().collect();
         let config = base
             .load(&overrides)
-            .map_err(|e| blame_assignment(e, &name, &point.sets))?;
+            .map_err(|e| blame_assignment(e, &name, &blamed))?;
         cases.push(Case {
             index,
             name: case_name,
@@ -610,6 +635,17 @@ output_dir: out/s
         assert_eq!(s.cases[3].config.sparge.nozzle_size_m, [0.03, 0.01, 0.01]);
         assert_eq!(s.cases[3].config.sparge.max_time_s, 0.2);
         assert_eq!(s.cases[0].config.bubble.size.max_radius_m(), 0.001);
+    }
+
+    #[test]
+    fn a_study_level_set_applies_to_every_case_and_names_none() {
+        let s = study("set:\n  sparge.max_time_s: 0.2\naxes:\n  - {key: seed, values: [1, 2]}\n").unwrap();
+        assert_eq!(names(&s), ["seed1", "seed2"]);
+        assert!(s.cases.iter().all(|c| c.config.sparge.max_time_s == 0.2));
+        assert_eq!(s.keys, ["seed"]);
+        let e = study("set:\n  sparge.max_time_s: -1\n").unwrap_err();
+        let e = e.to_string();
+        assert!(e.starts_with("s.yaml:10: sparge.max_time_s = -1"), "{e}");
     }
 
     #[test]
