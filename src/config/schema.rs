@@ -433,6 +433,57 @@ pub struct SettleConfig {
     /// contact table's values are restored and it settles to `ratio_limit`. Default: none (the table's values
     /// throughout; with MODEL.md's μ = 0.4, μ_r = 0.3 a bed settles near porosity 0.49).
     pub preparation: Option<PreparationFriction>,
+    /// Settle to this measured bed porosity (in the sampling box) instead of taking
+    /// what the table's friction gives, by the method it names (docs/STUDIES.md).
+    /// Default: none. Excludes `preparation` (the method chooses it).
+    pub target_porosity: Option<TargetPorosity>,
+}
+
+/// The smallest bed porosity a target may ask for: monosize spheres settled with
+/// no friction at all pack near random close packing (0.36 in the bulk; 0.379
+/// measured on the 400-grain test sample, docs/STUDIES.md).
+pub const TARGET_POROSITY_MIN: f64 = 0.37;
+/// The largest: the table's friction itself (MODEL.md's mu = 0.4, mu_r = 0.3: about
+/// 0.49 on the porosity-study sample, 0.527 on the 400-grain test sample with its
+/// walls close by), near random loose packing.
+pub const TARGET_POROSITY_MAX: f64 = 0.50;
+
+/// A target bed porosity and how to reach it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetPorosity {
+    /// The measured porosity to reach, in [TARGET_POROSITY_MIN, TARGET_POROSITY_MAX]
+    /// = [0.37, 0.50].
+    pub porosity: f64,
+    /// How it is reached. Default `preparation_friction`.
+    #[serde(default)]
+    pub method: TargetMethod,
+    /// Accepted distance of the measured porosity from the target. Default 0.005.
+    #[serde(default = "default_target_tolerance")]
+    pub tolerance: f64,
+    /// Settle runs (trials) at most. Default 10.
+    #[serde(default = "default_target_trials")]
+    pub max_trials: u32,
+}
+
+fn default_target_tolerance() -> f64 {
+    0.005
+}
+fn default_target_trials() -> u32 {
+    10
+}
+
+/// How a target porosity is reached.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TargetMethod {
+    /// Bisection on the preparation friction: the sample settles with the table's
+    /// soil–soil friction and rolling friction scaled by s in [0, 1] (lower packs
+    /// denser: s = 0 frictionless, s = 1 the table's), restored afterwards as with
+    /// `settle.preparation`; s is bisected on the real sample until the measured
+    /// porosity is within the tolerance.
+    #[default]
+    PreparationFriction,
 }
 
 /// Friction coefficients used while preparing (settling) a sample.
@@ -455,6 +506,17 @@ pub struct PreparationFriction {
 fn default_preparation_ratio() -> f64 {
     1e-3
 }
+
+impl PreparationFriction {
+    /// Preparation with these coefficients and the default ratio limit.
+    pub fn new(friction: f64, rolling_friction: f64) -> Self {
+        PreparationFriction {
+            friction,
+            rolling_friction,
+            ratio_limit: default_preparation_ratio(),
+        }
+    }
+}
 impl Default for SettleConfig {
     fn default() -> Self {
         SettleConfig {
@@ -466,6 +528,7 @@ impl Default for SettleConfig {
             checkpoint_interval_s: 0.5,
             sampling_margin_radii: 4.0,
             preparation: None,
+            target_porosity: None,
         }
     }
 }

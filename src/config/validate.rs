@@ -281,6 +281,34 @@ fn check_settle(s: &SettleConfig) -> Check {
         )?;
         positive("settle.preparation.ratio_limit", p.ratio_limit, "dimensionless")?;
     }
+    if let Some(t) = &s.target_porosity {
+        let (lo, hi) = (super::TARGET_POROSITY_MIN, super::TARGET_POROSITY_MAX);
+        if !(t.porosity >= lo && t.porosity <= hi) {
+            return fail(
+                "settle.target_porosity.porosity",
+                num(t.porosity),
+                format!(
+                    "must be in the reachable range [{lo}, {hi}] of monosize spheres settled in water \
+                     (frictionless to the table's friction, docs/STUDIES.md)"
+                ),
+            );
+        }
+        positive("settle.target_porosity.tolerance", t.tolerance, "dimensionless")?;
+        if t.max_trials == 0 {
+            return fail(
+                "settle.target_porosity.max_trials",
+                "0".into(),
+                "must be > 0 (settle runs)",
+            );
+        }
+        if s.preparation.is_some() {
+            return fail(
+                "settle.target_porosity",
+                format!("{{porosity: {}}}", num(t.porosity)),
+                "the target's method chooses the preparation friction: drop settle.preparation",
+            );
+        }
+    }
     non_negative(
         "settle.sampling_margin_radii",
         s.sampling_margin_radii,

@@ -12,6 +12,7 @@ pub mod pipeline;
 pub mod progress;
 pub mod settle;
 pub mod sparge;
+pub mod target;
 
 use crate::checkpoint::{self, Checkpoint, Provenance};
 use crate::config::Config;

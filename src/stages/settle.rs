@@ -168,6 +168,10 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
             Some(c) => c.clone(),
             None => config::load_str(&input.config_yaml, &options.input.display().to_string(), &[])?,
         };
+        // A target porosity: trials of this stage, each without one (`stages::target`).
+        if config.settle.target_porosity.is_some() {
+            return super::target::settle_to_target(options, &config);
+        }
         let mut state = input.state.clone();
         state.step = 0;
         state.time_s = 0.0;
@@ -367,8 +371,19 @@ pub fn describe(r: &SettleReport) -> String {
         (Some(mu), None) => format!(" (still in the preparation phase, friction {mu})"),
         _ => String::new(),
     };
+    let target = match (
+        m(super::target::TARGET_KEY),
+        m(super::target::SETTING_KEY),
+        m("target_trials"),
+    ) {
+        (Some(t), Some(s), Some(n)) => format!(
+            " (target {t} reached in {n} trials: preparation friction scale {s:.4}, \
+             settle.target_porosity.method preparation_friction)"
+        ),
+        _ => String::new(),
+    };
     let porosity = match m("porosity") {
-        Some(p) => format!("measured porosity {p:.4} (sampling box away from walls and surface)"),
+        Some(p) => format!("measured porosity {p:.4}{target} (sampling box away from walls and surface)"),
         None => "porosity not measured: the bed is too shallow for the sampling margin".to_string(),
     };
     format!(
