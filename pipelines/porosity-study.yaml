@@ -15,8 +15,7 @@
 # 0.40 row as a pipeline file of its own.
 #
 # The "by measured porosity" reading (beds of one height whose measured porosity
-# spans the reachable range) needs a target bed porosity, not implemented yet
-# (docs/STUDIES.md).
+# spans the reachable range) is pipelines/porosity-measured-study.yaml.
 base: porosity-sample.yaml
 output_dir: out/porosity-study
 

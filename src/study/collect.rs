@@ -20,7 +20,14 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Measurements of the settled sample, by their checkpoint names.
-pub const SAMPLE_COLUMNS: &[&str] = &["porosity", "bed_height_m", "coordination_number", "converged"];
+pub const SAMPLE_COLUMNS: &[&str] = &[
+    "porosity",
+    "bed_height_m",
+    "coordination_number",
+    "converged",
+    "target_porosity",
+    "target_setting",
+];
 
 /// Counts of the sparge result (MODEL.md §7), by their checkpoint names.
 pub const SPARGE_COLUMNS: &[&str] = &[
