@@ -300,3 +300,85 @@ fn batch_logs_get_plain_progress_lines() {
         "{sparge}"
     );
 }
+
+/// `kill -9` of `study run` at a moment in its work, then `study run` again: the
+/// study completes with every case's exits (ids, positions, times) identical, bit
+/// for bit, to an uninterrupted study's, and the same collected table, byte for
+/// byte; a case or sample finished before the kill is not computed again. Sparged
+/// for 0.02 s here (about 30 exits per case, 1 s of work each); killed early in
+/// the first sample, in the first cases' sparging and later.
+#[test]
+fn a_study_killed_at_any_moment_completes_with_the_bits_of_an_uninterrupted_one() {
+    let longer = |t: &str| {
+        t.replace(
+            "max_time_s: 0.01\n    checkpoint_interval_s: 0.005",
+            "max_time_s: 0.02\n    checkpoint_interval_s: 0.005",
+        )
+    };
+    let reference = support::tempdir();
+    write_study(reference.path(), longer);
+    sparge(
+        reference.path(),
+        &["study", "run", "study.yaml", "--threads", "1"],
+    )
+    .expect_ok("reference");
+    sparge(reference.path(), &["study", "collect", "study.yaml"]).expect_ok("reference collect");
+    let cases = [
+        "nozzle0.01x0.01x0.01-seed1",
+        "nozzle0.01x0.01x0.01-seed2",
+        "nozzle0.02x0.01x0.01-seed1",
+        "nozzle0.02x0.01x0.01-seed2",
+    ];
+    for delay_ms in [200u64, 1300, 2900] {
+        let tmp = support::tempdir();
+        let dir = tmp.path();
+        write_study(dir, longer);
+        let mut child = Command::new(BIN)
+            .args(["study", "run", "study.yaml", "--threads", "1"])
+            .current_dir(dir)
+            .env("HDF5_USE_FILE_LOCKING", "FALSE")
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+        let study = dir.join("out/demo-study");
+        let done_before: Vec<&str> = cases
+            .iter()
+            .copied()
+            .filter(|c| study.join(c).join("sparge.h5").exists())
+            .collect();
+        let rerun =
+            sparge(dir, &["study", "run", "study.yaml", "--threads", "1"]).expect_ok("rerun after kill -9");
+        for c in &done_before {
+            assert!(
+                rerun.stdout.contains(&format!("[{c}] Sparge: up to date")),
+                "{c} was finished before the kill ({delay_ms} ms) and must not be sparged again:\n{}",
+                rerun.stdout
+            );
+        }
+        for c in cases {
+            let a = sparge_pipe::analyze::SpargeResult::open(
+                &reference.path().join("out/demo-study").join(c).join("sparge.h5"),
+            )
+            .unwrap();
+            let b = sparge_pipe::analyze::SpargeResult::open(&study.join(c).join("sparge.h5")).unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert!(a.exits.len() >= 10, "{c}: {} exits only", a.exits.len());
+            assert_eq!(a.exits.id, b.exits.id, "{c} after a kill at {delay_ms} ms");
+            assert_eq!(bits(&a.exits.x_m), bits(&b.exits.x_m), "{c}");
+            assert_eq!(bits(&a.exits.y_m), bits(&b.exits.y_m), "{c}");
+            assert_eq!(bits(&a.exits.time_s), bits(&b.exits.time_s), "{c}");
+            assert_eq!(bits(&a.counters.time_s), bits(&b.counters.time_s), "{c}");
+            assert_eq!(a.counters.in_box, b.counters.in_box, "{c}");
+        }
+        sparge(dir, &["study", "collect", "study.yaml"]).expect_ok("collect");
+        let table = |d: &Path| std::fs::read(d.join("out/demo-study/collect/study.csv")).unwrap();
+        assert!(
+            table(reference.path()) == table(dir),
+            "collected tables differ after a kill at {delay_ms} ms"
+        );
+    }
+}
