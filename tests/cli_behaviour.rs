@@ -154,7 +154,7 @@ fn wall_time_limit_pauses_with_a_periodic_checkpoint_that_resumes() {
         dir,
         &["settle", "pack.h5", "-o", "s.h5", "--wall-time-limit-s", "0"],
     )
-    .expect_ok("settle with limit 0");
+    .expect_paused("settle with limit 0");
     assert!(
         paused.stdout.contains("paused at step"),
         "stdout: {}",
@@ -181,7 +181,7 @@ fn wall_time_limit_pauses_with_a_periodic_checkpoint_that_resumes() {
             "--report-timers",
         ],
     )
-    .expect_ok("profiled window");
+    .expect_paused("profiled window");
     assert!(
         window.stdout.contains(&format!("paused at step {}", step + 20)),
         "stdout: {}",
@@ -259,7 +259,11 @@ fn sigterm_pauses_a_running_stage_with_a_periodic_checkpoint() {
         String::from_utf8_lossy(&out.stdout),
         String::from_utf8_lossy(&out.stderr),
     );
-    assert!(out.status.success(), "exit {:?}, stderr: {stderr}", out.status);
+    assert_eq!(
+        out.status.code(),
+        Some(75),
+        "a paused run exits 75; stderr: {stderr}"
+    );
     assert!(stderr.contains("stop requested"), "stderr: {stderr}");
     assert!(
         stdout.contains("paused at step") && stdout.contains("--resume"),
@@ -287,7 +291,7 @@ fn sigterm_pauses_a_running_stage_with_a_periodic_checkpoint() {
             &(step + 10).to_string(),
         ],
     )
-    .expect_ok("resume after SIGTERM");
+    .expect_paused("resume after SIGTERM");
     assert!(
         resumed.stdout.contains(&format!("paused at step {}", step + 10)),
         "stdout: {}",

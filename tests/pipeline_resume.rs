@@ -42,7 +42,7 @@ fn settle_split_by_resume_gives_the_same_bits_as_one_run() {
         dir,
         &["settle", "pack.h5", "-o", "split.h5", "--stop-at-step", "10000"],
     )
-    .expect_ok("settle to step 10000");
+    .expect_paused("settle to step 10000");
     assert!(
         paused.stdout.contains("paused at step 10000"),
         "stdout: {}",
@@ -124,7 +124,7 @@ fn settle_split_inside_preparation_gives_the_same_bits_as_one_run() {
             "200",
         ],
     )
-    .expect_ok("settle to step 200");
+    .expect_paused("settle to step 200");
     let periodic = read(&dir.join("split.periodic.h5"));
     assert_eq!(
         measurement(&periodic, "settle_phase"),

@@ -130,7 +130,7 @@ fn a_run_split_by_resume_gives_the_same_bits_as_one_run() {
     let n = steps * 3 / 5 + 7;
     let out = r.dir.join("split.h5");
     let paused = timed("first part", || {
-        run_binary(&[
+        run_binary_paused(&[
             "--threads",
             "2",
             "sparge",
@@ -210,7 +210,7 @@ fn a_resume_may_extend_the_run_time_and_nothing_else() {
     let n = steps * 3 / 10 + 5;
     let out = r.dir.join("extended.h5");
     let short = "sparge.max_time_s=0.012";
-    run_binary(&[
+    run_binary_paused(&[
         "--threads",
         "2",
         "sparge",

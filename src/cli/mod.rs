@@ -186,18 +186,20 @@ impl RunControl {
 }
 
 /// Prints how a settle or sparge run ended: its summary, or how to continue it
-/// when paused; then, with `--report-timers`, where its wall time went.
+/// when paused; then, with `--report-timers`, where its wall time went. A paused
+/// run ends the command with [`Paused`](sparge_pipe::stages::Paused) (exit
+/// status 75).
 pub fn print_end<R>(
     stage: &str,
     end: sparge_pipe::stages::StageEnd<R>,
     describe: fn(&R) -> String,
     report_timers: bool,
     describe_timers: fn(&R) -> String,
-) {
-    let report = match end {
+) -> anyhow::Result<()> {
+    let (report, paused) = match end {
         sparge_pipe::stages::StageEnd::Finished(report) => {
             println!("{}", describe(&report));
-            report
+            (report, None)
         }
         sparge_pipe::stages::StageEnd::Paused {
             step,
@@ -208,11 +210,19 @@ pub fn print_end<R>(
                 "paused at step {step}; continue with: sparge-pipe {stage} --resume {}",
                 periodic.display()
             );
-            report
+            (report, Some((step, periodic)))
         }
     };
     if report_timers {
         println!("{}", describe_timers(&report));
+    }
+    match paused {
+        Some((step, periodic)) => Err(sparge_pipe::stages::Paused(format!(
+            "{stage} paused at step {step} with {}",
+            periodic.display()
+        ))
+        .into()),
+        None => Ok(()),
     }
 }
 

@@ -28,8 +28,7 @@ pub fn run(args: SettleArgs) -> anyhow::Result<()> {
         describe,
         report_timers,
         describe_timers,
-    );
-    Ok(())
+    )
 }
 
 /// Wall time per phase of this invocation and the particle-steps per second.

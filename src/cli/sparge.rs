@@ -28,8 +28,7 @@ pub fn run(args: SpargeArgs) -> anyhow::Result<()> {
         describe,
         report_timers,
         describe_timers,
-    );
-    Ok(())
+    )
 }
 
 /// Wall time per phase of this invocation and the bubble-steps per second.

@@ -210,14 +210,24 @@ pub fn binary() -> Command {
 
 /// Runs the binary with `args`; panics with its output unless it succeeds.
 pub fn run_binary(args: &[&str]) -> String {
+    run_binary_with_status(args, 0)
+}
+
+/// Runs the binary, asserts it paused (exit status 75) and returns its stdout.
+pub fn run_binary_paused(args: &[&str]) -> String {
+    run_binary_with_status(args, i32::from(sparge_pipe::stages::EXIT_PAUSED))
+}
+
+fn run_binary_with_status(args: &[&str], status: i32) -> String {
     let out = binary().args(args).output().expect("run sparge-pipe");
     let (stdout, stderr) = (
         String::from_utf8_lossy(&out.stdout),
         String::from_utf8_lossy(&out.stderr),
     );
     assert!(
-        out.status.success(),
-        "sparge-pipe {args:?} failed:\n{stdout}\n{stderr}"
+        out.status.code() == Some(status),
+        "sparge-pipe {args:?} ended with {:?}, expected {status}:\n{stdout}\n{stderr}",
+        out.status
     );
     stdout.into_owned()
 }

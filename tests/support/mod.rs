@@ -55,6 +55,17 @@ impl Run {
         );
         self
     }
+    /// Panics unless the run paused (exit status 75, `stages::EXIT_PAUSED`).
+    pub fn expect_paused(self, what: &str) -> Run {
+        assert!(
+            self.code == Some(i32::from(sparge_pipe::stages::EXIT_PAUSED)),
+            "{what} should pause with exit status 75 ({:?})\nstdout:\n{}\nstderr:\n{}",
+            self.code,
+            self.stdout,
+            self.stderr
+        );
+        self
+    }
     /// Panics unless the run failed (non-zero exit).
     pub fn expect_failure(self, what: &str) -> Run {
         assert!(
