@@ -151,7 +151,12 @@ fn a_study_runs_shares_samples_skips_what_is_done_and_collects() {
             support::measurement(&read(&case.join("sparge.h5")), "requested")
         )
     );
-    assert!(dir.join("out/demo-study/collect/sweep_alpha.png").exists());
+    for figure in ["sweep_alpha.png", "study_alpha.png", "study_width50.png"] {
+        assert!(
+            dir.join("out/demo-study/collect").join(figure).exists(),
+            "{figure}"
+        );
+    }
 }
 
 /// `--task N` runs case N alone; two tasks that need the same missing sample,

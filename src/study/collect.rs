@@ -3,8 +3,10 @@
 //! Owns `OUTPUT_DIR/collect/study.csv` (one row per case: task, name, state, the
 //! swept parameters, then the settled sample's measurements, the sparge counts and
 //! the analysis quantities of `analyze`'s summary, each number with its `_err`
-//! column where it has one) and the sweep figures against the measured porosity
-//! (`analyze`'s sweep code, `collect/sweep_*.png`). A case without an output
+//! column where it has one) and the figures against the measured porosity:
+//! `analyze`'s sweep figures (`collect/sweep_*.png`) and the study's own, with
+//! replicate means and the cases without a steady state marked (`figure`,
+//! `collect/study_*.png`). A case without an output
 //! leaves its columns empty. To add a column: a name in [`SAMPLE_COLUMNS`],
 //! [`SPARGE_COLUMNS`] or [`ANALYSIS_COLUMNS`].
 
@@ -83,7 +85,7 @@ pub fn collect(study: &Study) -> anyhow::Result<Collected> {
         }
     }
     let mut lines = vec![header.iter().map(|h| csv_field(h)).collect::<Vec<_>>().join(",")];
-    let (mut measured, mut entries) = (0, Vec::new());
+    let (mut measured, mut entries, mut points) = (0, Vec::new(), Vec::new());
     for case in &study.cases {
         let mut cells = Cells::new();
         cells.insert("task".into(), case.index.to_string());
@@ -118,6 +120,27 @@ pub fn collect(study: &Study) -> anyhow::Result<Collected> {
                     }
                 }
             }
+            if let Some(porosity) = porosity {
+                let number = |k: &str| {
+                    summary_rows(&analysis)
+                        .into_iter()
+                        .find(|r| r.key == k)
+                        .and_then(|r| r.number())
+                };
+                points.push(super::figure::Point {
+                    group: case
+                        .assignments
+                        .iter()
+                        .filter(|a| a.key != "seed")
+                        .map(|a| format!("{}={}", a.key, a.value_text))
+                        .collect::<Vec<_>>()
+                        .join(" "),
+                    porosity,
+                    alpha_deg: number("alpha_deg"),
+                    width_50pct_m: number("width_50pct_m"),
+                    steady: analysis.time.steady.reached,
+                });
+            }
             entries.push(SweepEntry {
                 param: porosity.unwrap_or(case.index as f64),
                 analysis,
@@ -136,6 +159,9 @@ pub fn collect(study: &Study) -> anyhow::Result<Collected> {
     let analysed = entries.len();
     if !entries.is_empty() {
         write_sweep(&entries, Some("porosity"), &out, false)?;
+    }
+    if !points.is_empty() {
+        super::figure::write_figures(&points, &out)?;
     }
     Ok(Collected {
         table,

@@ -4,10 +4,11 @@
 //!
 //! Submodules: `file` (the study file's schema and its expansion into cases),
 //! `sample` (content keys and locks of the shared samples), `run` (running a case,
-//! its state on disk), `collect` (the table and figures). The file format and the
+//! its state on disk), `collect` (the table), `figure` (the study figures). The file format and the
 //! directory layout are documented in `docs/STUDIES.md`.
 
 pub mod collect;
+pub mod figure;
 pub mod file;
 pub mod run;
 pub mod sample;
