@@ -387,3 +387,41 @@ fn a_study_killed_at_any_moment_completes_with_the_bits_of_an_uninterrupted_one(
         );
     }
 }
+
+/// A case that fails (here a fixed time step above the stable limit, found when
+/// its settle starts) does not stop the others: `study run` runs them, exits 1
+/// naming it, the case's FAILED file says why and `status` counts it failed.
+#[test]
+fn a_failing_case_is_reported_and_the_others_still_run() {
+    let tmp = support::tempdir();
+    let dir = tmp.path();
+    write_study(dir, |t| {
+        t.replace(
+            "seeds: [1, 2]",
+            "  - cases:\n      - {name: unstable, set: {numerics.time_step: {mode: fixed, dt_s: 1.0}}}\n      - {name: ok}\nseeds: [1]",
+        )
+    });
+    let run = sparge(dir, &["study", "run", "study.yaml", "--threads", "1"]).expect_failure("a failing case");
+    assert!(
+        run.stderr
+            .contains("error: [nozzle0.01x0.01x0.01-unstable-seed1]"),
+        "{}",
+        run.stderr
+    );
+    assert!(run.stderr.contains("2 of 4 cases failed"), "{}", run.stderr);
+    let failed =
+        std::fs::read_to_string(dir.join("out/demo-study/nozzle0.01x0.01x0.01-unstable-seed1/FAILED"))
+            .unwrap();
+    assert!(failed.contains("stable limit"), "{failed}");
+    assert!(dir
+        .join("out/demo-study/nozzle0.02x0.01x0.01-ok-seed1/sparge.h5")
+        .exists());
+    let status = sparge(dir, &["study", "status", "study.yaml"]).expect_ok("status");
+    assert!(
+        status
+            .stdout
+            .starts_with("4 cases: 2 done, 0 paused, 0 running, 2 failed"),
+        "{}",
+        status.stdout
+    );
+}

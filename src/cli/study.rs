@@ -18,7 +18,8 @@ enum Action {
     /// List the cases (task index, directory, swept values) with their state.
     Plan(FileArg),
     /// Run every case, or one with --task; up-to-date stages are skipped, paused
-    /// ones continued. Exits 75 when a case paused (run again to continue).
+    /// ones continued. Exits 75 when a case paused (run again to continue), 1 when
+    /// one failed (the others still run).
     Run(RunStudyArgs),
     /// Count the cases by state (done, paused, running, failed, changed, missing).
     Status(FileArg),
@@ -138,6 +139,7 @@ fn run_study(s: &Study, task: Option<usize>, deadline: Option<std::time::Instant
         None => s.cases.iter().collect(),
     };
     let (mut simulated, mut paused, mut busy) = (0, 0, 0);
+    let mut failed: Vec<&str> = Vec::new();
     for case in &cases {
         let mut report = |r: &StageRun| match r {
             StageRun::Ran {
@@ -152,9 +154,19 @@ fn run_study(s: &Study, task: Option<usize>, deadline: Option<std::time::Instant
                 println!("[{}] {stage:?}: paused at {}", case.name, periodic.display())
             }
         };
-        match study::run_case(s, case, deadline, &mut report, &mut |n| {
+        let end = match study::run_case(s, case, deadline, &mut report, &mut |n| {
             println!("[{}] {n}", case.name)
-        })? {
+        }) {
+            Ok(end) => end,
+            Err(e) if cases.len() > 1 => {
+                // The other cases still run; the case's FAILED file keeps the error.
+                eprintln!("error: [{}] {e:#}", case.name);
+                failed.push(case.name.as_str());
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
+        match end {
             CaseEnd::Done { simulated: true } => simulated += 1,
             CaseEnd::Done { simulated: false } => {}
             CaseEnd::Paused => {
@@ -166,6 +178,14 @@ fn run_study(s: &Study, task: Option<usize>, deadline: Option<std::time::Instant
             }
             CaseEnd::Busy => busy += 1,
         }
+    }
+    if !failed.is_empty() {
+        anyhow::bail!(
+            "{} of {} cases failed ({}); each case's FAILED file holds its error",
+            failed.len(),
+            cases.len(),
+            failed.join(", ")
+        );
     }
     if paused > 0 {
         return Err(Paused(format!(
