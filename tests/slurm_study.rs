@@ -2,7 +2,9 @@
 //! (`scripts/slurm/local-cluster`, which installs Debian's slurmctld, slurmd,
 //! slurm-client and munge when they are missing), the demo study submitted by
 //! `scripts/slurm/submit` as a job array of 4 tasks plus the dependent collect
-//! job; every case's outputs and the collected table are checked, then the
+//! job. Task 0 gets SIGTERM while it sparges (as `--signal` sends it before the
+//! time limit): it pauses, exits 75 and is requeued, and its second run finishes
+//! the case. Every case's outputs and the collected table are checked, then the
 //! daemons are stopped by their pid files. Skipped, with a notice, where SLURM
 //! cannot be installed (not root, no apt-get or no network); `SPARGE_SKIP_SLURM=1`
 //! skips it too.
@@ -31,6 +33,33 @@ impl Drop for Cluster {
             .arg(&self.dir)
             .status();
     }
+}
+
+/// The pid of the batch shell of array task `task`: the parent of the sparge-pipe
+/// process running `study run ... --task TASK` in `dir`.
+fn batch_shell_of_task(dir: &Path, task: &str) -> Option<u32> {
+    for entry in std::fs::read_dir("/proc").ok()?.filter_map(|e| e.ok()) {
+        if entry.file_name().to_string_lossy().parse::<u32>().is_err() {
+            continue;
+        }
+        let Ok(cmdline) = std::fs::read(entry.path().join("cmdline")) else {
+            continue;
+        };
+        let args: Vec<String> = cmdline
+            .split(|&b| b == 0)
+            .map(|a| String::from_utf8_lossy(a).into_owned())
+            .collect();
+        let ours = args.first().is_some_and(|a| a == support::BIN)
+            && args.windows(2).any(|w| w[0] == "--task" && w[1] == task)
+            && std::fs::read_link(entry.path().join("cwd")).ok().as_deref() == Some(dir);
+        if ours {
+            let stat = std::fs::read_to_string(entry.path().join("stat")).ok()?;
+            // pid (comm) state ppid ...: the comm may hold spaces, so split after ')'.
+            let ppid = stat.rsplit_once(')')?.1.split_whitespace().nth(1)?.parse().ok()?;
+            return Some(ppid);
+        }
+    }
+    None
 }
 
 #[test]
@@ -67,11 +96,13 @@ fn a_study_runs_as_a_slurm_job_array_with_a_dependent_collect_job() {
         String::from_utf8_lossy(&started.stderr)
     );
     let conf = cluster_dir.join("slurm.conf");
-    std::fs::write(
-        dir.join("study.yaml"),
-        include_str!("../pipelines/demo-study.yaml"),
-    )
-    .unwrap();
+    // Sparged for 0.02 s (about a second per case), so that task 0 is still
+    // sparging when its signal comes.
+    let study = include_str!("../pipelines/demo-study.yaml").replace(
+        "max_time_s: 0.01\n    checkpoint_interval_s: 0.005",
+        "max_time_s: 0.02\n    checkpoint_interval_s: 0.005",
+    );
+    std::fs::write(dir.join("study.yaml"), study).unwrap();
     let submit = Command::new(script("submit"))
         .arg("study.yaml")
         .current_dir(dir)
@@ -86,6 +117,72 @@ fn a_study_runs_as_a_slurm_job_array_with_a_dependent_collect_job() {
         "submit: {said}\n{}",
         String::from_utf8_lossy(&submit.stderr)
     );
+
+    let array = said
+        .split("job array ")
+        .nth(1)
+        .and_then(|r| r.split(';').next())
+        .expect("the array's job id")
+        .to_string();
+    let slurm = |args: &[&str]| {
+        Command::new(args[0])
+            .args(&args[1..])
+            .env("SLURM_CONF", &conf)
+            .output()
+            .unwrap()
+    };
+
+    // Task 0 (case nozzle0.01x0.01x0.01-seed1) is signalled once it sparges.
+    let periodic = dir.join("out/demo-study/nozzle0.01x0.01x0.01-seed1/sparge.periodic.h5");
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while !periodic.exists() {
+        assert!(
+            Instant::now() < deadline,
+            "task 0 did not start sparging in 120 s"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let task0 = format!("{array}_0");
+    let task0_log = dir.join(format!("slurm-{task0}.out"));
+    let read_log = || std::fs::read_to_string(&task0_log).unwrap_or_default();
+    // The signal SLURM's `--signal=B:TERM@300` sends: SIGTERM to the task's batch
+    // shell, the parent of its sparge-pipe (`scancel --signal=TERM --batch` does the
+    // same but may wait a minute and more before it is let through).
+    let shell = batch_shell_of_task(dir, "0").expect("task 0's sparge-pipe process");
+    let kill = Command::new("kill")
+        .args(["-TERM", &shell.to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while !read_log().contains("stop requested") {
+        assert!(
+            Instant::now() < deadline,
+            "task 0 did not hear its signal:\n{}",
+            read_log()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // SLURM holds a requeued job back for a while (BeginTime): let it start now.
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        let log = read_log();
+        if log.contains("requeueing") {
+            let queue = slurm(&["squeue", "-h", "-j", &task0, "-o", "%r"]);
+            if String::from_utf8_lossy(&queue.stdout).contains("BeginTime")
+                && slurm(&["scontrol", "update", &format!("JobId={task0}"), "StartTime=now"])
+                    .status
+                    .success()
+            {
+                break;
+            }
+        }
+        assert!(
+            Instant::now() < deadline,
+            "task 0 was not requeued within 120 s of its signal:\n{log}"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
 
     let deadline = Instant::now() + Duration::from_secs(300);
     loop {
@@ -122,6 +219,14 @@ fn a_study_runs_as_a_slurm_job_array_with_a_dependent_collect_job() {
         let out = log(&format!("_{task}.out"));
         assert!(out.contains("1 cases: 1 simulated"), "task {task}:\n{out}");
     }
+    let first = log("_0.out");
+    assert!(
+        first.contains("stop requested")
+            && first.contains("paused (status 75): requeueing")
+            && first.contains("Sparge: up to date") == false
+            && first.matches("Settle: up to date").count() == 1,
+        "task 0 paused on its signal, was requeued and resumed (its sample up to date):\n{first}"
+    );
     let collect = log("-collect.out");
     assert!(
         collect.contains("4 cases: 4 done, 0 paused, 0 running, 0 failed, 0 changed, 0 missing"),

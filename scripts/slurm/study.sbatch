@@ -34,8 +34,11 @@ while kill -0 "$pid" 2>/dev/null; do
     status=$?
 done
 if [ "$status" -eq 75 ]; then
-    echo "task $task paused: requeueing ${SLURM_JOB_ID:-}"
-    scontrol requeue "${SLURM_JOB_ID}"
+    # This task only: the array's last task has SLURM_JOB_ID = SLURM_ARRAY_JOB_ID,
+    # which names the whole array.
+    me="${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID}"
+    echo "task $task paused (status 75): requeueing $me"
+    scontrol requeue "$me"
     exit 0
 fi
 exit "$status"

@@ -138,9 +138,15 @@ fn run_study(s: &Study, task: Option<usize>, deadline: Option<std::time::Instant
         },
         None => s.cases.iter().collect(),
     };
+    // From here on a signal (SIGTERM of a scheduler, Ctrl-C) pauses the running
+    // stage, or the next one, and ends the study run after that case, instead of
+    // ending the process at once between two stages.
+    let _listening = sparge_pipe::stages::interrupt::listen();
     let (mut simulated, mut paused, mut busy) = (0, 0, 0);
     let mut failed: Vec<&str> = Vec::new();
+    let (mut stopped, mut processed) = (false, 0);
     for case in &cases {
+        processed += 1;
         let mut report = |r: &StageRun| match r {
             StageRun::Ran {
                 stage,
@@ -178,6 +184,10 @@ fn run_study(s: &Study, task: Option<usize>, deadline: Option<std::time::Instant
             }
             CaseEnd::Busy => busy += 1,
         }
+        if sparge_pipe::stages::interrupt::stop_requested() {
+            stopped = true;
+            break;
+        }
     }
     if !failed.is_empty() {
         anyhow::bail!(
@@ -186,6 +196,14 @@ fn run_study(s: &Study, task: Option<usize>, deadline: Option<std::time::Instant
             cases.len(),
             failed.join(", ")
         );
+    }
+    if stopped && paused == 0 && processed < cases.len() {
+        return Err(Paused(format!(
+            "stopped by a signal after {processed} of {} cases; run `sparge-pipe study run {}` again to continue",
+            cases.len(),
+            s.path.display()
+        ))
+        .into());
     }
     if paused > 0 {
         return Err(Paused(format!(
