@@ -223,7 +223,7 @@ fn a_study_runs_as_a_slurm_job_array_with_a_dependent_collect_job() {
     assert!(
         first.contains("stop requested")
             && first.contains("paused (status 75): requeueing")
-            && first.contains("Sparge: up to date") == false
+            && !first.contains("Sparge: up to date")
             && first.matches("Settle: up to date").count() == 1,
         "task 0 paused on its signal, was requeued and resumed (its sample up to date):\n{first}"
     );

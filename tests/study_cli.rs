@@ -425,3 +425,48 @@ fn a_failing_case_is_reported_and_the_others_still_run() {
         status.stdout
     );
 }
+
+/// SIGTERM (a scheduler's warning) to a `study run` of every case, once its first
+/// case is done: the run stops with status 75 (the running stage pauses, or, between
+/// two stages, the next one does) and a second `study run` finishes the study.
+#[test]
+fn a_signalled_study_run_exits_75_and_the_next_run_finishes() {
+    let tmp = support::tempdir();
+    let dir = tmp.path();
+    write_study(dir, str::to_string);
+    let child = Command::new(BIN)
+        .args(["study", "run", "study.yaml", "--threads", "1"])
+        .current_dir(dir)
+        .env("HDF5_USE_FILE_LOCKING", "FALSE")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let first = dir.join("out/demo-study/nozzle0.01x0.01x0.01-seed1/sparge.h5");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while !first.exists() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the first case did not finish in 60 s"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let kill = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(75), "{stderr}");
+    assert!(stderr.contains("paused:"), "{stderr}");
+    let rest = sparge(dir, &["study", "run", "study.yaml"]).expect_ok("the rest");
+    assert!(
+        rest.stdout
+            .contains("[nozzle0.01x0.01x0.01-seed1] Sparge: up to date"),
+        "{}",
+        rest.stdout
+    );
+    let status = sparge(dir, &["study", "status", "study.yaml"]).expect_ok("status");
+    assert!(status.stdout.starts_with("4 cases: 4 done"), "{}", status.stdout);
+}
