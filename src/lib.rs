@@ -21,4 +21,5 @@ pub mod physics;
 pub mod run_env;
 pub mod scene;
 pub mod stages;
+pub mod study;
 pub mod xdmf;

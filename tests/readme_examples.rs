@@ -54,7 +54,7 @@ fn the_readme_examples_run_on_a_small_scene() {
     ];
     let yaml = config::to_yaml(&sparge_support::checked(c));
     std::fs::create_dir_all(dir.path().join("pipelines")).unwrap();
-    for name in ["demo.yaml", "porosity-study.yaml"] {
+    for name in ["demo.yaml", "porosity-sample.yaml"] {
         std::fs::write(dir.path().join("pipelines").join(name), &yaml).unwrap();
     }
     let bin = dir.path().join("bin");

@@ -7,6 +7,7 @@ mod pack;
 mod run;
 mod settle;
 mod sparge;
+mod study;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
@@ -18,6 +19,10 @@ pub struct Cli {
     /// Worker threads (default: all cores; the result does not depend on it).
     #[arg(long, global = true)]
     pub threads: Option<usize>,
+    /// Seconds between plain progress lines on stderr when it is not a terminal
+    /// (batch logs); the progress bar is used on a terminal.
+    #[arg(long, global = true, default_value_t = sparge_pipe::stages::progress::DEFAULT_LOG_INTERVAL_S)]
+    pub log_interval_s: f64,
     #[command(subcommand)]
     command: Command,
 }
@@ -39,6 +44,8 @@ enum Command {
     /// Show the configuration: `config defaults` prints every key, resolved, with its
     /// meaning, unit and default.
     Config(config::ConfigCmdArgs),
+    /// A whole study from one file: plan, run (all cases or --task N), status, collect.
+    Study(study::StudyArgs),
 }
 
 /// Runs the parsed command line.
@@ -47,6 +54,13 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     // start on a worker thread instead of waking the pool from outside at every
     // call, which dominated the cost of a step for small scenes.
     sparge_pipe::stages::interrupt::install_handler()?;
+    if !(cli.log_interval_s >= 0.0 && cli.log_interval_s.is_finite()) {
+        anyhow::bail!(
+            "--log-interval-s {}: expected a number of seconds >= 0",
+            cli.log_interval_s
+        );
+    }
+    sparge_pipe::stages::progress::set_log_interval(std::time::Duration::from_secs_f64(cli.log_interval_s));
     if let Some(value) = std::env::var_os("SPARGE_MIN_SHARE_WORK") {
         let items = value
             .to_str()
@@ -72,6 +86,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
         Command::Inspect(args) => inspect::run(args),
         Command::Analyze(args) => analyze::run(args),
         Command::Config(args) => config::run(args),
+        Command::Study(args) => study::run(args),
     }
 }
 
@@ -176,18 +191,20 @@ impl RunControl {
 }
 
 /// Prints how a settle or sparge run ended: its summary, or how to continue it
-/// when paused; then, with `--report-timers`, where its wall time went.
+/// when paused; then, with `--report-timers`, where its wall time went. A paused
+/// run ends the command with [`Paused`](sparge_pipe::stages::Paused) (exit
+/// status 75).
 pub fn print_end<R>(
     stage: &str,
     end: sparge_pipe::stages::StageEnd<R>,
     describe: fn(&R) -> String,
     report_timers: bool,
     describe_timers: fn(&R) -> String,
-) {
-    let report = match end {
+) -> anyhow::Result<()> {
+    let (report, paused) = match end {
         sparge_pipe::stages::StageEnd::Finished(report) => {
             println!("{}", describe(&report));
-            report
+            (report, None)
         }
         sparge_pipe::stages::StageEnd::Paused {
             step,
@@ -198,11 +215,19 @@ pub fn print_end<R>(
                 "paused at step {step}; continue with: sparge-pipe {stage} --resume {}",
                 periodic.display()
             );
-            report
+            (report, Some((step, periodic)))
         }
     };
     if report_timers {
         println!("{}", describe_timers(&report));
+    }
+    match paused {
+        Some((step, periodic)) => Err(sparge_pipe::stages::Paused(format!(
+            "{stage} paused at step {step} with {}",
+            periodic.display()
+        ))
+        .into()),
+        None => Ok(()),
     }
 }
 

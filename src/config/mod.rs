@@ -12,5 +12,6 @@ pub use describe::annotate;
 pub use load::{
     key_error, load, load_str, load_with_source, to_yaml, ConfigError, ConfigSource, ErrorOrigin, TAG_KEYS,
 };
+pub(crate) use load::{node_yaml, parse_typed, Node, Value};
 pub use schema::*;
 pub use validate::validate;

@@ -167,6 +167,10 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
             Some(c) => c.clone(),
             None => config::load_str(&input.config_yaml, &options.input.display().to_string(), &[])?,
         };
+        // A target porosity: trials of this stage, each without one (`stages::target`).
+        if config.settle.target_porosity.is_some() {
+            return super::target::settle_to_target(options, &config);
+        }
         let mut state = input.state.clone();
         state.step = 0;
         state.time_s = 0.0;
@@ -227,6 +231,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     let started = Instant::now();
     let _listening = super::interrupt::listen();
     let first_step = engine.state.step;
+    let mut progress = super::progress::ProgressLog::new(first_step);
     let mut balance = ForceBalance::default();
     let mut converged = false;
     while engine.state.step < max_steps {
@@ -269,6 +274,15 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         }
         if step % 256 == 0 {
             bar.set_position(step);
+            let details = format!("mechanical ratio {:.2e}", balance.ratio());
+            progress.tick(
+                "settle",
+                step,
+                max_steps,
+                engine.state.time_s,
+                s.max_time_s,
+                &details,
+            );
         }
         let pause = options.stop_at_step == Some(step)
             || options
@@ -350,8 +364,19 @@ pub fn describe(r: &SettleReport) -> String {
         (Some(mu), None) => format!(" (still in the preparation phase, friction {mu})"),
         _ => String::new(),
     };
+    let target = match (
+        m(super::target::TARGET_KEY),
+        m(super::target::SETTING_KEY),
+        m("target_trials"),
+    ) {
+        (Some(t), Some(s), Some(n)) => format!(
+            " (target {t} reached in {n} trials: preparation friction scale {s:.4}, \
+             settle.target_porosity.method preparation_friction)"
+        ),
+        _ => String::new(),
+    };
     let porosity = match m("porosity") {
-        Some(p) => format!("measured porosity {p:.4} (sampling box away from walls and surface)"),
+        Some(p) => format!("measured porosity {p:.4}{target} (sampling box away from walls and surface)"),
         None => "porosity not measured: the bed is too shallow for the sampling margin".to_string(),
     };
     format!(
