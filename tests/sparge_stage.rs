@@ -550,16 +550,27 @@ fn kept_free_nozzle_stays_empty_through_pack_and_settle_and_takes_the_bubbles() 
     assert!(!dir.path().join("refused.h5").exists());
 }
 
+/// A run of the shared settled sample with `c` (checked), into its own directory
+/// `name` beside the shared run's result; returns its report and result path.
+fn variant_run(name: &str, c: Config) -> (SpargeReport, PathBuf) {
+    let s = shared();
+    let dir = s.output.parent().unwrap().join(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    let output = dir.join("sparge.h5");
+    let _ = std::fs::remove_file(&output);
+    (
+        run_to_end(&options(&s.settled, &output, Some(checked(c)))),
+        output,
+    )
+}
+
 /// A step longer than the injection interval places every bubble due in it while
 /// the nozzle has room (issue 11: the overdamped reading's long step must keep the
 /// source's rate), each clear of those placed before it in the same step; the
 /// accounting still adds up.
 #[test]
 fn a_step_longer_than_the_interval_places_every_bubble_due_in_it() {
-    let s = shared();
-    let dir = s.output.parent().unwrap().join("several_per_step");
-    std::fs::create_dir_all(&dir).unwrap();
-    let mut c = s.config.clone();
+    let mut c = shared().config.clone();
     let dt = 2e-6;
     c.numerics.time_step = sparge_pipe::config::TimeStepConfig::Fixed {
         dt_s: dt,
@@ -568,10 +579,7 @@ fn a_step_longer_than_the_interval_places_every_bubble_due_in_it() {
     c.sparge.injection_interval_s = dt / 4.0;
     c.sparge.max_time_s = 6.0 * dt;
     c.sparge.counters_every_steps = 1;
-    let c = checked(c);
-    let output = dir.join("sparge.h5");
-    let _ = std::fs::remove_file(&output);
-    let report = run_to_end(&options(&s.settled, &output, Some(c.clone())));
+    let (report, output) = variant_run("several_per_step", c.clone());
     let result = read_sparge(&output);
     // Due at the starts of steps 0..=5: 1 + 4 per later step.
     assert_eq!(report.requested, 1 + 4 * (report.steps - 1));
@@ -603,17 +611,11 @@ fn a_step_longer_than_the_interval_places_every_bubble_due_in_it() {
 /// dropped, and a crowded nozzle (here a rate ten times the shared run's) drops some.
 #[test]
 fn the_drop_policy_tries_each_due_bubble_once_and_keeps_none_waiting() {
-    let s = shared();
-    let dir = s.output.parent().unwrap().join("drop_policy");
-    std::fs::create_dir_all(&dir).unwrap();
-    let mut c = s.config.clone();
+    let mut c = shared().config.clone();
     c.sparge.full_nozzle = sparge_pipe::config::FullNozzle::Drop;
     c.sparge.injection_interval_s /= 10.0;
     c.sparge.max_time_s = 0.004;
-    let c = checked(c);
-    let output = dir.join("sparge.h5");
-    let _ = std::fs::remove_file(&output);
-    let report = run_to_end(&options(&s.settled, &output, Some(c)));
+    let (report, output) = variant_run("drop_policy", c);
     let file = hdf5::File::open(&output).unwrap();
     let pending: u64 = file
         .group("injection")
