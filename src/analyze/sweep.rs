@@ -6,7 +6,8 @@
 //! error naming the file) and the sweep outputs `sweep.csv`, `sweep_alpha.png/svg`,
 //! `sweep_width.png/svg`. Without a key, results are placed by their order. The x
 //! axis names the key with its unit ([`axis_label`]); results that did not reach a
-//! steady state are drawn apart (hollow, orange, not joined: [`split_by_steady`]).
+//! steady state are drawn apart (hollow and not joined: [`split_by_steady`]; orange on the α
+//! figure, the share's colour on the width figure).
 
 use super::output::{csv_field, fmt_num, summary_rows, Value};
 use super::plot::{
@@ -161,6 +162,9 @@ pub fn terminal_table(entries: &[SweepEntry], key: Option<&str>) -> String {
     o
 }
 
+/// Share of a sweep figure's y range added above the data, where the legend sits.
+const LEGEND_HEADROOM: f64 = 0.4;
+
 fn param_span(entries: &[SweepEntry]) -> std::ops::Range<f64> {
     let lo = entries.iter().map(|e| e.param).fold(f64::INFINITY, f64::min);
     let hi = entries.iter().map(|e| e.param).fold(f64::NEG_INFINITY, f64::max);
@@ -190,6 +194,8 @@ where
     let all = pts.iter().chain(&loose);
     let lo = all.clone().map(|p| p.1 - p.2).fold(0.0, f64::min);
     let hi = all.map(|p| p.1 + p.2).fold(1.0, f64::max) * 1.1;
+    // Headroom for the legend (upper left), which must not hide a point.
+    let hi = hi + LEGEND_HEADROOM * (hi - lo);
     let axes = Axes {
         x_desc: param,
         y_desc: "α (deg), bootstrap ±1σ",
@@ -243,7 +249,7 @@ where
         .iter()
         .flat_map(|e| e.analysis.roi.windows.iter().map(|w| 2.0 * w.half_width_m))
         .fold(1e-3, f64::max)
-        * 1.1;
+        * (1.1 + LEGEND_HEADROOM);
     let axes = Axes {
         x_desc: param,
         y_desc: "centred window width (m)",
@@ -277,13 +283,14 @@ where
         c.draw_series(
             width(&transient)
                 .into_iter()
-                .map(|p| Circle::new(p, 6, TRANSIENT.stroke_width(2))),
+                .map(|p| Circle::new(p, 6, col.stroke_width(2))),
         )?;
     }
+    // Hollow in the share's colour, so that transient widths still tell 50 % from 95 %.
     if !transient.is_empty() {
         c.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-            .label("NOT steady (transient): not on the curves")
-            .legend(|(x, y)| Circle::new((x + 9, y), 6, TRANSIENT.stroke_width(2)));
+            .label("hollow: NOT steady (transient), not on the curves")
+            .legend(|(x, y)| Circle::new((x + 9, y), 6, BLACK.stroke_width(2)));
     }
     draw_legend(&mut c, SeriesLabelPosition::UpperLeft)?;
     Ok(())
