@@ -237,7 +237,21 @@ where
         [(1, 1), (w as i32 - 2, h as i32 - 2)],
         red.stroke_width(2),
     ))?;
-    area.draw(&Text::new(note.to_string(), (8, 5), font(15).color(&red)))?;
+    // The longest reasons do not fit the width at the banner's size: smaller type,
+    // then the reason cut with an ellipsis (the whole of it is in summary.csv).
+    let room = w.saturating_sub(16);
+    let fits = |text: &str, size: u32| {
+        area.estimate_text_size(text, &font(size))
+            .is_ok_and(|(tw, _)| tw <= room)
+    };
+    let size = (10..=15).rev().find(|&size| fits(note, size)).unwrap_or(10);
+    let mut text = note.to_string();
+    while !fits(&text, size) && text.chars().count() > 1 {
+        text = text.trim_end_matches('…').to_string();
+        text.pop();
+        text = text.trim_end().to_string() + "…";
+    }
+    area.draw(&Text::new(text, (8, 5), font(size).color(&red)))?;
     Ok(())
 }
 
