@@ -370,3 +370,70 @@ fn frictionless_bubbles_give_the_same_bits_for_1_and_2_threads_and_never_spin() 
         );
     }
 }
+
+/// A finished run resumed with a later `sparge.max_time_s` is extended, with the bits
+/// of the uninterrupted longer run (issue 12). The short run ends off its counter and
+/// checkpoint intervals, so the counter row and the snapshot that finishing added are
+/// left out on the way; a resume of a finished run that asks for nothing more is
+/// refused.
+#[test]
+fn a_finished_run_extended_gives_the_bits_of_one_longer_run() {
+    let r = reference();
+    let short = r.dir.join("finished-short.h5");
+    let _ = std::fs::remove_file(&short);
+    run_binary(&[
+        "--threads",
+        "2",
+        "sparge",
+        s(&r.settled),
+        "-o",
+        s(&short),
+        "--set",
+        "sparge.max_time_s=0.0113",
+    ]);
+    let first = read_sparge(&short);
+    let (step, t) = (first.ckpt.state.step, first.ckpt.state.time_s);
+    let c = determinism_config();
+    assert!(
+        step % c.sparge.counters_every_steps != 0 && first.record.counters.last().unwrap().0 == t,
+        "the short run must end off its counter interval, with a final row"
+    );
+    let every = (c.sparge.checkpoint_interval_s / first.ckpt.state.dt_s).ceil() as u64;
+    assert!(
+        step % every != 0,
+        "the short run must end off its checkpoint interval"
+    );
+    let out = r.dir.join("finished-extended.h5");
+    let _ = std::fs::remove_file(&out);
+    run_binary(&[
+        "--threads",
+        "2",
+        "sparge",
+        "--resume",
+        s(&short),
+        "-o",
+        s(&out),
+        "--set",
+        "sparge.max_time_s=0.02",
+    ]);
+    assert_same_bits(
+        "finished run extended vs uninterrupted",
+        &r.result,
+        &read_sparge(&out),
+    );
+    let refused = binary()
+        .args([
+            "sparge",
+            "--resume",
+            s(&out),
+            "-o",
+            s(&r.dir.join("nothing-more.h5")),
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        !refused.status.success() && stderr.contains("to extend it"),
+        "{stderr}"
+    );
+}

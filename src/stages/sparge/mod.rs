@@ -392,6 +392,11 @@ impl Run {
     }
 }
 
+/// Steps between periodic checkpoints (each with a bubble snapshot).
+fn checkpoint_every_steps(checkpoint_interval_s: f64, dt_s: f64) -> u64 {
+    ((checkpoint_interval_s / dt_s).ceil() as u64).max(1)
+}
+
 /// The time step for the soil skeleton and the bubbles of `config` (probing the
 /// lightest and the largest bubble, since none is in the box yet).
 fn sparge_time_step_s(config: &Config, soil: &Particles, scene: &Scene) -> anyhow::Result<f64> {
@@ -424,19 +429,40 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         checkpoint::read(&options.input).with_context(|| format!("reading {}", options.input.display()))?;
     let source = options.input.display().to_string();
     let (config, state, contacts, record, rng_state, provenance) = if options.resume {
-        if input.stage != "sparge" || input.status != Status::Periodic {
+        // A finished run resumed is extended: it continues as a longer run would have.
+        let extending = input.status == Status::Final;
+        if input.stage != "sparge" {
             bail!(
-                "{source} is not a periodic sparge checkpoint (stage {}), so it cannot be resumed",
+                "{source} is not a sparge checkpoint (stage {}), so it cannot be resumed",
                 input.stage
             );
         }
-        let config = super::resumed_config(
-            config::load_str(&input.config_yaml, &source, &[])?,
-            options.config.as_ref(),
-        )?;
+        let made_with = config::load_str(&input.config_yaml, &source, &[])?;
+        let config = super::resumed_config(made_with.clone(), options.config.as_ref())?;
         let file = hdf5::File::open(&options.input).with_context(|| format!("opening {source}"))?;
-        let record = record::read_record_to_resume(&file, &options.input)
-            .with_context(|| format!("reading the sparge record of {source}"))?;
+        let record = if extending {
+            let (old, new) = (&made_with.sparge, &config.sparge);
+            let vented = input.measurements.get("vented").copied().unwrap_or(0.0) as u64;
+            if !(new.max_time_s > input.state.time_s || new.max_vented.is_some_and(|n| n > vented)) {
+                bail!(
+                    "{source} is a finished run (t = {} s, {vented} vented, made with sparge.max_time_s = {}): \
+                     to extend it, set a later sparge.max_time_s or a larger sparge.max_vented",
+                    input.state.time_s,
+                    old.max_time_s
+                );
+            }
+            let step = input.state.step;
+            let every = checkpoint_every_steps(new.checkpoint_interval_s, input.state.dt_s);
+            record::read_record_to_extend(
+                &file,
+                &options.input,
+                step % new.counters_every_steps != 0,
+                step % every != 0,
+            )
+        } else {
+            record::read_record_to_resume(&file, &options.input)
+        }
+        .with_context(|| format!("reading the sparge record of {source}"))?;
         let rng = input
             .rng
             .with_context(|| format!("{source} has no generator state"))?;
@@ -563,7 +589,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     let s = run.config.sparge.clone();
     let dt = engine.state.dt_s;
     let max_steps = (s.max_time_s / dt).ceil() as u64;
-    let checkpoint_every = ((s.checkpoint_interval_s / dt).ceil() as u64).max(1);
+    let checkpoint_every = checkpoint_every_steps(s.checkpoint_interval_s, dt);
     let bar = super::progress::stage_bar("sparge", max_steps, engine.state.step, dt);
     let started = Instant::now();
     let _listening = super::interrupt::listen();

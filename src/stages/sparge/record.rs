@@ -334,16 +334,37 @@ fn read_vec3(g: &Group, name: &str) -> hdf5::Result<Vec<Vec3>> {
 
 /// Reads the record of a sparge checkpoint, every snapshot included.
 pub fn read_record(file: &File) -> hdf5::Result<Record> {
-    read_record_parts(file, None)
+    read_record_parts(file, None, false)
 }
 
 /// Reads the record of the sparge checkpoint at `path` to resume it: the
 /// snapshots stay in the file (to be copied into the next checkpoint).
 pub fn read_record_to_resume(file: &File, path: &Path) -> hdf5::Result<Record> {
-    read_record_parts(file, Some(path))
+    read_record_parts(file, Some(path), false)
 }
 
-fn read_record_parts(file: &File, snapshots_left_in: Option<&Path>) -> hdf5::Result<Record> {
+/// The record of a finished run to extend, as an uninterrupted longer run would hold
+/// it at the same step: without the counter row and the snapshot that finishing
+/// added at its last step when that step was not one of their intervals
+/// (`extra_counter_row`, `extra_snapshot`).
+pub fn read_record_to_extend(
+    file: &File,
+    path: &Path,
+    extra_counter_row: bool,
+    extra_snapshot: bool,
+) -> hdf5::Result<Record> {
+    let mut record = read_record_parts(file, Some(path), extra_snapshot)?;
+    if extra_counter_row {
+        record.counters.pop();
+    }
+    Ok(record)
+}
+
+fn read_record_parts(
+    file: &File,
+    snapshots_left_in: Option<&Path>,
+    leave_last_snapshot: bool,
+) -> hdf5::Result<Record> {
     let g = file.group(EXITS)?;
     let (id, x, y, t, ti) = (
         read_u64(&g, "id")?,
@@ -398,6 +419,9 @@ fn read_record_parts(file: &File, snapshots_left_in: Option<&Path>) -> hdf5::Res
     let g = file.group(SNAPSHOTS)?;
     let mut names = g.member_names()?;
     names.sort();
+    if leave_last_snapshot {
+        names.pop();
+    }
     let mut snapshots = Vec::new();
     let mut earlier_snapshots = None;
     if let (Some(path), Some(last)) = (snapshots_left_in, names.last()) {
