@@ -4,6 +4,18 @@
 use sparge_pipe::xdmf::write_xdmf_sidecar;
 use std::path::Path;
 
+/// A new HDF5 file at `path` with the checkpoint's `time_s` attribute.
+fn checkpoint_file(path: &Path, time_s: f64) -> hdf5::File {
+    let f = hdf5::File::create(path).unwrap();
+    f.new_attr::<f64>()
+        .shape(())
+        .create("time_s")
+        .unwrap()
+        .write_scalar(&time_s)
+        .unwrap();
+    f
+}
+
 fn write_particles(g: &hdf5::Group, n: usize, z: f64) {
     let pos = ndarray::Array2::from_shape_fn((n, 3), |(i, j)| if j == 2 { z } else { i as f64 * 0.01 });
     g.new_dataset_builder()
@@ -130,13 +142,7 @@ fn sidecar_names_existing_datasets() {
     let tmp = tempfile::tempdir().unwrap();
     let h5 = tmp.path().join("settled.h5");
     {
-        let f = hdf5::File::create(&h5).unwrap();
-        f.new_attr::<f64>()
-            .shape(())
-            .create("time_s")
-            .unwrap()
-            .write_scalar(&1.5)
-            .unwrap();
+        let f = checkpoint_file(&h5, 1.5);
         write_particles(&f.create_group("particles").unwrap(), 7, 0.1);
     }
     let x = write_xdmf_sidecar(&h5).unwrap();
@@ -154,13 +160,7 @@ fn snapshots_make_a_temporal_collection() {
     let tmp = tempfile::tempdir().unwrap();
     let h5 = tmp.path().join("sparge.h5");
     {
-        let f = hdf5::File::create(&h5).unwrap();
-        f.new_attr::<f64>()
-            .shape(())
-            .create("time_s")
-            .unwrap()
-            .write_scalar(&0.3)
-            .unwrap();
+        let f = checkpoint_file(&h5, 0.3);
         write_particles(&f.create_group("particles").unwrap(), 5, 0.3);
         let s = f.create_group("snapshots").unwrap();
         for (i, t) in [0.0, 0.1, 0.2].iter().enumerate() {
@@ -206,13 +206,7 @@ fn soil_bubbles_and_outline_in_every_step_without_empty_grids() {
     let tmp = tempfile::tempdir().unwrap();
     let h5 = tmp.path().join("sparge.h5");
     {
-        let f = hdf5::File::create(&h5).unwrap();
-        f.new_attr::<f64>()
-            .shape(())
-            .create("time_s")
-            .unwrap()
-            .write_scalar(&0.3)
-            .unwrap();
+        let f = checkpoint_file(&h5, 0.3);
         let yaml: hdf5::types::VarLenUnicode =
             sparge_pipe::config::to_yaml(&sparge_pipe::config::Config::default())
                 .parse()

@@ -11,8 +11,9 @@
 //! `max_injection_overlap_fraction` of its radius, trying `injection_attempts`
 //! positions; a step places as many as came due in it (several when the step is
 //! longer than the interval). While the nozzle is full, one due injection waits and
-//! further ones are dropped, so the rate falls instead of bursting later. Requested,
-//! injected and dropped are all reported.
+//! further ones are dropped (`full_nozzle: wait_one`, the default; with `drop` each
+//! due bubble that finds no room is dropped), so the rate falls instead of bursting
+//! later. Requested, injected and dropped are all reported.
 
 pub mod record;
 
