@@ -36,8 +36,11 @@ fn pvpython() -> Result<Command, String> {
     if !on_path("xvfb-run") {
         return Err("no DISPLAY and xvfb-run not found (Debian package xvfb)".into());
     }
+    // -noreset: by default the server resets when its last client leaves, and a
+    // render window connecting during that reset fails ("bad X server connection",
+    // seen about one run in three on a loaded machine); 24-bit colour for OpenGL.
     let mut c = Command::new("xvfb-run");
-    c.args(["-a", "pvpython"]);
+    c.args(["-a", "-s", "-screen 0 1024x768x24 -noreset", "pvpython"]);
     Ok(c)
 }
 
