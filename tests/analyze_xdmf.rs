@@ -4,15 +4,20 @@
 use sparge_pipe::xdmf::write_xdmf_sidecar;
 use std::path::Path;
 
-/// A new HDF5 file at `path` with the checkpoint's `time_s` attribute.
-fn checkpoint_file(path: &Path, time_s: f64) -> hdf5::File {
-    let f = hdf5::File::create(path).unwrap();
-    f.new_attr::<f64>()
+/// Writes the `time_s` attribute of a checkpoint or a snapshot group.
+fn write_time_s(g: &hdf5::Group, time_s: f64) {
+    g.new_attr::<f64>()
         .shape(())
         .create("time_s")
         .unwrap()
         .write_scalar(&time_s)
         .unwrap();
+}
+
+/// A new HDF5 file at `path` with the checkpoint's `time_s` attribute.
+fn checkpoint_file(path: &Path, time_s: f64) -> hdf5::File {
+    let f = hdf5::File::create(path).unwrap();
+    write_time_s(&f, time_s);
     f
 }
 
@@ -165,12 +170,7 @@ fn snapshots_make_a_temporal_collection() {
         let s = f.create_group("snapshots").unwrap();
         for (i, t) in [0.0, 0.1, 0.2].iter().enumerate() {
             let g = s.create_group(&format!("{i:04}")).unwrap();
-            g.new_attr::<f64>()
-                .shape(())
-                .create("time_s")
-                .unwrap()
-                .write_scalar(t)
-                .unwrap();
+            write_time_s(&g, *t);
             write_particles(&g, 3 + i, *t);
         }
     }
@@ -221,12 +221,7 @@ fn soil_bubbles_and_outline_in_every_step_without_empty_grids() {
         let s = f.create_group("snapshots").unwrap();
         for (i, (t, n)) in [(0.1, 2), (0.2, 0)].iter().enumerate() {
             let g = s.create_group(&format!("{i:04}")).unwrap();
-            g.new_attr::<f64>()
-                .shape(())
-                .create("time_s")
-                .unwrap()
-                .write_scalar(t)
-                .unwrap();
+            write_time_s(&g, *t);
             write_particles(&g, *n, *t);
         }
     }
