@@ -439,17 +439,18 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
             );
         }
         let made_with = config::load_str(&input.config_yaml, &source, &[])?;
-        let config = super::resumed_config(made_with.clone(), options.config.as_ref())?;
+        let made_with_max_time_s = made_with.sparge.max_time_s;
+        let config = super::resumed_config(made_with, options.config.as_ref())?;
         let file = hdf5::File::open(&options.input).with_context(|| format!("opening {source}"))?;
         let record = if extending {
-            let (old, new) = (&made_with.sparge, &config.sparge);
+            let new = &config.sparge;
             let vented = input.measurements.get("vented").copied().unwrap_or(0.0) as u64;
             if !(new.max_time_s > input.state.time_s || new.max_vented.is_some_and(|n| n > vented)) {
                 bail!(
                     "{source} is a finished run (t = {} s, {vented} vented, made with sparge.max_time_s = {}): \
                      to extend it, set a later sparge.max_time_s or a larger sparge.max_vented",
                     input.state.time_s,
-                    old.max_time_s
+                    made_with_max_time_s
                 );
             }
             let step = input.state.step;
