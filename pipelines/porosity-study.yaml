@@ -10,9 +10,10 @@
 #   scripts/slurm/submit      pipelines/porosity-study.yaml --time=48:00:00
 #   sparge-pipe study collect pipelines/porosity-study.yaml      # out/porosity-study/collect/
 #
-# Only one soil sample (pack and settle) of this size takes hours on 2 cores
-# (BENCHMARKS.md), the sparging more. The base, porosity-sample.yaml, is the
-# 0.40 row as a pipeline file of its own.
+# One soil sample (pack and settle) of this size takes 2-17 minutes at 1 thread on
+# a laptop-class core (4,616-6,074 grains settled to equilibrium in 3.4-4.1 s of
+# simulated time); sparging to 100,000 vented takes hours per case (BENCHMARKS.md).
+# The base, porosity-sample.yaml, is the 0.40 row as a pipeline file of its own.
 #
 # The "by measured porosity" reading (beds of one height whose measured porosity
 # spans the reachable range) is pipelines/porosity-measured-study.yaml.
