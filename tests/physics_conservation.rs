@@ -266,3 +266,80 @@ fn one_and_two_threads_give_identical_bits() {
         "spins differ"
     );
 }
+
+/// Mechanical energy of a dry pile, J: translational and rotational kinetic energy
+/// (I = 2/5 m R²) plus gravitational potential m g z. The contacts' elastic energy
+/// is left out (at rest it is m g δ/2 per contact, δ ~ m g / k_n: about 1e-6 of m g R).
+fn mechanical_energy_j(p: &Particles, gravity_m_s2: f64) -> f64 {
+    (0..p.len())
+        .map(|i| {
+            let (m, r) = (p.mass_kg[i], p.radius_m[i]);
+            0.5 * m * p.velocity_m_s[i].norm_sq()
+                + 0.2 * m * r * r * p.angular_velocity_rad_s[i].norm_sq()
+                + m * gravity_m_s2 * p.position_m[i].z
+        })
+        .sum()
+}
+
+/// A damped settle loses energy on average (BENCHMARKS.md, the stability issue's energy
+/// checks): 27 grains dropped onto the floor from a jittered lattice with the default
+/// soil contacts (β = 0.1, μ = 0.4, μ_r = 0.3) made softer (E* = 5 MPa, as the demo's)
+/// and a step of 0.2 of the critical one, so that 0.25 s takes 60,000 steps; no water. Reference: every dashpot,
+/// every sliding contact and the rolling limit only remove energy; the explicit step
+/// adds an oscillating error of order (ω dt)², so the energy is compared as means over
+/// windows of 1,000 steps, each at most 1e-4 of the energy lost so far above the one
+/// before, and at the end the pile has lost more than half of the potential energy
+/// above its floor bound (every grain on the floor) and is nearly at rest.
+#[test]
+fn a_damped_settle_loses_energy_on_average() {
+    let g = 9.81;
+    let mut c = config(g, None);
+    set_all_contacts(&mut c, |p| p.effective_modulus_pa = 5e6);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let r = 1e-3;
+    let mut particles = Particles::default();
+    for (ix, iy, iz) in (0..27).map(|k| (k % 3, (k / 3) % 3, k / 9)) {
+        let jitter = Vec3::new(rng.gen_range(-0.2..0.2), rng.gen_range(-0.2..0.2), 0.0) * r;
+        let x = Vec3::new(ix as f64, iy as f64, iz as f64) * 2.4 * r + Vec3::new(0.0, 0.0, 2.0 * r) + jitter;
+        push_sphere(&mut particles, ParticleKind::Soil, r, 1650.0, x, Vec3::ZERO);
+    }
+    let scene = scene(&c, vec![floor()], &particles);
+    let dt = dt_with_safety(&particles, &scene, 0.2);
+    let mut e = engine(scene, particles, dt);
+    let e0 = mechanical_energy_j(&e.state.particles, g);
+    let (windows, per_window) = (60, 1000);
+    let mut means = Vec::new();
+    with_threads(1, || {
+        for _ in 0..windows {
+            let mut sum = 0.0;
+            for _ in 0..per_window {
+                e.step(false).expect("stable step");
+                sum += mechanical_energy_j(&e.state.particles, g);
+            }
+            means.push(sum / per_window as f64);
+        }
+    });
+    let lost = e0 - means.last().unwrap();
+    for (k, w) in means.windows(2).enumerate() {
+        assert!(
+            w[1] <= w[0] + 1e-4 * (e0 - w[0]).max(0.0) + 1e-12 * e0.abs(),
+            "window {} gained energy: {:.9e} J after {:.9e} J",
+            k + 1,
+            w[1],
+            w[0]
+        );
+    }
+    let kinetic = kinetic_energy_j(&e.state.particles);
+    println!(
+        "{} steps of {dt:.3e} s: lost {lost:.3e} J of {e0:.3e} J; kinetic energy at the end {kinetic:.3e} J",
+        windows * per_window
+    );
+    // Lower bound of the potential energy: every grain resting on the floor (z = R).
+    let floor_j: f64 = (0..27).map(|i| e.state.particles.mass_kg[i] * g * r).sum();
+    assert!(
+        lost > 0.5 * (e0 - floor_j),
+        "lost only {lost:.3e} J of the {:.3e} J the pile could fall through",
+        e0 - floor_j
+    );
+    assert!(kinetic < 1e-3 * lost, "not at rest: kinetic {kinetic:.3e} J, lost {lost:.3e} J");
+}
