@@ -7,8 +7,9 @@
 #
 #   sparge-pipe study run pipelines/porosity-measured-study.yaml    # or --task N (0..3)
 #
-# Each sample is several settle runs (trials), hours each at this size: not run
-# on the development machine yet; whether 0.38 is reachable in this box (walls
+# Each sample is several settle runs (trials), each a few minutes at 1 thread at
+# this size (a 4,616-6,074-grain bed settles in 2-17 min): not run on the
+# development machine yet; whether 0.38 is reachable in this box (walls
 # loosen the bed) is to be measured (the range was measured on a 400-grain sample).
 base: porosity-sample.yaml
 output_dir: out/porosity-measured-study
