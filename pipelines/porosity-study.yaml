@@ -22,6 +22,21 @@ output_dir: out/porosity-study
 
 set:
   output.stages: [pack, settle, sparge, analyze]
+  # The calibrated bubbles (docs/STUDY.md, issue 11, frozen in session 7): frictionless
+  # 2.5 mm bubbles injected at the source's full rate with overlaps up to 0.9 R (the
+  # step, safety 0.283 of the base, is inside the 0.4 these need). Everything else is
+  # MODEL.md's; the program's own defaults stay MODEL.md's (docs/MODEL-NOTES.md).
+  bubble.size.radius_m: 0.0025
+  contacts.bubble_bubble.friction: 0
+  contacts.bubble_bubble.rolling_friction: 0
+  contacts.soil_bubble.friction: 0
+  contacts.soil_bubble.rolling_friction: 0
+  contacts.bubble_wall.friction: 0
+  contacts.bubble_wall.rolling_friction: 0
+  sparge.max_injection_overlap_fraction: 0.9
+  # the source's 100,000 vented per case (about 4 s of sparging with these bubbles)
+  sparge.max_vented: 100000
+  sparge.max_time_s: 10.0
 
 axes:
   - cases:
