@@ -1,17 +1,22 @@
-//! Configuration: the YAML schema (`schema`), loading with `--set` overrides
-//! (`load`) and strict validation (`validate`). Errors are one line naming the
+//! Configuration: the YAML schema (`schema`), loading (`load`) with `--set`
+//! overrides (`overrides`) over a line-tracked YAML tree (`tree`), strict
+//! validation (`validate`) and the errors of all of them (`error`). Errors are one line naming the
 //! file and line (or the `--set` argument), the key and what is allowed. The
 //! engine never sees these types; stages turn a validated `Config` into a `Scene`.
 
 mod describe;
+mod error;
 mod load;
+mod overrides;
 mod schema;
+mod tree;
 mod validate;
 
 pub use describe::annotate;
-pub use load::{
-    key_error, load, load_str, load_with_source, to_yaml, ConfigError, ConfigSource, ErrorOrigin, TAG_KEYS,
-};
-pub(crate) use load::{node_yaml, parse_typed, Node, Value};
+pub use error::{ConfigError, ErrorOrigin};
+pub(crate) use load::parse_typed;
+pub use load::{key_error, load, load_str, load_with_source, to_yaml, ConfigSource};
+pub use overrides::TAG_KEYS;
 pub use schema::*;
+pub(crate) use tree::{node_yaml, Node, Value};
 pub use validate::validate;

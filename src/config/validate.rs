@@ -6,7 +6,7 @@
 //! `--set` argument). To add a rule: one line in the section's `check_*` function
 //! using the helpers below (`positive`, `non_negative`, `in_range`, …).
 
-use super::load::{ConfigError, ErrorOrigin};
+use super::error::{ConfigError, ErrorOrigin};
 use super::schema::*;
 
 /// One broken rule: the key, its value as text and what is allowed.
