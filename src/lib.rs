@@ -5,8 +5,8 @@
 //! Units: SI throughout (m, kg, s, N, Pa); names carry the unit where it matters.
 //!
 //! Layout: `config` (YAML schema and validation) → `scene` (typed run description) →
-//! `engine` (the step loop over `particles`, `neighbour` lists and the `physics`
-//! laws) ← `stages` (pack, settle, …, thin over the engine) ↔ `checkpoint` (HDF5).
+//! `engine` (the step loop over `particles`, with its neighbour lists, and the
+//! `physics` laws) ← `stages` (pack, settle, …, thin over the engine) ↔ `checkpoint` (HDF5).
 #![warn(missing_docs)]
 
 pub mod analyze;
@@ -15,7 +15,6 @@ pub mod config;
 pub mod engine;
 pub mod math;
 pub mod measure;
-pub mod neighbour;
 pub mod particles;
 pub mod physics;
 pub mod run_env;

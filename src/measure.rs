@@ -13,10 +13,9 @@
 //! - coordination number: mean number of touching grain–grain contacts of the
 //!   grains whose centre lies in the sampling box.
 
-use crate::math::Vec3;
+use crate::math::{Aabb, Vec3};
 use crate::particles::Particles;
 use crate::physics::fluid::sphere_volume_m3;
-use crate::stages::pack::Aabb;
 
 /// Points per axis when integrating a grain cut by the sampling box.
 const CUT_GRAIN_POINTS: usize = 24;

@@ -21,6 +21,7 @@
 //! one grid `particles`. To show another per-particle dataset, add its name to
 //! [`POINT_DATA`]; the glyph view is `scripts/paraview-view.py`.
 
+use crate::checkpoint::sparge_layout::snapshots;
 use anyhow::{anyhow, bail, Context, Result};
 use hdf5::types::{FloatSize, IntSize, TypeDescriptor};
 use std::fmt::Write as _;
@@ -196,7 +197,7 @@ pub fn xdmf_text(h5_path: &Path) -> Result<String> {
 
     // Snapshots: (group, time).
     let mut snapshots = Vec::new();
-    if let Ok(snaps) = file.group("snapshots") {
+    if let Ok(snaps) = file.group(snapshots::GROUP) {
         let mut names = snaps
             .member_names()
             .map_err(|e| anyhow!("listing /snapshots: {e}"))?;
@@ -205,8 +206,11 @@ pub fn xdmf_text(h5_path: &Path) -> Result<String> {
             let g = snaps
                 .group(&name)
                 .map_err(|e| anyhow!("/snapshots/{name}: {e}"))?;
-            let t = g.attr("time_s").ok().and_then(|a| a.read_scalar::<f64>().ok());
-            snapshots.push((format!("/snapshots/{name}"), t));
+            let t = g
+                .attr(snapshots::TIME_S)
+                .ok()
+                .and_then(|a| a.read_scalar::<f64>().ok());
+            snapshots.push((format!("/{}/{name}", snapshots::GROUP), t));
         }
     }
     let last_snapshot_time = snapshots

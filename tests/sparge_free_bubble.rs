@@ -19,12 +19,11 @@ mod sparge_support;
 
 use sparge_pipe::checkpoint::{self, Checkpoint, Provenance, Status};
 use sparge_pipe::config::{Config, SizeDistribution};
-use sparge_pipe::engine::{ContactState, Engine, State};
+use sparge_pipe::engine::{choose_time_step_s, ContactState, Engine, State};
 use sparge_pipe::math::Vec3;
 use sparge_pipe::particles::{ParticleKind, Particles};
 use sparge_pipe::physics::fluid::{sphere_volume_m3, stokes_terminal_velocity_m_s};
 use sparge_pipe::scene::{box_walls, Scene};
-use sparge_pipe::stages::settle::choose_time_step_s;
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
 
@@ -62,7 +61,7 @@ fn free_bubble(c: &Config) -> Engine {
         particles: p,
         ..Default::default()
     };
-    state.dt_s = choose_time_step_s(c, &state, &scene).expect("time step");
+    state.dt_s = choose_time_step_s(&c.numerics.time_step, &state.particles, &scene).expect("time step");
     Engine::new(scene, state, ContactState::default())
 }
 

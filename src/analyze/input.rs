@@ -20,6 +20,7 @@
 //! | `/counters/{time_s, injected, vented, in_box}` | f64 / integer (C) | running counts |
 
 use super::yaml::Yaml;
+use crate::checkpoint::sparge_layout::{counters, exits, trajectories, NOZZLE_CENTER_M, NOZZLE_SIZE_M};
 use anyhow::{anyhow, bail, Context, Result};
 use hdf5::types::{VarLenAscii, VarLenUnicode};
 use std::path::{Path, PathBuf};
@@ -134,32 +135,32 @@ fn read(path: &Path) -> Result<SpargeResult> {
         Some(z) => z,
         None => box_m[2],
     };
-    let nozzle_center_m = vec3_attr(&file, "nozzle_center_m")?;
-    let nozzle_size_m = vec3_attr(&file, "nozzle_size_m")?;
+    let nozzle_center_m = vec3_attr(&file, NOZZLE_CENTER_M)?;
+    let nozzle_size_m = vec3_attr(&file, NOZZLE_SIZE_M)?;
 
-    let g = group(&file, "exits")?;
+    let g = group(&file, exits::GROUP)?;
     let exits = Exits {
-        id: vec_u64(&g, "exits", "id")?,
-        x_m: vec_f64(&g, "exits", "x_m")?,
-        y_m: vec_f64(&g, "exits", "y_m")?,
-        time_s: vec_f64(&g, "exits", "time_s")?,
-        injection_time_s: vec_f64(&g, "exits", "injection_time_s")?,
+        id: vec_u64(&g, exits::GROUP, exits::ID)?,
+        x_m: vec_f64(&g, exits::GROUP, exits::X_M)?,
+        y_m: vec_f64(&g, exits::GROUP, exits::Y_M)?,
+        time_s: vec_f64(&g, exits::GROUP, exits::TIME_S)?,
+        injection_time_s: vec_f64(&g, exits::GROUP, exits::INJECTION_TIME_S)?,
     };
     same_len(
-        "exits",
+        exits::GROUP,
         &[
-            ("id", exits.id.len()),
-            ("x_m", exits.x_m.len()),
-            ("y_m", exits.y_m.len()),
-            ("time_s", exits.time_s.len()),
-            ("injection_time_s", exits.injection_time_s.len()),
+            (exits::ID, exits.id.len()),
+            (exits::X_M, exits.x_m.len()),
+            (exits::Y_M, exits.y_m.len()),
+            (exits::TIME_S, exits.time_s.len()),
+            (exits::INJECTION_TIME_S, exits.injection_time_s.len()),
         ],
     )?;
 
-    let g = group(&file, "trajectories")?;
-    let id = vec_u64(&g, "trajectories", "id")?;
-    let t = vec_f64(&g, "trajectories", "time_s")?;
-    let pos = dataset(&g, "trajectories", "position_m")?;
+    let g = group(&file, trajectories::GROUP)?;
+    let id = vec_u64(&g, trajectories::GROUP, trajectories::ID)?;
+    let t = vec_f64(&g, trajectories::GROUP, trajectories::TIME_S)?;
+    let pos = dataset(&g, trajectories::GROUP, trajectories::POSITION_M)?;
     let shape = pos.shape();
     let rows_of_3 = shape.len() == 2 && shape[1] == 3;
     let empty = shape.len() == 1 && shape[0] == 0;
@@ -171,11 +172,11 @@ fn read(path: &Path) -> Result<SpargeResult> {
         .map_err(|e| anyhow!("reading /trajectories/position_m: {e}"))?;
     let position_m: Vec<[f64; 3]> = flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
     same_len(
-        "trajectories",
+        trajectories::GROUP,
         &[
-            ("id", id.len()),
-            ("time_s", t.len()),
-            ("position_m", position_m.len()),
+            (trajectories::ID, id.len()),
+            (trajectories::TIME_S, t.len()),
+            (trajectories::POSITION_M, position_m.len()),
         ],
     )?;
     let trajectories = Trajectories {
@@ -184,20 +185,20 @@ fn read(path: &Path) -> Result<SpargeResult> {
         position_m,
     };
 
-    let g = group(&file, "counters")?;
+    let g = group(&file, counters::GROUP)?;
     let counters = Counters {
-        time_s: vec_f64(&g, "counters", "time_s")?,
-        injected: vec_u64(&g, "counters", "injected")?,
-        vented: vec_u64(&g, "counters", "vented")?,
-        in_box: vec_u64(&g, "counters", "in_box")?,
+        time_s: vec_f64(&g, counters::GROUP, counters::TIME_S)?,
+        injected: vec_u64(&g, counters::GROUP, counters::INJECTED)?,
+        vented: vec_u64(&g, counters::GROUP, counters::VENTED)?,
+        in_box: vec_u64(&g, counters::GROUP, counters::IN_BOX)?,
     };
     same_len(
-        "counters",
+        counters::GROUP,
         &[
-            ("time_s", counters.time_s.len()),
-            ("injected", counters.injected.len()),
-            ("vented", counters.vented.len()),
-            ("in_box", counters.in_box.len()),
+            (counters::TIME_S, counters.time_s.len()),
+            (counters::INJECTED, counters.injected.len()),
+            (counters::VENTED, counters.vented.len()),
+            (counters::IN_BOX, counters.in_box.len()),
         ],
     )?;
 
@@ -232,7 +233,7 @@ fn bed_height_m(file: &hdf5::File, box_m: [f64; 3]) -> Option<f64> {
         .map(|&i| crate::math::Vec3::new(p[3 * i], p[3 * i + 1], p[3 * i + 2]))
         .collect();
     let radii: Vec<f64> = soil.iter().map(|&i| r[i]).collect();
-    let footprint = crate::stages::pack::Aabb {
+    let footprint = crate::math::Aabb {
         min_m: crate::math::Vec3::new(-0.5 * box_m[0], -0.5 * box_m[1], 0.0),
         max_m: crate::math::Vec3::new(0.5 * box_m[0], 0.5 * box_m[1], box_m[2]),
     };

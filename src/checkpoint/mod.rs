@@ -119,6 +119,7 @@ pub struct Checkpoint {
 
 mod layout;
 mod read;
+pub mod sparge_layout;
 mod summary;
 mod write;
 

@@ -10,9 +10,9 @@
 //! every particle adds its contacts in slot order (pairs, then walls), the bits of
 //! one serial sweep whatever the threads, and no force is stored and read back.
 
+use super::neighbour::NeighbourList;
 use super::shares::{Disjoint, Shares};
 use crate::math::Vec3;
-use crate::neighbour::NeighbourList;
 use crate::particles::Particles;
 use crate::physics::contact_law::{
     normal_force_on_i_n, rolling_resistance_linear, ContactCoefficients, ContactHistory, ContactKinematics,

@@ -1,7 +1,8 @@
 //! The time-step loop shared by every dynamic stage.
 //!
 //! Owns the order of the phases of one step (neighbour lists → contact forces →
-//! integration → stability check), the per-pair contact slots, and the persistent
+//! integration → stability check), the neighbour search (`neighbour`: grids,
+//! lists, re-listing), the per-pair contact slots, and the persistent
 //! state (`State`, contact history) kept apart from the workspace (neighbour lists,
 //! force buffers), which is rebuilt after a restore.
 //!
@@ -14,27 +15,23 @@
 
 mod contacts;
 mod integrate;
+mod neighbour;
 mod shares;
 mod timestep;
 
 pub use contacts::ContactState;
 pub use shares::set_min_share_work;
-pub use timestep::{contact_critical_time_step_s, critical_time_step_s, stable_step_limit_s};
+pub use timestep::{
+    choose_time_step_s, contact_critical_time_step_s, critical_time_step_s, stable_step_limit_s,
+    TimeStepError,
+};
 
-use crate::neighbour::{NeighbourList, Refresh};
 use crate::particles::Particles;
 use crate::scene::Scene;
 use contacts::ContactSlots;
+use neighbour::{NeighbourList, Refresh};
 use shares::Shares;
 use std::time::{Duration, Instant};
-
-/// Smallest number of items (contact slots or particles) a parallel loop or a
-/// share of the step hands to one thread: below this the cost of sharing work
-/// exceeds the work (a contact or a particle update takes tens of nanoseconds,
-/// waking a worker on the 2-core machine tens of microseconds; 4096 ran the
-/// 2,500-bubble bench scene 12 % faster at 2 threads than 1024, and made no
-/// difference with 11,000 bubbles: BENCHMARKS.md).
-pub const MIN_CHUNK: usize = 4096;
 
 /// The persistent state of a run: what a checkpoint must hold to continue exactly.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -280,6 +277,14 @@ impl Engine {
         } else {
             self.particles_changed();
         }
+    }
+
+    /// Replaces the scene (e.g. other contact coefficients for a new phase of a
+    /// stage), keeping the particles and the contact history of touching pairs; the
+    /// contact slots and neighbour lists are rebuilt for the new scene.
+    pub fn set_scene(&mut self, scene: Scene) {
+        self.scene = scene;
+        self.particles_changed();
     }
 
     /// Tells the engine the particle set was changed in place (removal, or a change

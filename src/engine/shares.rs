@@ -8,10 +8,17 @@
 //! and on the 2-core machine writing a cache line that the other core had read
 //! cost about as much as a contact (BENCHMARKS.md).
 
-use super::MIN_CHUNK;
 use std::marker::PhantomData;
 use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Smallest number of items (contact slots or particles) a parallel loop or a
+/// share of the step hands to one thread: below this the cost of sharing work
+/// exceeds the work (a contact or a particle update takes tens of nanoseconds,
+/// waking a worker on the 2-core machine tens of microseconds; 4096 ran the
+/// 2,500-bubble bench scene 12 % faster at 2 threads than 1024, and made no
+/// difference with 11,000 bubbles: BENCHMARKS.md).
+pub const MIN_CHUNK: usize = 4096;
 
 /// The least work per share, in items (see [`Shares::plan`]).
 static MIN_SHARE_WORK: AtomicUsize = AtomicUsize::new(MIN_CHUNK);

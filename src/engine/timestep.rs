@@ -9,7 +9,12 @@
 //! (overdamped bubbles, η = 1.3 Pa s). The critical step is half the limit's
 //! larger asymptote, `max(sqrt(m_c/k), c_c/k)` ([`contact_critical_time_step_s`]),
 //! which stays below the exact limit everywhere (docs/MODEL.md, "Time step").
+//!
+//! Also owns the choice of a run's step from `numerics.time_step`
+//! ([`choose_time_step_s`]): a safety factor times the critical step, or a fixed step
+//! checked against it.
 
+use crate::config::TimeStepConfig;
 use crate::particles::{ParticleKind, Particles};
 use crate::physics::contact_law::{contact_mass_kg, normal_stiffness_n_m};
 use crate::physics::fluid::stokes_drag_coefficient_n_s_m;
@@ -133,4 +138,45 @@ pub fn critical_time_step_s(particles: &Particles, scene: &Scene) -> Option<f64>
         }
     }
     best
+}
+
+/// Why no time step could be chosen for a scene.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TimeStepError {
+    /// Every particle is fixed: there is no contact to take the step from.
+    #[error("nothing moves: every particle is fixed")]
+    NothingMoves,
+    /// A fixed step (`numerics.time_step.dt_s`) above the critical step.
+    #[error(
+        "{dt_s:e} s is above the stable limit of this scene, the critical step \
+         max(sqrt(m_c/k_n), c_c/k_n) = {critical_s:.3e} s"
+    )]
+    AboveCritical {
+        /// The step asked for, s.
+        dt_s: f64,
+        /// The scene's [`critical_time_step_s`], s.
+        critical_s: f64,
+    },
+}
+
+/// The time step `rule` gives for these particles in `scene`: `safety` times the
+/// [`critical_time_step_s`], or a fixed step, refused above the critical one unless
+/// marked `unchecked`.
+pub fn choose_time_step_s(
+    rule: &TimeStepConfig,
+    particles: &Particles,
+    scene: &Scene,
+) -> Result<f64, TimeStepError> {
+    let critical = critical_time_step_s(particles, scene).ok_or(TimeStepError::NothingMoves)?;
+    match *rule {
+        TimeStepConfig::Auto { safety } => Ok(safety * critical),
+        TimeStepConfig::Fixed {
+            dt_s,
+            unchecked: false,
+        } if dt_s > critical => Err(TimeStepError::AboveCritical {
+            dt_s,
+            critical_s: critical,
+        }),
+        TimeStepConfig::Fixed { dt_s, .. } => Ok(dt_s),
+    }
 }

@@ -16,6 +16,9 @@ pub mod target;
 
 use crate::checkpoint::{self, Checkpoint, Provenance};
 use crate::config::Config;
+use crate::engine::{self, TimeStepError};
+use crate::particles::Particles;
+use crate::scene::Scene;
 use anyhow::{bail, Context};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -163,6 +166,18 @@ pub fn child_provenance(
         ),
         parent_stage: Some(parent.stage.clone()),
         ..new_run_provenance(seed)
+    })
+}
+
+/// The time step of `config` for these particles in `scene`
+/// ([`engine::choose_time_step_s`]); a fixed step above the stable limit is an
+/// error naming its key.
+pub fn time_step_s(config: &Config, particles: &Particles, scene: &Scene) -> anyhow::Result<f64> {
+    engine::choose_time_step_s(&config.numerics.time_step, particles, scene).map_err(|e| match e {
+        TimeStepError::AboveCritical { .. } => {
+            crate::config::key_error("configuration", None, "numerics.time_step.dt_s", e.to_string()).into()
+        }
+        TimeStepError::NothingMoves => e.into(),
     })
 }
 

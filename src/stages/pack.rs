@@ -25,7 +25,7 @@ pub const PACK_STREAM: u64 = 0;
 /// requests above it cannot be placed and are refused with a hint.
 pub const RSA_JAMMING_SOLID_FRACTION: f64 = 0.384;
 
-pub use crate::math::Aabb;
+use crate::math::Aabb;
 
 /// The packing region of a configuration (missing bounds are the box's).
 pub fn pack_region(config: &Config) -> Aabb {

@@ -10,13 +10,12 @@ use super::{
     StageOptions,
 };
 use crate::checkpoint::{self, Checkpoint, Status};
-use crate::config::{self, Config, TimeStepConfig};
-use crate::engine::{critical_time_step_s, Engine, ForceBalance, PhaseTimers, State};
-use crate::math::Vec3;
+use crate::config::{self, Config};
+use crate::engine::{Engine, ForceBalance, PhaseTimers};
+use crate::math::{Aabb, Vec3};
 use crate::measure;
 use crate::particles::ParticleKind;
 use crate::scene::{kept_free_nozzle, ContactKind, Scene};
-use crate::stages::pack::Aabb;
 use anyhow::{bail, Context};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -54,30 +53,6 @@ pub struct SettleReport {
     pub particles: usize,
     /// Steps of this invocation.
     pub steps_this_run: u64,
-}
-
-/// The time step of a configuration for these particles, or an error naming the key.
-pub fn choose_time_step_s(config: &Config, state: &State, scene: &Scene) -> anyhow::Result<f64> {
-    let Some(critical) = critical_time_step_s(&state.particles, scene) else {
-        bail!("nothing moves: every particle is fixed");
-    };
-    match config.numerics.time_step {
-        TimeStepConfig::Auto { safety } => Ok(safety * critical),
-        TimeStepConfig::Fixed {
-            dt_s,
-            unchecked: false,
-        } if dt_s > critical => Err(config::key_error(
-            "configuration",
-            None,
-            "numerics.time_step.dt_s",
-            format!(
-                "{dt_s:e} s is above the stable limit of this scene, the critical step \
-                 max(sqrt(m_c/k_n), c_c/k_n) = {critical:.3e} s"
-            ),
-        )
-        .into()),
-        TimeStepConfig::Fixed { dt_s, .. } => Ok(dt_s),
-    }
 }
 
 /// Measurement key of the settling phase in periodic checkpoints (0 preparation, 1 final).
@@ -202,7 +177,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     let scene = scene_for(&config, phase, r_min);
     let mut state = state;
     if !options.resume {
-        state.dt_s = choose_time_step_s(&config, &state, &scene)?;
+        state.dt_s = super::time_step_s(&config, &state.particles, &scene)?;
     }
     let config_yaml = config::to_yaml(&config);
     let walls = scene.walls.clone();
@@ -268,8 +243,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
                 // Prepared: restore the table's friction and settle again.
                 phase = Phase::Final;
                 preparation_end_s = Some(engine.state.time_s);
-                engine.scene = scene_for(&config, phase, r_min);
-                engine.particles_changed();
+                engine.set_scene(scene_for(&config, phase, r_min));
             }
         }
         if step % 256 == 0 {

@@ -16,9 +16,10 @@
 
 use sparge_pipe::checkpoint::{self, Checkpoint};
 use sparge_pipe::config::{self, Config, PackAmount, SizeDistribution, TimeStepConfig};
+use sparge_pipe::math::Aabb;
 use sparge_pipe::math::Vec3;
 use sparge_pipe::particles::{ParticleKind, Particles};
-use sparge_pipe::stages::pack::{pack_to_file, Aabb};
+use sparge_pipe::stages::pack::pack_to_file;
 use sparge_pipe::stages::settle::{settle, SettleEnd, SettleOptions};
 use sparge_pipe::stages::sparge::record::{read_record, Record};
 use sparge_pipe::stages::sparge::{sparge, SpargeEnd, SpargeOptions};

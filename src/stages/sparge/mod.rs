@@ -3,7 +3,7 @@
 //!
 //! Owns the injection policy, venting, what is recorded (module `record`) and the
 //! stage's checkpoints. The soil is fixed: never integrated, its pairs never
-//! searched, its grid built once (see `neighbour`). The settled input is only read.
+//! searched, its grid built once (see `engine::neighbour`). The settled input is only read.
 //!
 //! Injection policy (MODEL.md §7): one injection is due every interval from t = 0;
 //! a due bubble is placed at a random position inside the nozzle box where it
@@ -24,12 +24,10 @@ use super::{
 use crate::checkpoint::{self, Checkpoint, RngState, Status};
 use crate::config::{self, Config, FullNozzle, NozzleMode, SizeDistribution, SoilMotion};
 use crate::engine::{ContactState, Engine, PhaseTimers, State};
-use crate::math::Vec3;
+use crate::math::{Aabb, Vec3};
 use crate::particles::{ParticleKind, Particles};
 use crate::physics::fluid::sphere_volume_m3;
 use crate::scene::{Scene, Wall};
-use crate::stages::pack::Aabb;
-use crate::stages::settle::choose_time_step_s;
 use anyhow::{bail, Context};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -416,11 +414,7 @@ fn sparge_time_step_s(config: &Config, soil: &Particles, scene: &Scene) -> anyho
             false,
         );
     }
-    let state = State {
-        particles: probe,
-        ..Default::default()
-    };
-    choose_time_step_s(config, &state, scene)
+    super::time_step_s(config, &probe, scene)
 }
 
 /// Runs `sparge`.

@@ -9,6 +9,9 @@
 //! decoded), so a long run neither grows in memory nor compresses its whole history
 //! again at every checkpoint.
 
+use crate::checkpoint::sparge_layout::{
+    counters, exits, injection, snapshots, trajectories, NOZZLE_CENTER_M, NOZZLE_MODE, NOZZLE_SIZE_M,
+};
 use crate::checkpoint::{dataset, scalar_attr, str_attr, vec3_dataset};
 use crate::math::Vec3;
 use hdf5::{File, Group};
@@ -143,13 +146,6 @@ impl Record {
     }
 }
 
-/// Group names.
-const EXITS: &str = "exits";
-const TRAJECTORIES: &str = "trajectories";
-const COUNTERS: &str = "counters";
-const SNAPSHOTS: &str = "snapshots";
-const INJECTION: &str = "injection";
-
 /// Rows per chunk of the growing tables (exits, trajectories, counters).
 const TABLE_CHUNK_ROWS: usize = 4096;
 
@@ -216,70 +212,85 @@ pub fn write_record(
     let root: &Group = file;
     root.new_attr::<f64>()
         .shape(3)
-        .create("nozzle_center_m")?
+        .create(NOZZLE_CENTER_M)?
         .write(&nozzle_center_m.to_array())?;
     root.new_attr::<f64>()
         .shape(3)
-        .create("nozzle_size_m")?
+        .create(NOZZLE_SIZE_M)?
         .write(&nozzle_size_m.to_array())?;
-    str_attr(root, "nozzle_mode", mode)?;
+    str_attr(root, NOZZLE_MODE, mode)?;
 
-    let g = file.create_group(EXITS)?;
-    u64_column(&g, "id", r.exits.iter().map(|e| e.id))?;
-    f64_column(&g, "x_m", r.exits.iter().map(|e| e.x_m), "m")?;
-    f64_column(&g, "y_m", r.exits.iter().map(|e| e.y_m), "m")?;
-    f64_column(&g, "time_s", r.exits.iter().map(|e| e.time_s), "s")?;
+    let g = file.create_group(exits::GROUP)?;
+    u64_column(&g, exits::ID, r.exits.iter().map(|e| e.id))?;
+    f64_column(&g, exits::X_M, r.exits.iter().map(|e| e.x_m), "m")?;
+    f64_column(&g, exits::Y_M, r.exits.iter().map(|e| e.y_m), "m")?;
+    f64_column(&g, exits::TIME_S, r.exits.iter().map(|e| e.time_s), "s")?;
     f64_column(
         &g,
-        "injection_time_s",
+        exits::INJECTION_TIME_S,
         r.exits.iter().map(|e| e.injection_time_s),
         "s",
     )?;
 
-    let g = file.create_group(TRAJECTORIES)?;
-    u64_column(&g, "id", r.track.iter().map(|t| t.id))?;
-    f64_column(&g, "time_s", r.track.iter().map(|t| t.time_s), "s")?;
-    vec3_column(&g, "position_m", r.track.iter().map(|t| t.position_m), "m")?;
+    let g = file.create_group(trajectories::GROUP)?;
+    u64_column(&g, trajectories::ID, r.track.iter().map(|t| t.id))?;
+    f64_column(&g, trajectories::TIME_S, r.track.iter().map(|t| t.time_s), "s")?;
+    vec3_column(
+        &g,
+        trajectories::POSITION_M,
+        r.track.iter().map(|t| t.position_m),
+        "m",
+    )?;
 
-    let g = file.create_group(COUNTERS)?;
-    f64_column(&g, "time_s", r.counters.iter().map(|c| c.0), "s")?;
-    u64_column(&g, "injected", r.counters.iter().map(|c| c.1.injected))?;
-    u64_column(&g, "vented", r.counters.iter().map(|c| c.1.vented))?;
-    u64_column(&g, "in_box", r.counters.iter().map(|c| c.1.in_box))?;
-    u64_column(&g, "lost", r.counters.iter().map(|c| c.1.lost))?;
+    let g = file.create_group(counters::GROUP)?;
+    f64_column(&g, counters::TIME_S, r.counters.iter().map(|c| c.0), "s")?;
+    u64_column(&g, counters::INJECTED, r.counters.iter().map(|c| c.1.injected))?;
+    u64_column(&g, counters::VENTED, r.counters.iter().map(|c| c.1.vented))?;
+    u64_column(&g, counters::IN_BOX, r.counters.iter().map(|c| c.1.in_box))?;
+    u64_column(&g, counters::LOST, r.counters.iter().map(|c| c.1.lost))?;
 
-    let g = file.create_group(SNAPSHOTS)?;
+    let g = file.create_group(snapshots::GROUP)?;
     let earlier = r.earlier_snapshots.as_ref().map_or(0, |e| e.count);
     if let Some(e) = &r.earlier_snapshots {
         copy_snapshots(e, &g)?;
     }
     for (k, s) in r.snapshots.iter().enumerate() {
-        let sg = g.create_group(&format!("{:04}", earlier + k))?;
-        scalar_attr(&sg, "time_s", s.time_s)?;
-        dataset(&sg, "id", Array1::from_vec(s.id.clone()).view(), None)?;
-        dataset(&sg, "kind", Array1::from_elem(s.id.len(), 1u8).view(), None)?;
+        let sg = g.create_group(&snapshots::name(earlier + k))?;
+        scalar_attr(&sg, snapshots::TIME_S, s.time_s)?;
+        dataset(&sg, snapshots::ID, Array1::from_vec(s.id.clone()).view(), None)?;
         dataset(
             &sg,
-            "radius_m",
+            snapshots::KIND,
+            Array1::from_elem(s.id.len(), 1u8).view(),
+            None,
+        )?;
+        dataset(
+            &sg,
+            snapshots::RADIUS_M,
             Array1::from_vec(s.radius_m.clone()).view(),
             Some("m"),
         )?;
-        vec3_dataset(&sg, "position_m", s.position_m.iter().copied(), "m")?;
-        vec3_dataset(&sg, "velocity_m_s", s.velocity_m_s.iter().copied(), "m/s")?;
+        vec3_dataset(&sg, snapshots::POSITION_M, s.position_m.iter().copied(), "m")?;
+        vec3_dataset(
+            &sg,
+            snapshots::VELOCITY_M_S,
+            s.velocity_m_s.iter().copied(),
+            "m/s",
+        )?;
     }
 
-    let g = file.create_group(INJECTION)?;
+    let g = file.create_group(injection::GROUP)?;
     let i = &r.injection;
-    scalar_attr(&g, "requested", i.requested)?;
-    scalar_attr(&g, "pending", i.pending)?;
-    scalar_attr(&g, "dropped", i.dropped)?;
-    scalar_attr(&g, "first_bubble_id", i.first_bubble_id)?;
-    scalar_attr(&g, "removed_soil", i.removed_soil)?;
-    scalar_attr(&g, "lost", r.lost)?;
-    u64_column(&g, "bubble_id", i.injection_time_s.iter().map(|b| b.0))?;
+    scalar_attr(&g, injection::REQUESTED, i.requested)?;
+    scalar_attr(&g, injection::PENDING, i.pending)?;
+    scalar_attr(&g, injection::DROPPED, i.dropped)?;
+    scalar_attr(&g, injection::FIRST_BUBBLE_ID, i.first_bubble_id)?;
+    scalar_attr(&g, injection::REMOVED_SOIL, i.removed_soil)?;
+    scalar_attr(&g, injection::LOST, r.lost)?;
+    u64_column(&g, injection::BUBBLE_ID, i.injection_time_s.iter().map(|b| b.0))?;
     f64_column(
         &g,
-        "bubble_injection_time_s",
+        injection::BUBBLE_INJECTION_TIME_S,
         i.injection_time_s.iter().map(|b| b.1),
         "s",
     )?;
@@ -291,7 +302,10 @@ pub fn write_record(
 fn copy_snapshots(from: &SnapshotFile, to: &Group) -> hdf5::Result<()> {
     let source = File::open(&from.path)?;
     for k in 0..from.count {
-        let (src, dst) = (format!("{SNAPSHOTS}/{k:04}"), format!("{k:04}"));
+        let (src, dst) = (
+            format!("{}/{}", snapshots::GROUP, snapshots::name(k)),
+            snapshots::name(k),
+        );
         let (src_c, dst_c) = (
             CString::new(src.as_str()).expect("no NUL"),
             CString::new(dst).expect("no NUL"),
@@ -365,13 +379,13 @@ fn read_record_parts(
     snapshots_left_in: Option<&Path>,
     leave_last_snapshot: bool,
 ) -> hdf5::Result<Record> {
-    let g = file.group(EXITS)?;
+    let g = file.group(exits::GROUP)?;
     let (id, x, y, t, ti) = (
-        read_u64(&g, "id")?,
-        read_f64(&g, "x_m")?,
-        read_f64(&g, "y_m")?,
-        read_f64(&g, "time_s")?,
-        read_f64(&g, "injection_time_s")?,
+        read_u64(&g, exits::ID)?,
+        read_f64(&g, exits::X_M)?,
+        read_f64(&g, exits::Y_M)?,
+        read_f64(&g, exits::TIME_S)?,
+        read_f64(&g, exits::INJECTION_TIME_S)?,
     );
     let exits = (0..id.len())
         .map(|k| Exit {
@@ -382,11 +396,11 @@ fn read_record_parts(
             injection_time_s: ti[k],
         })
         .collect();
-    let g = file.group(TRAJECTORIES)?;
+    let g = file.group(trajectories::GROUP)?;
     let (id, t, p) = (
-        read_u64(&g, "id")?,
-        read_f64(&g, "time_s")?,
-        read_vec3(&g, "position_m")?,
+        read_u64(&g, trajectories::ID)?,
+        read_f64(&g, trajectories::TIME_S)?,
+        read_vec3(&g, trajectories::POSITION_M)?,
     );
     let track = (0..id.len())
         .map(|k| TrackPoint {
@@ -395,13 +409,13 @@ fn read_record_parts(
             position_m: p[k],
         })
         .collect();
-    let g = file.group(COUNTERS)?;
+    let g = file.group(counters::GROUP)?;
     let (t, inj, ven, inb, lost) = (
-        read_f64(&g, "time_s")?,
-        read_u64(&g, "injected")?,
-        read_u64(&g, "vented")?,
-        read_u64(&g, "in_box")?,
-        read_u64(&g, "lost")?,
+        read_f64(&g, counters::TIME_S)?,
+        read_u64(&g, counters::INJECTED)?,
+        read_u64(&g, counters::VENTED)?,
+        read_u64(&g, counters::IN_BOX)?,
+        read_u64(&g, counters::LOST)?,
     );
     let counters = (0..t.len())
         .map(|k| {
@@ -416,7 +430,7 @@ fn read_record_parts(
             )
         })
         .collect();
-    let g = file.group(SNAPSHOTS)?;
+    let g = file.group(snapshots::GROUP)?;
     let mut names = g.member_names()?;
     names.sort();
     if leave_last_snapshot {
@@ -425,7 +439,7 @@ fn read_record_parts(
     let mut snapshots = Vec::new();
     let mut earlier_snapshots = None;
     if let (Some(path), Some(last)) = (snapshots_left_in, names.last()) {
-        let last_time_s = g.group(last)?.attr("time_s")?.read_scalar()?;
+        let last_time_s = g.group(last)?.attr(snapshots::TIME_S)?.read_scalar()?;
         earlier_snapshots = Some(SnapshotFile {
             path: path.to_path_buf(),
             count: names.len(),
@@ -436,25 +450,25 @@ fn read_record_parts(
     for name in names {
         let sg = g.group(&name)?;
         snapshots.push(Snapshot {
-            time_s: sg.attr("time_s")?.read_scalar()?,
-            id: read_u64(&sg, "id")?,
-            radius_m: read_f64(&sg, "radius_m")?,
-            position_m: read_vec3(&sg, "position_m")?,
-            velocity_m_s: read_vec3(&sg, "velocity_m_s")?,
+            time_s: sg.attr(snapshots::TIME_S)?.read_scalar()?,
+            id: read_u64(&sg, snapshots::ID)?,
+            radius_m: read_f64(&sg, snapshots::RADIUS_M)?,
+            position_m: read_vec3(&sg, snapshots::POSITION_M)?,
+            velocity_m_s: read_vec3(&sg, snapshots::VELOCITY_M_S)?,
         });
     }
-    let g = file.group(INJECTION)?;
-    let ids = read_u64(&g, "bubble_id")?;
-    let times = read_f64(&g, "bubble_injection_time_s")?;
+    let g = file.group(injection::GROUP)?;
+    let ids = read_u64(&g, injection::BUBBLE_ID)?;
+    let times = read_f64(&g, injection::BUBBLE_INJECTION_TIME_S)?;
     let injection = Injection {
-        requested: g.attr("requested")?.read_scalar()?,
-        pending: g.attr("pending")?.read_scalar()?,
-        dropped: g.attr("dropped")?.read_scalar()?,
-        first_bubble_id: g.attr("first_bubble_id")?.read_scalar()?,
-        removed_soil: g.attr("removed_soil")?.read_scalar()?,
+        requested: g.attr(injection::REQUESTED)?.read_scalar()?,
+        pending: g.attr(injection::PENDING)?.read_scalar()?,
+        dropped: g.attr(injection::DROPPED)?.read_scalar()?,
+        first_bubble_id: g.attr(injection::FIRST_BUBBLE_ID)?.read_scalar()?,
+        removed_soil: g.attr(injection::REMOVED_SOIL)?.read_scalar()?,
         injection_time_s: ids.into_iter().zip(times).collect(),
     };
-    let lost = g.attr("lost")?.read_scalar()?;
+    let lost = g.attr(injection::LOST)?.read_scalar()?;
     Ok(Record {
         exits,
         track,

@@ -19,6 +19,7 @@
 //! appended with the largest index adds its pairs at the end and the order stays
 //! canonical. This is workspace: never checkpointed, rebuilt after a restore.
 
+use super::shares::MIN_CHUNK;
 use crate::math::Vec3;
 use crate::particles::Particles;
 use crate::scene::Wall;
@@ -253,7 +254,7 @@ impl NeighbourList {
             }
         };
         // Whole chunks without an early exit: cheaper than a per-item parallel search.
-        let chunk = crate::engine::MIN_CHUNK;
+        let chunk = MIN_CHUNK;
         let chunks = (p.len() - start).div_ceil(chunk);
         let [first_sq, second_sq] = (0..chunks)
             .into_par_iter()
