@@ -2,7 +2,7 @@
 //! non-finite values (leaving no file behind), clear errors for files that are not
 //! checkpoints, and the summary's provenance chain.
 
-use sparge_pipe::checkpoint::{self, Checkpoint, CheckpointError, Provenance, RngState, Status};
+use sparge_pipe::checkpoint::{self, Checkpoint, CheckpointError, Provenance, RngState, Stage, Status};
 use sparge_pipe::engine::{ContactState, State};
 use sparge_pipe::math::Vec3;
 use sparge_pipe::particles::{ParticleKind, Particles};
@@ -49,7 +49,7 @@ fn sample(stage: &str, parent: Option<(&str, &str, &str)>) -> Checkpoint {
     measurements.insert("bed_height_m".to_string(), 0.25 / 3.0);
     measurements.insert("sampling_box_z_min_m".to_string(), 0.02);
     Checkpoint {
-        stage: stage.to_string(),
+        stage: Stage::from_name(stage).expect("a stage name"),
         status: Status::Final,
         config_yaml: "seed: 42\nbox:\n  x_m: 0.2  # µ-units ✓\n".to_string(),
         state: State {
@@ -130,7 +130,7 @@ fn empty_checkpoint_round_trips() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("empty.h5");
     let ckpt = Checkpoint {
-        stage: "pack".into(),
+        stage: Stage::Pack,
         status: Status::Periodic,
         config_yaml: String::new(),
         state: State::default(),

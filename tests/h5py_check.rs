@@ -3,7 +3,7 @@
 //! `docs/CHECKPOINT.md`. Needs python3 with h5py and numpy (`scripts/test`
 //! installs them); set `SPARGE_SKIP_H5PY=1` to skip where they cannot be had.
 
-use sparge_pipe::checkpoint::{self, Checkpoint, Provenance, RngState, Status};
+use sparge_pipe::checkpoint::{self, Checkpoint, Provenance, RngState, Stage, Status};
 use sparge_pipe::engine::{ContactState, State};
 use sparge_pipe::math::Vec3;
 use sparge_pipe::particles::{ParticleKind, Particles};
@@ -59,7 +59,7 @@ fn sample(n: u64, with_parent: bool) -> Checkpoint {
         rolling_moment_n_m: Vec3::new(0.0, a, 0.0),
     };
     Checkpoint {
-        stage: "settle".into(),
+        stage: Stage::Settle,
         status: Status::Periodic,
         config_yaml: "seed: 7\n".into(),
         state: State {

@@ -21,6 +21,7 @@
 
 mod support;
 
+use sparge_pipe::checkpoint::Stage;
 use support::{measurement, read, scene_config, sparge, write_config, Scene};
 
 /// Radius of the grains, m.
@@ -65,7 +66,7 @@ fn pack_and_settle_2000_spheres_reach_equilibrium_and_random_packing_porosity() 
 
     let c = read(&dir.join("out/settle.h5"));
     let m = |k: &str| measurement(&c, k);
-    assert_eq!(c.stage, "settle");
+    assert_eq!(c.stage, Stage::Settle);
     assert_eq!(c.state.particles.len(), 2000);
     assert_eq!(m("converged"), 1.0, "{:?}", c.measurements);
     assert_eq!(m("ratio_limit"), 1.0e-5);

@@ -17,7 +17,7 @@
 mod common;
 mod sparge_support;
 
-use sparge_pipe::checkpoint::{self, Checkpoint, Provenance, Status};
+use sparge_pipe::checkpoint::{self, Checkpoint, Provenance, Stage, Status};
 use sparge_pipe::config::{Config, SizeDistribution};
 use sparge_pipe::engine::{choose_time_step_s, ContactState, Engine, State};
 use sparge_pipe::math::Vec3;
@@ -200,7 +200,7 @@ fn single_bubble_through_the_stage_vents_once_at_the_stokes_rise_time() {
     let c = sparge_support::checked(c);
     let settled = dir.path().join("settled.h5");
     let ckpt = Checkpoint {
-        stage: "settle".into(),
+        stage: Stage::Settle,
         status: Status::Final,
         config_yaml: sparge_pipe::config::to_yaml(&c),
         state: State {

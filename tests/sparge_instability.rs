@@ -12,7 +12,7 @@
 
 mod sparge_support;
 
-use sparge_pipe::checkpoint::{self, Status};
+use sparge_pipe::checkpoint::{self, Stage, Status};
 use sparge_pipe::config::{Config, TimeStepConfig};
 use sparge_pipe::stages::sparge::{periodic_path, sparge, SpargeEnd};
 use sparge_support::*;
@@ -92,8 +92,8 @@ fn a_run_at_a_step_far_above_the_limit_stops_with_the_message_and_a_clean_checkp
 
     let last_good = checkpoint::read(&periodic).expect("the last good checkpoint reads back");
     assert_eq!(
-        (last_good.stage.as_str(), last_good.status),
-        ("sparge", Status::Periodic)
+        (last_good.stage, last_good.status),
+        (Stage::Sparge, Status::Periodic)
     );
     assert_eq!(
         last_good.state.step,

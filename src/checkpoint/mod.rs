@@ -11,7 +11,44 @@ use std::collections::BTreeMap;
 /// Layout version of the HDF5 file; bump on incompatible change.
 pub const SCHEMA_VERSION: u32 = 1;
 
-/// Which stage wrote a checkpoint, and whether it is the stage's final result.
+/// The stage that wrote a checkpoint (attribute `stage`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stage {
+    /// `pack`: the packed grains.
+    Pack,
+    /// `settle`: the settled sample.
+    Settle,
+    /// `sparge`: the soil and the bubbles, with the sparge record.
+    Sparge,
+}
+
+impl Stage {
+    /// The string stored in the `stage` attribute.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Stage::Pack => "pack",
+            Stage::Settle => "settle",
+            Stage::Sparge => "sparge",
+        }
+    }
+    /// Inverse of [`Stage::as_str`].
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "pack" => Some(Stage::Pack),
+            "settle" => Some(Stage::Settle),
+            "sparge" => Some(Stage::Sparge),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for Stage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// Whether a checkpoint is the stage's final result.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Status {
     /// The stage finished; this is its result.
@@ -97,8 +134,8 @@ pub struct RngState {
 /// A whole checkpoint.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Checkpoint {
-    /// `pack`, `settle`, `sparge`.
-    pub stage: String,
+    /// The stage that wrote it.
+    pub stage: Stage,
     /// Final result or periodic.
     pub status: Status,
     /// The fully resolved configuration, as YAML.

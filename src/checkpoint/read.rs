@@ -3,7 +3,7 @@
 
 use super::layout as l;
 use super::write::{check_contact_keys, check_sorted};
-use super::{Checkpoint, CheckpointError, Provenance, RngState, Status, SCHEMA_VERSION};
+use super::{Checkpoint, CheckpointError, Provenance, RngState, Stage, Status, SCHEMA_VERSION};
 use crate::engine::{ContactState, State};
 use crate::math::{Aabb, Vec3};
 use crate::particles::{ParticleKind, Particles};
@@ -21,7 +21,12 @@ use std::path::Path;
 pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
     let file = open(path)?;
     let r = Reader { path };
-    let stage = r.str_attr(&file, "", l::STAGE)?;
+    let stage_name = r.str_attr(&file, "", l::STAGE)?;
+    let stage = Stage::from_name(&stage_name).ok_or_else(|| {
+        r.invalid(format!(
+            "stage is {stage_name:?}, expected \"pack\", \"settle\" or \"sparge\""
+        ))
+    })?;
     let status_name = r.str_attr(&file, "", l::STATUS)?;
     let status = Status::from_name(&status_name).ok_or_else(|| {
         r.invalid(format!(

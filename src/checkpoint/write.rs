@@ -359,7 +359,7 @@ fn write_layout(file: &hdf5::File, ckpt: &Checkpoint) -> hdf5::Result<()> {
     let pv = &ckpt.provenance;
     str_attr(file, l::FORMAT_ATTR, l::FORMAT)?;
     scalar_attr(file, l::SCHEMA_VERSION, SCHEMA_VERSION)?;
-    str_attr(file, l::STAGE, &ckpt.stage)?;
+    str_attr(file, l::STAGE, ckpt.stage.as_str())?;
     str_attr(file, l::STATUS, ckpt.status.as_str())?;
     str_attr(file, l::PROGRAM_VERSION, &pv.program_version)?;
     scalar_attr(file, l::STEP, s.step)?;

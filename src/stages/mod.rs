@@ -1,11 +1,13 @@
 //! Pipeline stages, each thin over the shared engine: `pack` (RSA placement),
-//! `settle` (gravity settling to equilibrium), `pipeline` (runs a whole pipeline
-//! file, skipping stages that are up to date).
+//! `settle` (gravity settling to equilibrium), `sparge` (bubbles through the fixed
+//! soil), `pipeline` (runs a whole pipeline file, skipping stages that are up to
+//! date). The dynamic stages (settle, sparge) run in one loop, `driver`.
 //!
 //! Helpers shared by the stages live here: provenance of a child checkpoint, the
 //! refusal to overwrite a result without `--force`, and (`interrupt`) pausing on a
 //! signal.
 
+pub mod driver;
 pub mod interrupt;
 pub mod pack;
 pub mod pipeline;
@@ -164,7 +166,7 @@ pub fn child_provenance(
             checkpoint::file_sha256(parent_path)
                 .with_context(|| format!("checksumming {}", parent_path.display()))?,
         ),
-        parent_stage: Some(parent.stage.clone()),
+        parent_stage: Some(parent.stage.to_string()),
         ..new_run_provenance(seed)
     })
 }

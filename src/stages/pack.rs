@@ -5,7 +5,7 @@
 //! ChaCha8Rng seeded from the configuration's seed (stream 0), so the same seed gives
 //! the same packing on any machine; its state is recorded in the checkpoint.
 
-use crate::checkpoint::{self, Checkpoint, RngState, Status};
+use crate::checkpoint::{self, Checkpoint, RngState, Stage, Status};
 use crate::config::{Config, PackAmount, SizeDistribution};
 use crate::engine::{ContactState, State};
 use crate::math::Vec3;
@@ -253,7 +253,7 @@ pub fn pack_to_file(config: &Config, output: &Path, force: bool) -> anyhow::Resu
         measurements.insert(format!("region_{axis}_max_m"), outcome.region.max_m.axis(k));
     }
     let ckpt = Checkpoint {
-        stage: "pack".into(),
+        stage: Stage::Pack,
         status: Status::Final,
         config_yaml: crate::config::to_yaml(config),
         state: State {

@@ -2,14 +2,14 @@
 //! mechanical ratio falls below the limit (MODEL.md §4), then the sample is
 //! measured (porosity, bed height, coordination).
 //!
-//! Owns the stop rule, periodic checkpoints and resume. Resume is exact: a run split
-//! by `--resume` ends in the same particle state, bit for bit, as one run.
+//! Owns the stop rule (the ratio limit, after a preparation phase), the
+//! measurements of the result and resume; the loop, pauses and periodic
+//! checkpoints are the driver's (`driver`). Resume is exact: a run split by
+//! `--resume` ends in the same particle state, bit for bit, as one run.
 
-use super::{
-    child_provenance, create_parent_dir, periodic_path, refuse_overwrite_run, remove_periodic, StageEnd,
-    StageOptions,
-};
-use crate::checkpoint::{self, Checkpoint, Status};
+use super::driver::{self, DynamicStage, Flow, Limits, MadeWith};
+use super::{child_provenance, create_parent_dir, refuse_overwrite_run, StageEnd, StageOptions};
+use crate::checkpoint::{self, Stage, Status};
 use crate::config::{self, Config};
 use crate::engine::{Engine, ForceBalance, PhaseTimers};
 use crate::math::{Aabb, Vec3};
@@ -17,9 +17,10 @@ use crate::measure;
 use crate::particles::ParticleKind;
 use crate::scene::{kept_free_nozzle, ContactKind, Scene};
 use anyhow::{bail, Context};
+use indicatif::ProgressBar;
 use std::collections::BTreeMap;
-use std::path::PathBuf;
-use std::time::{Duration, Instant};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 /// What to settle and where to write it: `input` is a `pack` checkpoint (or any
 /// final checkpoint), or with `resume` a periodic `settle` checkpoint.
@@ -122,7 +123,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     let input =
         checkpoint::read(&options.input).with_context(|| format!("reading {}", options.input.display()))?;
     let (config, state, history, provenance) = if options.resume {
-        if input.stage != "settle" || input.status != Status::Periodic {
+        if input.stage != Stage::Settle || input.status != Status::Periodic {
             bail!(
                 "{} is not a periodic settle checkpoint (stage {}), so it cannot be resumed",
                 options.input.display(),
@@ -156,7 +157,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         bail!("{} holds no soil grains to settle", options.input.display());
     }
     let r_min = state.particles.radius_m.iter().cloned().fold(f64::MAX, f64::min);
-    let mut phase = if options.resume {
+    let phase = if options.resume {
         input.measurements.get(PHASE_KEY).map_or(Phase::Final, |&p| {
             if p == 0.0 {
                 Phase::Preparation
@@ -169,7 +170,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     } else {
         Phase::Final
     };
-    let mut preparation_end_s = if options.resume {
+    let preparation_end_s = if options.resume {
         input.measurements.get(PREPARATION_END_KEY).copied()
     } else {
         None
@@ -179,155 +180,137 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     if !options.resume {
         state.dt_s = super::time_step_s(&config, &state.particles, &scene)?;
     }
-    let config_yaml = config::to_yaml(&config);
-    let walls = scene.walls.clone();
+    let made_with = MadeWith {
+        config_yaml: config::to_yaml(&config),
+        walls: scene.walls.clone(),
+        provenance,
+    };
     let mut engine = Engine::new(scene, state, history);
     create_parent_dir(&options.output)?;
-    let periodic = periodic_path(&options.output);
 
     let dt = engine.state.dt_s;
-    let s = &config.settle;
-    let max_steps = (s.max_time_s / dt).ceil() as u64;
-    let min_steps = (s.min_time_s / dt).ceil() as u64;
-    let checkpoint_every = ((s.checkpoint_interval_s / dt).ceil() as u64).max(1);
-    let snapshot = |engine: &Engine, status: Status, measurements: BTreeMap<String, f64>| Checkpoint {
-        stage: "settle".into(),
-        status,
-        config_yaml: config_yaml.clone(),
-        state: engine.state.clone(),
-        contacts: engine.contact_state(),
-        walls: walls.clone(),
-        rng: None,
-        provenance: provenance.clone(),
-        measurements,
+    let limits = Limits::new(config.settle.max_time_s, config.settle.checkpoint_interval_s, dt);
+    let mut run = Settling {
+        min_steps: (config.settle.min_time_s / dt).ceil() as u64,
+        config,
+        r_min,
+        phase,
+        preparation_end_s,
+        balance: ForceBalance::default(),
+        converged: false,
+        result: BTreeMap::new(),
+        made_with,
     };
-
-    let bar = super::progress::stage_bar("settle", max_steps, engine.state.step, dt);
-    let started = Instant::now();
-    let _listening = super::interrupt::listen();
-    let first_step = engine.state.step;
-    let mut progress = super::progress::ProgressLog::new(first_step);
-    let mut balance = ForceBalance::default();
-    let mut converged = false;
-    while engine.state.step < max_steps {
-        let measure = (engine.state.step + 1) % s.ratio_interval_steps == 0;
-        let step_result = engine.step(measure);
-        let measured = match step_result {
-            Ok(b) => b,
-            Err(instability) => {
-                bar.abandon();
-                let last_good = if periodic.exists() {
-                    periodic.clone()
-                } else {
-                    options.input.clone()
-                };
-                bail!(
-                    "{instability}\nnothing was written for this state; the last good checkpoint is {}",
-                    last_good.display()
-                );
-            }
-        };
-        let step = engine.state.step;
-        if let Some(b) = measured {
-            balance = b;
-            bar.set_message(format!("ratio {:.2e}", b.ratio()));
-            let limit = match (&s.preparation, phase) {
-                (Some(prep), Phase::Preparation) => prep.ratio_limit,
-                _ => s.ratio_limit,
-            };
-            if step >= min_steps && b.ratio() < limit {
-                if phase == Phase::Final {
-                    converged = true;
-                    break;
-                }
-                // Prepared: restore the table's friction and settle again.
-                phase = Phase::Final;
-                preparation_end_s = Some(engine.state.time_s);
-                engine.set_scene(scene_for(&config, phase, r_min));
-            }
-        }
-        if step % 256 == 0 {
-            bar.set_position(step);
-            let details = format!("mechanical ratio {:.2e}", balance.ratio());
-            progress.tick(
-                "settle",
-                step,
-                max_steps,
-                engine.state.time_s,
-                s.max_time_s,
-                &details,
-            );
-        }
-        let pause = options.stop_at_step == Some(step)
-            || options
-                .wall_time_limit
-                .is_some_and(|limit| started.elapsed() >= limit)
-            || super::interrupt::stop_requested();
-        if step % checkpoint_every == 0 || pause {
-            let mut phase_code = BTreeMap::from([(PHASE_KEY.to_string(), phase as u8 as f64)]);
-            if let Some(t) = preparation_end_s {
-                phase_code.insert(PREPARATION_END_KEY.to_string(), t);
-            }
-            checkpoint::write(&periodic, &snapshot(&engine, Status::Periodic, phase_code), true)
-                .with_context(|| format!("writing {}", periodic.display()))?;
-            crate::xdmf::write_xdmf_sidecar(&periodic)?;
-        }
-        if pause {
-            bar.abandon();
-            let report = SettleReport {
-                output: periodic.clone(),
-                converged: false,
-                ratio: balance.ratio(),
-                steps: step,
-                time_s: engine.state.time_s,
-                dt_s: dt,
-                measurements: BTreeMap::new(),
-                wall_time: started.elapsed(),
-                timers: engine.profile(),
-                particles: engine.state.particles.moving_count(),
-                steps_this_run: step - first_step,
-            };
-            return Ok(SettleEnd::Paused {
-                step,
-                periodic,
-                report,
-            });
-        }
-    }
-    bar.finish_and_clear();
-
-    let mut measurements = measure_sample(&engine, &config);
-    measurements.insert("mechanical_ratio".into(), balance.ratio());
-    measurements.insert("converged".into(), if converged { 1.0 } else { 0.0 });
-    measurements.insert("ratio_limit".into(), s.ratio_limit);
-    if let Some(prep) = &s.preparation {
-        measurements.insert("preparation_friction".into(), prep.friction);
-        measurements.insert("preparation_rolling_friction".into(), prep.rolling_friction);
-        if let Some(t) = preparation_end_s {
-            measurements.insert(PREPARATION_END_KEY.into(), t);
-        }
-    }
-    checkpoint::write(
-        &options.output,
-        &snapshot(&engine, Status::Final, measurements.clone()),
-        options.force,
-    )
-    .with_context(|| format!("writing {}", options.output.display()))?;
-    crate::xdmf::write_xdmf_sidecar(&options.output)?;
-    remove_periodic(&periodic)?;
-    Ok(SettleEnd::Finished(SettleReport {
-        output: options.output.clone(),
-        converged,
-        ratio: balance.ratio(),
+    let driven = driver::drive(&mut run, &mut engine, options, limits)?;
+    let report = SettleReport {
+        output: driven.written.clone(),
+        converged: run.converged,
+        ratio: run.balance.ratio(),
         steps: engine.state.step,
         time_s: engine.state.time_s,
         dt_s: dt,
-        measurements,
-        wall_time: started.elapsed(),
+        measurements: run.result,
+        wall_time: driven.wall_time,
         timers: engine.profile(),
         particles: engine.state.particles.moving_count(),
-        steps_this_run: engine.state.step - first_step,
-    }))
+        steps_this_run: engine.state.step - driven.first_step,
+    };
+    Ok(match driven.paused_at {
+        Some(step) => SettleEnd::Paused {
+            step,
+            periodic: driven.periodic,
+            report,
+        },
+        None => SettleEnd::Finished(report),
+    })
+}
+
+/// A settle run as the driver steps it: the phase, the stop rule and the
+/// measurements of the result.
+struct Settling {
+    config: Config,
+    r_min: f64,
+    phase: Phase,
+    /// When the preparation phase ended, s.
+    preparation_end_s: Option<f64>,
+    /// No stop before this step.
+    min_steps: u64,
+    /// The last measured force balance.
+    balance: ForceBalance,
+    /// Whether the ratio limit was reached.
+    converged: bool,
+    /// The result's measurements (made by `finish`).
+    result: BTreeMap<String, f64>,
+    made_with: MadeWith,
+}
+
+impl DynamicStage for Settling {
+    const NAME: &'static str = "settle";
+
+    fn measure_balance(&self, step: u64) -> bool {
+        step % self.config.settle.ratio_interval_steps == 0
+    }
+
+    fn after_step(&mut self, engine: &mut Engine, balance: Option<ForceBalance>, bar: &ProgressBar) -> Flow {
+        let Some(b) = balance else { return Flow::Continue };
+        self.balance = b;
+        bar.set_message(format!("ratio {:.2e}", b.ratio()));
+        let s = &self.config.settle;
+        let limit = match (&s.preparation, self.phase) {
+            (Some(prep), Phase::Preparation) => prep.ratio_limit,
+            _ => s.ratio_limit,
+        };
+        if engine.state.step >= self.min_steps && b.ratio() < limit {
+            if self.phase == Phase::Final {
+                self.converged = true;
+                return Flow::Stop;
+            }
+            // Prepared: restore the table's friction and settle again.
+            self.phase = Phase::Final;
+            self.preparation_end_s = Some(engine.state.time_s);
+            engine.set_scene(scene_for(&self.config, self.phase, self.r_min));
+        }
+        Flow::Continue
+    }
+
+    fn details(&self) -> String {
+        format!("mechanical ratio {:.2e}", self.balance.ratio())
+    }
+
+    fn finish(&mut self, engine: &Engine) {
+        let s = &self.config.settle;
+        let mut m = measure_sample(engine, &self.config);
+        m.insert("mechanical_ratio".into(), self.balance.ratio());
+        m.insert("converged".into(), if self.converged { 1.0 } else { 0.0 });
+        m.insert("ratio_limit".into(), s.ratio_limit);
+        if let Some(prep) = &s.preparation {
+            m.insert("preparation_friction".into(), prep.friction);
+            m.insert("preparation_rolling_friction".into(), prep.rolling_friction);
+            if let Some(t) = self.preparation_end_s {
+                m.insert(PREPARATION_END_KEY.into(), t);
+            }
+        }
+        self.result = m;
+    }
+
+    fn write(&mut self, engine: &Engine, path: &Path, status: Status, force: bool) -> anyhow::Result<()> {
+        let measurements = match status {
+            Status::Final => self.result.clone(),
+            _ => {
+                let mut phase = BTreeMap::from([(PHASE_KEY.to_string(), self.phase as u8 as f64)]);
+                if let Some(t) = self.preparation_end_s {
+                    phase.insert(PREPARATION_END_KEY.to_string(), t);
+                }
+                phase
+            }
+        };
+        let checkpoint = self
+            .made_with
+            .checkpoint(Stage::Settle, status, engine, None, measurements);
+        checkpoint::write(path, &checkpoint, force).with_context(|| format!("writing {}", path.display()))?;
+        crate::xdmf::write_xdmf_sidecar(path)?;
+        Ok(())
+    }
 }
 
 /// The one-paragraph summary of a finished settle run.

@@ -1,9 +1,11 @@
 //! The `sparge` stage: bubbles injected at the nozzle rise through the fixed soil
 //! skeleton and vent at the water surface (MODEL.md §5).
 //!
-//! Owns the injection policy, venting, what is recorded (module `record`) and the
-//! stage's checkpoints. The soil is fixed: never integrated, its pairs never
-//! searched, its grid built once (see `engine::neighbour`). The settled input is only read.
+//! Owns the injection policy, venting, what is recorded (module `record`) and what
+//! the stage's checkpoints hold; the loop, pauses and periodic checkpoints are the
+//! driver's (`stages::driver`). The soil is fixed: never integrated, its pairs never
+//! searched, its grid built once (see `engine::neighbour`). The settled input is
+//! only read.
 //!
 //! Injection policy (MODEL.md §7): one injection is due every interval from t = 0;
 //! a due bubble is placed at a random position inside the nozzle box where it
@@ -17,24 +19,24 @@
 
 pub mod record;
 
+use super::driver::{self, DynamicStage, Flow, Limits, MadeWith};
 pub use super::periodic_path;
-use super::{
-    child_provenance, create_parent_dir, refuse_overwrite_run, remove_periodic, StageEnd, StageOptions,
-};
-use crate::checkpoint::{self, Checkpoint, RngState, Status};
+use super::{child_provenance, create_parent_dir, refuse_overwrite_run, StageEnd, StageOptions};
+use crate::checkpoint::{self, Checkpoint, RngState, Stage, Status};
 use crate::config::{self, Config, FullNozzle, NozzleMode, SizeDistribution, SoilMotion};
-use crate::engine::{ContactState, Engine, PhaseTimers, State};
+use crate::engine::{ContactState, Engine, ForceBalance, PhaseTimers, State};
 use crate::math::{Aabb, Vec3};
 use crate::particles::{ParticleKind, Particles};
 use crate::physics::fluid::sphere_volume_m3;
 use crate::scene::{Scene, Wall};
 use anyhow::{bail, Context};
+use indicatif::ProgressBar;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use record::{Counts, Exit, Record, Snapshot, TrackPoint};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Random stream used by `sparge` (pack uses stream 0).
 pub const SPARGE_STREAM: u64 = 1;
@@ -194,8 +196,15 @@ struct Run {
     record: Record,
     rng: ChaCha8Rng,
     nozzle: Aabb,
+    /// Centre of the nozzle box, m (recorded in checkpoints).
+    nozzle_center_m: Vec3,
+    /// Edge lengths of the nozzle box, m.
+    nozzle_size_m: Vec3,
     surface_z_m: f64,
     interior: Aabb,
+    made_with: MadeWith,
+    /// Bubble-steps of this invocation (bubbles in the box summed over steps).
+    bubble_steps: u64,
 }
 
 /// Buffers reused every step (no allocation in the step loop).
@@ -391,11 +400,6 @@ impl Run {
     }
 }
 
-/// Steps between periodic checkpoints (each with a bubble snapshot).
-fn checkpoint_every_steps(checkpoint_interval_s: f64, dt_s: f64) -> u64 {
-    ((checkpoint_interval_s / dt_s).ceil() as u64).max(1)
-}
-
 /// The time step for the soil skeleton and the bubbles of `config` (probing the
 /// lightest and the largest bubble, since none is in the box yet).
 fn sparge_time_step_s(config: &Config, soil: &Particles, scene: &Scene) -> anyhow::Result<f64> {
@@ -426,7 +430,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     let (config, state, contacts, record, rng_state, provenance) = if options.resume {
         // A finished run resumed is extended: it continues as a longer run would have.
         let extending = input.status == Status::Final;
-        if input.stage != "sparge" {
+        if input.stage != Stage::Sparge {
             bail!(
                 "{source} is not a sparge checkpoint (stage {}), so it cannot be resumed",
                 input.stage
@@ -448,7 +452,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
                 );
             }
             let step = input.state.step;
-            let every = checkpoint_every_steps(new.checkpoint_interval_s, input.state.dt_s);
+            let every = Limits::new(new.max_time_s, new.checkpoint_interval_s, input.state.dt_s).checkpoint_every;
             record::read_record_to_extend(
                 &file,
                 &options.input,
@@ -471,7 +475,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
             super::resumed_provenance(&input.provenance),
         )
     } else {
-        if input.stage != "settle" || input.status != Status::Final {
+        if input.stage != Stage::Settle || input.status != Status::Final {
             bail!(
                 "{source} is not a settled sample (stage {}, {}): sparge starts from the result of settle",
                 input.stage,
@@ -513,10 +517,21 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     let mut rng = ChaCha8Rng::seed_from_u64(rng_state.seed);
     rng.set_stream(rng_state.stream);
     rng.set_word_pos(rng_state.word_pos);
-    let walls = scene.walls.clone();
     let b = &config.r#box;
+    let made_with = MadeWith {
+        config_yaml: config::to_yaml(&config),
+        walls: scene.walls.clone(),
+        provenance,
+    };
+    let nozzle_center_m = Vec3::new(
+        config.sparge.nozzle_center_xy_m[0],
+        config.sparge.nozzle_center_xy_m[1],
+        config.sparge.nozzle_size_m[2] / 2.0,
+    );
     let mut run = Run {
         nozzle: nozzle_box(&config),
+        nozzle_center_m,
+        nozzle_size_m: Vec3::from_array(config.sparge.nozzle_size_m),
         surface_z_m: scene.water.surface_z_m,
         interior: Aabb {
             min_m: Vec3::new(-b.x_m / 2.0, -b.y_m / 2.0, 0.0),
@@ -529,165 +544,134 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         },
         record,
         rng,
+        made_with,
+        bubble_steps: 0,
     };
     let mut engine = Engine::new(scene, state, contacts);
     create_parent_dir(&options.output)?;
-    let periodic = periodic_path(&options.output);
-    let config_yaml = config::to_yaml(&run.config);
-    let nozzle_center = Vec3::new(
-        run.config.sparge.nozzle_center_xy_m[0],
-        run.config.sparge.nozzle_center_xy_m[1],
-        run.config.sparge.nozzle_size_m[2] / 2.0,
-    );
-    let nozzle_size = Vec3::from_array(run.config.sparge.nozzle_size_m);
-    let mode = nozzle_mode_name(run.config.sparge.nozzle_mode);
-    let write =
-        |path: &Path, engine: &Engine, run: &Run, status: Status, force: bool| -> anyhow::Result<()> {
-            let counts = run.counts(engine);
-            let i = &run.record.injection;
-            let measurements = BTreeMap::from([
-                ("requested".to_string(), i.requested as f64),
-                ("injected".to_string(), counts.injected as f64),
-                ("dropped".to_string(), i.dropped as f64),
-                ("vented".to_string(), counts.vented as f64),
-                ("in_box".to_string(), counts.in_box as f64),
-                ("lost".to_string(), counts.lost as f64),
-                ("removed_soil".to_string(), i.removed_soil as f64),
-            ]);
-            let ckpt = Checkpoint {
-                stage: "sparge".into(),
-                status,
-                config_yaml: config_yaml.clone(),
-                state: engine.state.clone(),
-                contacts: engine.contact_state(),
-                walls: walls.clone(),
-                rng: Some(RngState {
-                    seed: run.config.seed,
-                    stream: SPARGE_STREAM,
-                    word_pos: run.rng.get_word_pos(),
-                }),
-                provenance: provenance.clone(),
-                measurements,
-            };
-            checkpoint::write_with(path, &ckpt, force, |file| {
-                record::write_record(file, &run.record, nozzle_center, nozzle_size, mode)
-            })
-            .with_context(|| format!("writing {}", path.display()))?;
-            crate::xdmf::write_xdmf_sidecar(path)?;
-            Ok(())
-        };
     if !options.resume {
         // A last good checkpoint exists from the first step on.
-        write(&periodic, &engine, &run, Status::Periodic, true)?;
-        run.record.snapshots_written_to(&periodic);
+        let periodic = periodic_path(&options.output);
+        run.write(&engine, &periodic, Status::Periodic, true)?;
+    }
+    let s = &run.config.sparge;
+    let limits = Limits::new(s.max_time_s, s.checkpoint_interval_s, engine.state.dt_s);
+    let driven = driver::drive(&mut run, &mut engine, options, limits)?;
+    let report = report(
+        &engine,
+        &run,
+        driven.written.clone(),
+        driven.wall_time,
+        driven.output_time,
+        run.bubble_steps,
+    );
+    Ok(match driven.paused_at {
+        Some(step) => SpargeEnd::Paused {
+            step,
+            periodic: driven.periodic,
+            report,
+        },
+        None => SpargeEnd::Finished(report),
+    })
+}
+
+impl DynamicStage for Run {
+    const NAME: &'static str = "sparge";
+
+    fn before_step(&mut self, engine: &mut Engine) {
+        self.inject(engine);
+        // The ledger holds one entry per bubble in the box: no scan of the particles.
+        self.bubble_steps += self.record.injection.injection_time_s.len() as u64;
     }
 
-    let s = run.config.sparge.clone();
-    let dt = engine.state.dt_s;
-    let max_steps = (s.max_time_s / dt).ceil() as u64;
-    let checkpoint_every = checkpoint_every_steps(s.checkpoint_interval_s, dt);
-    let bar = super::progress::stage_bar("sparge", max_steps, engine.state.step, dt);
-    let started = Instant::now();
-    let _listening = super::interrupt::listen();
-    let mut progress = super::progress::ProgressLog::new(engine.state.step);
-    let mut output_time = Duration::ZERO;
-    let mut bubble_steps = 0u64;
-    while engine.state.step < max_steps && s.max_vented.is_none_or(|n| (run.record.exits.len() as u64) < n) {
-        run.inject(&mut engine);
-        // The ledger holds one entry per bubble in the box: no scan of the particles.
-        bubble_steps += run.record.injection.injection_time_s.len() as u64;
-        if let Err(instability) = engine.step(false) {
-            bar.abandon();
-            bail!(
-                "{instability}\nnothing was written for this state; the last good checkpoint is {}",
-                periodic.display()
-            );
-        }
-        run.vent(&mut engine);
-        let t_out = Instant::now();
+    fn after_step(&mut self, engine: &mut Engine, _: Option<ForceBalance>, _: &ProgressBar) -> Flow {
+        self.vent(engine);
+        Flow::Continue
+    }
+
+    fn done(&self) -> bool {
+        let vented = self.record.exits.len() as u64;
+        self.config.sparge.max_vented.is_some_and(|n| vented >= n)
+    }
+
+    fn record(&mut self, engine: &Engine, bar: &ProgressBar) {
         let step = engine.state.step;
+        let s = &self.config.sparge;
         if step % s.trajectory_every_steps == 0 {
-            run.track(&engine);
+            self.track(engine);
         }
-        if step % s.counters_every_steps == 0 {
-            let c = run.counts(&engine);
-            run.record.counters.push((engine.state.time_s, c));
+        if step % self.config.sparge.counters_every_steps == 0 {
+            let c = self.counts(engine);
+            self.record.counters.push((engine.state.time_s, c));
             bar.set_message(format!(
                 "injected {} vented {} in box {}",
                 c.injected, c.vented, c.in_box
             ));
         }
-        if step % 256 == 0 {
-            bar.set_position(step);
-            let details = match run.record.counters.last() {
-                Some((_, c)) => format!(
-                    "injected {}, in the box {}, vented {}",
-                    c.injected, c.in_box, c.vented
-                ),
-                None => "no counters yet".to_string(),
-            };
-            progress.tick(
-                "sparge",
-                step,
-                max_steps,
-                engine.state.time_s,
-                s.max_time_s,
-                &details,
-            );
-        }
-        let pause = options.stop_at_step == Some(step)
-            || options.wall_time_limit.is_some_and(|l| started.elapsed() >= l)
-            || super::interrupt::stop_requested();
-        if step % checkpoint_every == 0 || pause {
-            // Snapshots at the checkpoint interval only: a pause must not add one,
-            // or a split run's result would differ from an uninterrupted one.
-            if step % checkpoint_every == 0 {
-                run.snapshot(&engine);
-            }
-            write(&periodic, &engine, &run, Status::Periodic, true)?;
-            run.record.snapshots_written_to(&periodic);
-        }
-        output_time += t_out.elapsed();
-        if pause {
-            bar.abandon();
-            let report = report(
-                &engine,
-                &run,
-                periodic.clone(),
-                started.elapsed(),
-                output_time,
-                bubble_steps,
-            );
-            return Ok(SpargeEnd::Paused {
-                step,
-                periodic,
-                report,
-            });
+    }
+
+    fn details(&self) -> String {
+        match self.record.counters.last() {
+            Some((_, c)) => format!(
+                "injected {}, in the box {}, vented {}",
+                c.injected, c.in_box, c.vented
+            ),
+            None => "no counters yet".to_string(),
         }
     }
-    bar.finish_and_clear();
-    let t_out = Instant::now();
-    let c = run.counts(&engine);
-    // The last step may already have recorded its counters and snapshot: one row
-    // per time.
-    let now = engine.state.time_s;
-    if run.record.counters.last().is_none_or(|row| row.0 != now) {
-        run.record.counters.push((now, c));
+
+    /// Snapshots at the checkpoint interval only: a pause must not add one, or a
+    /// split run's result would differ from an uninterrupted one.
+    fn on_interval(&mut self, engine: &Engine) {
+        self.snapshot(engine);
     }
-    if run.record.last_snapshot_time_s().is_none_or(|t| t != now) {
-        run.snapshot(&engine);
+
+    /// The last step may already have recorded its counters and snapshot: one row
+    /// per time.
+    fn finish(&mut self, engine: &Engine) {
+        let c = self.counts(engine);
+        let now = engine.state.time_s;
+        if self.record.counters.last().is_none_or(|row| row.0 != now) {
+            self.record.counters.push((now, c));
+        }
+        if self.record.last_snapshot_time_s().is_none_or(|t| t != now) {
+            self.snapshot(engine);
+        }
     }
-    write(&options.output, &engine, &run, Status::Final, options.force)?;
-    remove_periodic(&periodic)?;
-    output_time += t_out.elapsed();
-    Ok(SpargeEnd::Finished(report(
-        &engine,
-        &run,
-        options.output.clone(),
-        started.elapsed(),
-        output_time,
-        bubble_steps,
-    )))
+
+    fn write(&mut self, engine: &Engine, path: &Path, status: Status, force: bool) -> anyhow::Result<()> {
+        let counts = self.counts(engine);
+        let i = &self.record.injection;
+        let measurements = BTreeMap::from([
+            ("requested".to_string(), i.requested as f64),
+            ("injected".to_string(), counts.injected as f64),
+            ("dropped".to_string(), i.dropped as f64),
+            ("vented".to_string(), counts.vented as f64),
+            ("in_box".to_string(), counts.in_box as f64),
+            ("lost".to_string(), counts.lost as f64),
+            ("removed_soil".to_string(), i.removed_soil as f64),
+        ]);
+        let rng = RngState {
+            seed: self.config.seed,
+            stream: SPARGE_STREAM,
+            word_pos: self.rng.get_word_pos(),
+        };
+        let ckpt = self
+            .made_with
+            .checkpoint(Stage::Sparge, status, engine, Some(rng), measurements);
+        let (center, size) = (self.nozzle_center_m, self.nozzle_size_m);
+        let mode = nozzle_mode_name(self.config.sparge.nozzle_mode);
+        checkpoint::write_with(path, &ckpt, force, |file| {
+            record::write_record(file, &self.record, center, size, mode)
+        })
+        .with_context(|| format!("writing {}", path.display()))?;
+        crate::xdmf::write_xdmf_sidecar(path)?;
+        if status == Status::Periodic {
+            // Later checkpoints copy the snapshots written so far from this file.
+            self.record.snapshots_written_to(path);
+        }
+        Ok(())
+    }
 }
 
 /// The report of a run so far, its result in `output`.

@@ -1,0 +1,238 @@
+//! The loop of the dynamic stages (`settle`, `sparge`): one driver owns what they
+//! share, a stage supplies what is its own.
+//!
+//! The driver owns the step limit, the progress bar and log, pausing (at a step,
+//! after a wall-time limit, or on a signal) with a fresh periodic checkpoint, the
+//! periodic checkpoints at the stage's interval, the instability message (naming
+//! the last good checkpoint; nothing is written for a bad state), the final write
+//! and the removal of the superseded periodic checkpoint.
+//!
+//! A stage implements [`DynamicStage`]: its step hooks (`before_step`,
+//! `after_step`), its stop rule (`after_step` returning [`Flow::Stop`], and
+//! `done`), what it records between checkpoints (`record`, `on_interval`,
+//! `finish`) and how it writes a checkpoint with its own groups (`write`). One step
+//! of the loop, in order: `before_step` → `Engine::step` → `after_step` → `record`
+//! → progress → pause check → `on_interval` and a periodic checkpoint (every
+//! `checkpoint_every` steps; on a pause, the checkpoint alone).
+//! To add a dynamic stage, implement the trait and call [`drive`].
+
+use super::{periodic_path, progress, remove_periodic, StageOptions};
+use crate::checkpoint::{Checkpoint, Provenance, RngState, Stage, Status};
+use crate::engine::{Engine, ForceBalance};
+use crate::scene::Wall;
+use anyhow::bail;
+use indicatif::ProgressBar;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// What a stage's `after_step` decides.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Flow {
+    /// Take the next step.
+    Continue,
+    /// The stage's stop rule is met: finish now (no periodic checkpoint of this step).
+    Stop,
+}
+
+/// The bounds of a run, from the stage's configuration and the time step.
+#[derive(Clone, Copy, Debug)]
+pub struct Limits {
+    /// The run ends at this step (its maximum time), s.
+    pub max_steps: u64,
+    /// The maximum time, for the progress log, s.
+    pub max_time_s: f64,
+    /// Steps between periodic checkpoints (at least 1).
+    pub checkpoint_every: u64,
+}
+
+impl Limits {
+    /// The limits of a run of at most `max_time_s` with a periodic checkpoint every
+    /// `checkpoint_interval_s`, at the step `dt_s`.
+    pub fn new(max_time_s: f64, checkpoint_interval_s: f64, dt_s: f64) -> Self {
+        Limits {
+            max_steps: (max_time_s / dt_s).ceil() as u64,
+            max_time_s,
+            checkpoint_every: ((checkpoint_interval_s / dt_s).ceil() as u64).max(1),
+        }
+    }
+}
+
+/// A dynamic stage as the driver sees it.
+pub trait DynamicStage {
+    /// The stage's name, for the progress bar and log.
+    const NAME: &'static str;
+
+    /// Whether the step about to be taken (`step`, counted from 1) measures the
+    /// force balance.
+    fn measure_balance(&self, _step: u64) -> bool {
+        false
+    }
+
+    /// Before each step (sparge injects the bubbles due).
+    fn before_step(&mut self, _engine: &mut Engine) {}
+
+    /// After each step, with its force balance when measured: the stop rule, and
+    /// changes to the particles (sparge vents, settle changes phase).
+    fn after_step(&mut self, engine: &mut Engine, balance: Option<ForceBalance>, bar: &ProgressBar) -> Flow;
+
+    /// Whether the run is over before the next step, besides the step limit.
+    fn done(&self) -> bool {
+        false
+    }
+
+    /// What the stage records after a step (counted as output time).
+    fn record(&mut self, _engine: &Engine, _bar: &ProgressBar) {}
+
+    /// The details of a progress log line.
+    fn details(&self) -> String;
+
+    /// At every checkpoint interval, before the periodic checkpoint (not on a pause
+    /// off the interval: a split run must record what an uninterrupted one does).
+    fn on_interval(&mut self, _engine: &Engine) {}
+
+    /// Writes a checkpoint of the current state to `path`, with the stage's own
+    /// groups and its XDMF sidecar.
+    fn write(&mut self, engine: &Engine, path: &Path, status: Status, force: bool) -> anyhow::Result<()>;
+
+    /// Before the result is written: what the end of a run adds.
+    fn finish(&mut self, _engine: &Engine) {}
+}
+
+/// What every checkpoint of a run records besides its state: the configuration,
+/// the walls and the provenance.
+#[derive(Clone, Debug)]
+pub struct MadeWith {
+    /// The resolved configuration (`config::to_yaml`).
+    pub config_yaml: String,
+    /// The scene's walls.
+    pub walls: Vec<Wall>,
+    /// The run's provenance.
+    pub provenance: Provenance,
+}
+
+impl MadeWith {
+    /// A checkpoint of `engine`'s state and contact history.
+    pub fn checkpoint(
+        &self,
+        stage: Stage,
+        status: Status,
+        engine: &Engine,
+        rng: Option<RngState>,
+        measurements: BTreeMap<String, f64>,
+    ) -> Checkpoint {
+        Checkpoint {
+            stage,
+            status,
+            config_yaml: self.config_yaml.clone(),
+            state: engine.state.clone(),
+            contacts: engine.contact_state(),
+            walls: self.walls.clone(),
+            rng,
+            provenance: self.provenance.clone(),
+            measurements,
+        }
+    }
+}
+
+/// How a driven run ended, with what the driver measured of it.
+#[derive(Clone, Debug)]
+pub struct Driven {
+    /// `Some(step)` when the run paused at that step with a periodic checkpoint;
+    /// `None` when it finished and the result was written.
+    pub paused_at: Option<u64>,
+    /// The file written last: the periodic checkpoint, or the result.
+    pub written: PathBuf,
+    /// The periodic checkpoint's path.
+    pub periodic: PathBuf,
+    /// The first step of this invocation.
+    pub first_step: u64,
+    /// Wall time of this invocation.
+    pub wall_time: Duration,
+    /// Time spent recording and writing checkpoints.
+    pub output_time: Duration,
+}
+
+/// Runs `stage` on `engine` until its stop rule, the step limit or a pause.
+pub fn drive<S: DynamicStage>(
+    stage: &mut S,
+    engine: &mut Engine,
+    options: &StageOptions,
+    limits: Limits,
+) -> anyhow::Result<Driven> {
+    let periodic = periodic_path(&options.output);
+    let first_step = engine.state.step;
+    let bar = progress::stage_bar(S::NAME, limits.max_steps, first_step, engine.state.dt_s);
+    let started = Instant::now();
+    let _listening = super::interrupt::listen();
+    let mut log = progress::ProgressLog::new(first_step);
+    let mut output_time = Duration::ZERO;
+    let driven = |paused_at, written: &Path, output_time| Driven {
+        paused_at,
+        written: written.to_path_buf(),
+        periodic: periodic.clone(),
+        first_step,
+        wall_time: started.elapsed(),
+        output_time,
+    };
+    while engine.state.step < limits.max_steps && !stage.done() {
+        stage.before_step(engine);
+        let measure = stage.measure_balance(engine.state.step + 1);
+        let balance = match engine.step(measure) {
+            Ok(b) => b,
+            Err(instability) => {
+                bar.abandon();
+                let last_good = if periodic.exists() {
+                    &periodic
+                } else {
+                    &options.input
+                };
+                bail!(
+                    "{instability}\nnothing was written for this state; the last good checkpoint is {}",
+                    last_good.display()
+                );
+            }
+        };
+        if stage.after_step(engine, balance, &bar) == Flow::Stop {
+            break;
+        }
+        let t_out = Instant::now();
+        stage.record(engine, &bar);
+        let step = engine.state.step;
+        if step % 256 == 0 {
+            bar.set_position(step);
+            log.tick(
+                S::NAME,
+                step,
+                limits.max_steps,
+                engine.state.time_s,
+                limits.max_time_s,
+                &stage.details(),
+            );
+        }
+        let pause = options.stop_at_step == Some(step)
+            || options
+                .wall_time_limit
+                .is_some_and(|limit| started.elapsed() >= limit)
+            || super::interrupt::stop_requested();
+        let on_interval = step % limits.checkpoint_every == 0;
+        if on_interval {
+            stage.on_interval(engine);
+        }
+        if on_interval || pause {
+            stage.write(engine, &periodic, Status::Periodic, true)?;
+        }
+        output_time += t_out.elapsed();
+        if pause {
+            bar.abandon();
+            return Ok(driven(Some(step), &periodic, output_time));
+        }
+    }
+    bar.finish_and_clear();
+    let t_out = Instant::now();
+    stage.finish(engine);
+    stage.write(engine, &options.output, Status::Final, options.force)?;
+    remove_periodic(&periodic)?;
+    output_time += t_out.elapsed();
+    Ok(driven(None, &options.output, output_time))
+}
