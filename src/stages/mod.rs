@@ -1,11 +1,13 @@
 //! Pipeline stages, each thin over the shared engine: `pack` (RSA placement),
-//! `settle` (gravity settling to equilibrium), `pipeline` (runs a whole pipeline
-//! file, skipping stages that are up to date).
+//! `settle` (gravity settling to equilibrium), `sparge` (bubbles through the fixed
+//! soil), `pipeline` (runs a whole pipeline file, skipping stages that are up to
+//! date). The dynamic stages (settle, sparge) run in one loop, `driver`.
 //!
 //! Helpers shared by the stages live here: provenance of a child checkpoint, the
 //! refusal to overwrite a result without `--force`, and (`interrupt`) pausing on a
 //! signal.
 
+pub mod driver;
 pub mod interrupt;
 pub mod pack;
 pub mod pipeline;
@@ -16,6 +18,9 @@ pub mod target;
 
 use crate::checkpoint::{self, Checkpoint, Provenance};
 use crate::config::Config;
+use crate::engine::{self, TimeStepError};
+use crate::particles::Particles;
+use crate::scene::Scene;
 use anyhow::{bail, Context};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -161,8 +166,20 @@ pub fn child_provenance(
             checkpoint::file_sha256(parent_path)
                 .with_context(|| format!("checksumming {}", parent_path.display()))?,
         ),
-        parent_stage: Some(parent.stage.clone()),
+        parent_stage: Some(parent.stage.to_string()),
         ..new_run_provenance(seed)
+    })
+}
+
+/// The time step of `config` for these particles in `scene`
+/// ([`engine::choose_time_step_s`]); a fixed step above the stable limit is an
+/// error naming its key.
+pub fn time_step_s(config: &Config, particles: &Particles, scene: &Scene) -> anyhow::Result<f64> {
+    engine::choose_time_step_s(&config.numerics.time_step, particles, scene).map_err(|e| match e {
+        TimeStepError::AboveCritical { .. } => {
+            crate::config::key_error("configuration", None, "numerics.time_step.dt_s", e.to_string()).into()
+        }
+        TimeStepError::NothingMoves => e.into(),
     })
 }
 
