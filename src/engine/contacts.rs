@@ -39,6 +39,36 @@ struct SlotForce {
     torque_on_j_n_m: Vec3,
 }
 
+/// What the step reads of a frictionless contact: its normal spring and dashpot
+/// (16 bytes, against the 56 of the whole coefficients; in a crowd of bubbles the
+/// coefficients of the touching slots were the step's largest stream of memory).
+#[derive(Clone, Copy, Debug, Default)]
+struct NormalTerms {
+    /// k_n, N/m.
+    stiffness_n_m: f64,
+    /// c_n, N s/m.
+    damping_n_s_m: f64,
+}
+
+impl NormalTerms {
+    fn of(c: &ContactCoefficients) -> Self {
+        NormalTerms {
+            stiffness_n_m: c.normal_stiffness_n_m,
+            damping_n_s_m: c.normal_damping_n_s_m,
+        }
+    }
+
+    /// Coefficients with these two terms and nothing else, for `normal_force_on_i_n`.
+    #[inline]
+    fn coefficients(&self) -> ContactCoefficients {
+        ContactCoefficients {
+            normal_stiffness_n_m: self.stiffness_n_m,
+            normal_damping_n_s_m: self.damping_n_s_m,
+            ..ContactCoefficients::default()
+        }
+    }
+}
+
 /// Candidate contacts as parallel arrays, entry k of each belonging to slot k.
 #[derive(Debug, Default)]
 struct SlotTable<K> {
@@ -46,7 +76,14 @@ struct SlotTable<K> {
     body: Vec<(u32, u32)>,
     key: Vec<K>,
     touching: Vec<bool>,
+    /// `coefficients[k].is_frictionless()`.
+    frictionless: Vec<bool>,
+    /// The normal terms of `coefficients[k]`.
+    normal: Vec<NormalTerms>,
+    /// Not kept for a frictionless slot after a merge (see `merge_slots_by_body`):
+    /// read only when `frictionless[k]` is false.
     coefficients: Vec<ContactCoefficients>,
+    /// As `coefficients` (a frictionless contact has no history).
     history: Vec<ContactHistory>,
 }
 
@@ -64,10 +101,13 @@ impl<K: Copy> SlotTable<K> {
         self.body.clear();
         self.key.clear();
         self.touching.clear();
+        self.frictionless.clear();
+        self.normal.clear();
         self.coefficients.clear();
         self.history.clear();
     }
 
+    #[inline]
     fn push(
         &mut self,
         body: (u32, u32),
@@ -79,6 +119,8 @@ impl<K: Copy> SlotTable<K> {
         self.body.push(body);
         self.key.push(key);
         self.touching.push(touching);
+        self.frictionless.push(coefficients.is_frictionless());
+        self.normal.push(NormalTerms::of(&coefficients));
         self.coefficients.push(coefficients);
         self.history.push(history);
     }
@@ -91,6 +133,8 @@ impl<K: Copy> SlotTable<K> {
                 self.body[kept] = renumber(self.body[k]);
                 self.key[kept] = self.key[k];
                 self.touching[kept] = self.touching[k];
+                self.frictionless[kept] = self.frictionless[k];
+                self.normal[kept] = self.normal[k];
                 self.coefficients[kept] = self.coefficients[k];
                 self.history[kept] = self.history[k];
                 kept += 1;
@@ -99,6 +143,8 @@ impl<K: Copy> SlotTable<K> {
         self.body.truncate(kept);
         self.key.truncate(kept);
         self.touching.truncate(kept);
+        self.frictionless.truncate(kept);
+        self.normal.truncate(kept);
         self.coefficients.truncate(kept);
         self.history.truncate(kept);
     }
@@ -207,6 +253,8 @@ pub struct ContactSlots {
     coefficients_current: bool,
     /// Per share, the forces it owes to earlier shares this step.
     owed: Vec<Vec<Owed>>,
+    /// The wall candidates as slot bodies (workspace of `rebuild`).
+    wall_bodies_scratch: Vec<(u32, u32)>,
 }
 
 /// Fills `out` with one slot per candidate `bodies` (sorted by key, as `old` is):
@@ -241,6 +289,135 @@ fn merge_slots<K: Ord + Copy>(
     }
 }
 
+/// A slot table's arrays over a range of slots, written by index by a merge.
+struct SlotsOut<'a, K> {
+    body: &'a mut [(u32, u32)],
+    key: &'a mut [K],
+    touching: &'a mut [bool],
+    frictionless: &'a mut [bool],
+    normal: &'a mut [NormalTerms],
+    coefficients: &'a mut [ContactCoefficients],
+    history: &'a mut [ContactHistory],
+}
+
+impl<'a, K> SlotsOut<'a, K> {
+    /// Slots `..k` and `k..`.
+    fn split_at(self, k: usize) -> (Self, Self) {
+        let (body, body_b) = self.body.split_at_mut(k);
+        let (key, key_b) = self.key.split_at_mut(k);
+        let (touching, touching_b) = self.touching.split_at_mut(k);
+        let (frictionless, frictionless_b) = self.frictionless.split_at_mut(k);
+        let (normal, normal_b) = self.normal.split_at_mut(k);
+        let (coefficients, coefficients_b) = self.coefficients.split_at_mut(k);
+        let (history, history_b) = self.history.split_at_mut(k);
+        (
+            SlotsOut { body, key, touching, frictionless, normal, coefficients, history },
+            SlotsOut {
+                body: body_b,
+                key: key_b,
+                touching: touching_b,
+                frictionless: frictionless_b,
+                normal: normal_b,
+                coefficients: coefficients_b,
+                history: history_b,
+            },
+        )
+    }
+}
+
+impl<K: Copy + Default> SlotTable<K> {
+    /// All slots, `n` of them, for a merge to write by index (entries past the old
+    /// length start as defaults).
+    fn resized(&mut self, n: usize) -> SlotsOut<'_, K> {
+        self.body.resize(n, (0, 0));
+        self.key.resize(n, K::default());
+        self.touching.resize(n, false);
+        self.frictionless.resize(n, false);
+        self.normal.resize(n, NormalTerms::default());
+        self.coefficients.resize(n, ContactCoefficients::default());
+        self.history.resize(n, ContactHistory::default());
+        SlotsOut {
+            body: &mut self.body,
+            key: &mut self.key,
+            touching: &mut self.touching,
+            frictionless: &mut self.frictionless,
+            normal: &mut self.normal,
+            coefficients: &mut self.coefficients,
+            history: &mut self.history,
+        }
+    }
+}
+
+/// [`merge_slots`] for slots whose bodies are current indices (every slot made by
+/// a rebuild, an append or a removal since): a candidate is matched by its bodies,
+/// whose `order` is that of the keys (ids grow with the index), so no id is looked
+/// up. The same slots as [`merge_slots`] with `reuse_coefficients`, except that a
+/// frictionless slot's whole coefficients and history are not copied (never read:
+/// the step reads its normal terms, its history is zero and exported as such), so
+/// that a merge moves 42 bytes of such a slot, not 146. Two halves on two threads
+/// when there are (each writes its own slots: the same slots).
+fn merge_slots_by_body<K: Copy + Default + Send + Sync>(
+    old: &SlotTable<K>,
+    out: &mut SlotTable<K>,
+    bodies: &[(u32, u32)],
+    order: impl Fn((u32, u32)) -> u64 + Sync,
+    key: impl Fn((u32, u32)) -> K + Sync,
+    fresh: impl Fn((u32, u32)) -> ContactCoefficients + Sync,
+) {
+    let out = out.resized(bodies.len());
+    if rayon::current_num_threads() < 2 || bodies.len() < 4 * super::MIN_CHUNK {
+        merge_range(old, 0, bodies, out, &order, &key, &fresh);
+        return;
+    }
+    let mid = bodies.len() / 2;
+    let old_mid = old.body.partition_point(|&b| order(b) < order(bodies[mid]));
+    let (first, second) = out.split_at(mid);
+    rayon::join(
+        || merge_range(old, 0, &bodies[..mid], first, &order, &key, &fresh),
+        || merge_range(old, old_mid, &bodies[mid..], second, &order, &key, &fresh),
+    );
+}
+
+/// One stretch of [`merge_slots_by_body`]: `bodies` into `out` (as long), the old
+/// slots searched from `o`, the first whose order is not below `bodies[0]`'s.
+fn merge_range<K: Copy>(
+    old: &SlotTable<K>,
+    mut o: usize,
+    bodies: &[(u32, u32)],
+    out: SlotsOut<'_, K>,
+    order: &impl Fn((u32, u32)) -> u64,
+    key: &impl Fn((u32, u32)) -> K,
+    fresh: &impl Fn((u32, u32)) -> ContactCoefficients,
+) {
+    for (k, &b) in bodies.iter().enumerate() {
+        let rank = order(b);
+        while o < old.len() && order(old.body[o]) < rank {
+            o += 1;
+        }
+        out.body[k] = b;
+        if o < old.len() && old.body[o] == b {
+            out.key[k] = old.key[o];
+            out.touching[k] = old.touching[o];
+            out.normal[k] = old.normal[o];
+            let frictionless = old.frictionless[o];
+            out.frictionless[k] = frictionless;
+            if !frictionless {
+                out.coefficients[k] = old.coefficients[o];
+                out.history[k] = old.history[o];
+            }
+            o += 1;
+        } else {
+            let c = fresh(b);
+            out.key[k] = key(b);
+            out.touching[k] = false;
+            out.normal[k] = NormalTerms::of(&c);
+            out.frictionless[k] = c.is_frictionless();
+            out.coefficients[k] = c;
+            out.history[k] = ContactHistory::default();
+        }
+    }
+}
+
 impl ContactSlots {
     /// Slots holding only the given history, to be matched at the first rebuild.
     pub fn from_history(history: ContactState) -> Self {
@@ -261,6 +438,9 @@ impl ContactSlots {
                 .walls
                 .push((0, 0), key, true, ContactCoefficients::default(), h);
         }
+        // Placeholder coefficients, not a frictionless contact: the history is kept.
+        slots.pairs.frictionless.fill(false);
+        slots.walls.frictionless.fill(false);
         slots
     }
 
@@ -268,25 +448,52 @@ impl ContactSlots {
     /// (history, and coefficients unless only restored history was held).
     pub fn rebuild(&mut self, list: &NeighbourList, particles: &Particles, scene: &Scene) {
         let p = particles;
-        let reuse = self.coefficients_current;
+        let pair_key = |(i, j): (u32, u32)| [p.id[j as usize], p.id[i as usize]];
+        let wall_key = |(i, w): (u32, u32)| (p.id[i as usize], w as u16);
+        let pair_fresh = |(i, j): (u32, u32)| pair_coefficients(i, j, p, scene);
+        let wall_fresh = |(i, _): (u32, u32)| wall_coefficients(i, p, scene);
+        self.wall_bodies_scratch.clear();
+        self.wall_bodies_scratch
+            .extend(list.wall_pairs.iter().map(|&(i, w)| (i, w as u32)));
         std::mem::swap(&mut self.pairs, &mut self.spare_pairs);
-        merge_slots(
-            &self.spare_pairs,
-            &mut self.pairs,
-            list.pairs.iter().copied(),
-            reuse,
-            |(i, j)| [p.id[j as usize], p.id[i as usize]],
-            |(i, j)| pair_coefficients(i, j, p, scene),
-        );
         std::mem::swap(&mut self.walls, &mut self.spare_walls);
-        merge_slots(
-            &self.spare_walls,
-            &mut self.walls,
-            list.wall_pairs.iter().map(|&(i, w)| (i, w as u32)),
-            reuse,
-            |(i, w)| (p.id[i as usize], w as u16),
-            |(i, _)| wall_coefficients(i, p, scene),
-        );
+        if self.coefficients_current {
+            let pair_order = |(i, j): (u32, u32)| ((j as u64) << 32) | i as u64;
+            let wall_order = |(i, w): (u32, u32)| ((i as u64) << 32) | w as u64;
+            merge_slots_by_body(
+                &self.spare_pairs,
+                &mut self.pairs,
+                &list.pairs,
+                pair_order,
+                pair_key,
+                pair_fresh,
+            );
+            merge_slots_by_body(
+                &self.spare_walls,
+                &mut self.walls,
+                &self.wall_bodies_scratch,
+                wall_order,
+                wall_key,
+                wall_fresh,
+            );
+        } else {
+            merge_slots(
+                &self.spare_pairs,
+                &mut self.pairs,
+                list.pairs.iter().copied(),
+                false,
+                pair_key,
+                pair_fresh,
+            );
+            merge_slots(
+                &self.spare_walls,
+                &mut self.walls,
+                self.wall_bodies_scratch.iter().copied(),
+                false,
+                wall_key,
+                wall_fresh,
+            );
+        }
         self.coefficients_current = true;
     }
 
@@ -365,7 +572,7 @@ impl ContactSlots {
         self.owed.resize_with(shares.list().len(), Vec::new);
         let sums = sums.disjoint();
         let t = &mut self.pairs;
-        let (body, coefficients) = (&t.body, &t.coefficients);
+        let (body, terms) = (&t.body, SlotTerms { frictionless: &t.frictionless, normal: &t.normal, coefficients: &t.coefficients });
         let (history, touching, owed) = (
             Disjoint::new(&mut t.history),
             Disjoint::new(&mut t.touching),
@@ -388,7 +595,7 @@ impl ContactSlots {
                 let Some(f) = pair_force(
                     p,
                     body[slot],
-                    &coefficients[slot],
+                    terms.at(slot),
                     &mut history[k],
                     &mut touching[k],
                     dt_s,
@@ -411,7 +618,7 @@ impl ContactSlots {
             }
         });
         let t = &mut self.walls;
-        let (body, coefficients) = (&t.body, &t.coefficients);
+        let (body, terms) = (&t.body, SlotTerms { frictionless: &t.frictionless, normal: &t.normal, coefficients: &t.coefficients });
         let (history, touching, owed) = (
             Disjoint::new(&mut t.history),
             Disjoint::new(&mut t.touching),
@@ -439,7 +646,7 @@ impl ContactSlots {
                     p,
                     &scene.walls,
                     body[slot],
-                    &coefficients[slot],
+                    terms.at(slot),
                     &mut history[k],
                     &mut touching[k],
                     dt_s,
@@ -456,17 +663,27 @@ impl ContactSlots {
         });
     }
 
-    /// History of the touching contacts, by id.
+    /// History of the touching contacts, by id (zero for a frictionless one).
     pub fn export(&self) -> ContactState {
         let (pairs, walls) = (&self.pairs, &self.walls);
+        let history = |frictionless: bool, h: &ContactHistory| {
+            if frictionless {
+                ContactHistory::default()
+            } else {
+                *h
+            }
+        };
         ContactState {
             pairs: pairs
                 .touching_slots()
-                .map(|k| ([pairs.key[k][1], pairs.key[k][0]], pairs.history[k]))
+                .map(|k| {
+                    let h = history(pairs.frictionless[k], &pairs.history[k]);
+                    ([pairs.key[k][1], pairs.key[k][0]], h)
+                })
                 .collect(),
             walls: walls
                 .touching_slots()
-                .map(|k| (walls.key[k], walls.history[k]))
+                .map(|k| (walls.key[k], history(walls.frictionless[k], &walls.history[k])))
                 .collect(),
         }
     }
@@ -491,13 +708,42 @@ impl ContactSlots {
     }
 }
 
+/// The coefficient arrays of a slot table, read by the step.
+#[derive(Clone, Copy)]
+struct SlotTerms<'a> {
+    frictionless: &'a [bool],
+    normal: &'a [NormalTerms],
+    coefficients: &'a [ContactCoefficients],
+}
+
+impl<'a> SlotTerms<'a> {
+
+    /// Slot k's terms (its whole coefficients are read only if it has friction).
+    #[inline]
+    fn at(&self, k: usize) -> Terms<'a> {
+        Terms {
+            frictionless: self.frictionless[k],
+            normal: &self.normal[k],
+            coefficients: &self.coefficients[k],
+        }
+    }
+}
+
+/// One slot's coefficients as the force law reads them.
+#[derive(Clone, Copy)]
+struct Terms<'a> {
+    frictionless: bool,
+    normal: &'a NormalTerms,
+    coefficients: &'a ContactCoefficients,
+}
+
 /// The rolling-resistance linear law on pair (i, j) this step: `None` when apart
 /// (see [`separate`]), else the force on both bodies.
 #[inline]
 fn pair_force(
     p: &Particles,
     (i, j): (u32, u32),
-    coefficients: &ContactCoefficients,
+    terms: Terms<'_>,
     history: &mut ContactHistory,
     touching: &mut bool,
     dt_s: f64,
@@ -519,14 +765,15 @@ fn pair_force(
     }
     let n = d / dist;
     *touching = true;
-    if coefficients.is_frictionless() {
+    if terms.frictionless {
         // No shear, rolling or torque: the history stays zero and the spin is not read.
         let normal_speed = (p.velocity_m_s[j] - p.velocity_m_s[i]).dot(n);
         return Some(SlotForce {
-            force_on_i_n: normal_force_on_i_n(coefficients, n, overlap, normal_speed).0,
+            force_on_i_n: normal_force_on_i_n(&terms.normal.coefficients(), n, overlap, normal_speed).0,
             ..SlotForce::default()
         });
     }
+    let coefficients = terms.coefficients;
     let arm_i = n * (p.radius_m[i] - 0.5 * overlap);
     let arm_j = n * -(p.radius_m[j] - 0.5 * overlap);
     let v_i = p.velocity_m_s[i] + p.angular_velocity_rad_s[i].cross(arm_i);
@@ -551,7 +798,7 @@ fn wall_force(
     p: &Particles,
     walls: &[Wall],
     (i, w): (u32, u32),
-    coefficients: &ContactCoefficients,
+    terms: Terms<'_>,
     history: &mut ContactHistory,
     touching: &mut bool,
     dt_s: f64,
@@ -566,13 +813,14 @@ fn wall_force(
     }
     let n = -inward;
     *touching = true;
-    if coefficients.is_frictionless() {
+    if terms.frictionless {
         let normal_speed = (-p.velocity_m_s[i]).dot(n);
         return Some(SlotForce {
-            force_on_i_n: normal_force_on_i_n(coefficients, n, overlap, normal_speed).0,
+            force_on_i_n: normal_force_on_i_n(&terms.normal.coefficients(), n, overlap, normal_speed).0,
             ..SlotForce::default()
         });
     }
+    let coefficients = terms.coefficients;
     let arm_i = n * (p.radius_m[i] - 0.5 * overlap);
     let v_i = p.velocity_m_s[i] + p.angular_velocity_rad_s[i].cross(arm_i);
     let kin = ContactKinematics {
@@ -694,7 +942,7 @@ mod tests {
             if let Some(s) = pair_force(
                 &p,
                 (i, j),
-                &pairs.coefficients[k],
+                SlotTerms { frictionless: &pairs.frictionless, normal: &pairs.normal, coefficients: &pairs.coefficients }.at(k),
                 &mut pairs.history[k],
                 &mut pairs.touching[k],
                 dt,
@@ -721,7 +969,7 @@ mod tests {
                 &p,
                 &scene.walls,
                 (i, w),
-                &walls.coefficients[k],
+                SlotTerms { frictionless: &walls.frictionless, normal: &walls.normal, coefficients: &walls.coefficients }.at(k),
                 &mut walls.history[k],
                 &mut walls.touching[k],
                 dt,
