@@ -28,10 +28,13 @@ use rayon::prelude::*;
 const CHUNK: usize = 256;
 
 /// Most particles re-listed alone. Each re-listing costs a merge of the lists (and
-/// of the contact slots) whatever its size; past a few hundred particles a rebuild
-/// is as cheap (free-flowing bubbles, 34,000 in the box: 256 left 73 rebuilds of
-/// 235 and halved the search time, 2048 bought no more; BENCHMARKS.md).
-const RELIST_LIMIT: usize = 256;
+/// of the contact slots) whatever its size, and checks each re-listed particle
+/// against the loose ones (free-flowing bubbles, 34,000 in the box: 256 left 73
+/// rebuilds of 235 and halved the search time, 2048 bought no more while a slot
+/// merge moved 146 bytes a slot; with 42 a re-listing is several times cheaper
+/// than a rebuild's grid search, and 1024 takes the crowd at the nozzle;
+/// BENCHMARKS.md).
+const RELIST_LIMIT: usize = 1024;
 
 /// Most loose particles (out of the moving grid's cells: re-listed or appended since
 /// the last rebuild) before a rebuild: each re-listing checks them all.
