@@ -42,7 +42,7 @@ struct SlotForce {
 /// What the step reads of a frictionless contact: its normal spring and dashpot
 /// (16 bytes, against the 56 of the whole coefficients; in a crowd of bubbles the
 /// coefficients of the touching slots were the step's largest stream of memory).
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct NormalTerms {
     /// k_n, N/m.
     stiffness_n_m: f64,
@@ -1017,5 +1017,75 @@ mod tests {
                 "{threads} shares"
             );
         }
+    }
+
+    /// The merge by bodies (after a rebuild, with two threads splitting it) keeps
+    /// the slots, history and touching flags that the merge by ids keeps, for
+    /// frictional slots (soil–bubble) and frictionless ones (bubble–bubble).
+    #[test]
+    fn merging_by_bodies_keeps_what_merging_by_ids_keeps() {
+        let mut config = Config::default();
+        config.contacts.bubble_bubble.friction = 0.0;
+        config.contacts.bubble_bubble.rolling_friction = 0.0;
+        let scene = Scene::from_config(&config, 0.0, 0.001);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut p = Particles::default();
+        for id in 0..6200u64 {
+            let (kind, r, fixed) = if id < 200 {
+                (ParticleKind::Soil, 0.004, true)
+            } else {
+                (ParticleKind::Bubble, 0.001, false)
+            };
+            let u = Vec3::new(rng.random(), rng.random(), rng.random());
+            let pos = Vec3::new(-0.02 + 0.04 * u.x, -0.02 + 0.04 * u.y, 0.04 * u.z);
+            let v = Vec3::new(rng.random::<f64>() - 0.5, 0.0, rng.random::<f64>() - 0.5);
+            p.push(id, kind, r, 1e-6, pos, v, fixed);
+        }
+        let mut list = NeighbourList::default();
+        list.rebuild(&p, &scene.walls, scene.skin_m);
+        let n = p.len();
+        let (mut a, mut b) = (ContactSlots::default(), ContactSlots::default());
+        for slots in [&mut a, &mut b] {
+            slots.rebuild(&list, &p, &scene);
+            let mut shares = Shares::default();
+            shares.plan_with(p.fixed_prefix_len(), n, slots.pair_bodies(), slots.wall_bodies(), 1, 1);
+            let mut sums = ContactSums::default();
+            sums.resize(n);
+            for _ in 0..3 {
+                slots.step(&p, &scene, 1e-6, &mut sums, false, &shares);
+            }
+        }
+        for x in &mut p.position_m[200..] {
+            *x += Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, 0.0) * 0.0008;
+        }
+        list.rebuild(&p, &scene.walls, scene.skin_m);
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        assert!(list.pairs.len() > 4 * crate::engine::MIN_CHUNK, "the merge is split");
+        pool.install(|| a.rebuild(&list, &p, &scene));
+        b.coefficients_current = false;
+        b.rebuild(&list, &p, &scene);
+        for (x, y) in [(&a.pairs, &b.pairs)] {
+            assert_eq!((&x.body, &x.key, &x.touching), (&y.body, &y.key, &y.touching));
+            assert_eq!((&x.frictionless, &x.normal), (&y.frictionless, &y.normal));
+            assert!(x.frictionless.iter().any(|&f| f) && x.frictionless.iter().any(|&f| !f));
+            for k in (0..x.len()).filter(|&k| !x.frictionless[k]) {
+                assert_eq!((x.coefficients[k], x.history[k]), (y.coefficients[k], y.history[k]));
+            }
+        }
+        assert_eq!(a.walls.body, b.walls.body);
+        assert_eq!(a.walls.touching, b.walls.touching);
+        let (ea, eb) = (a.export(), b.export());
+        assert!(ea.pairs.iter().any(|(_, h)| *h != ContactHistory::default()));
+        assert_eq!(ea.walls, eb.walls);
+        let zero_if_frictionless = |e: &ContactState| -> Vec<_> {
+            e.pairs
+                .iter()
+                .map(|&(ids, h)| {
+                    let frictionless = ids.iter().all(|&id| id >= 200);
+                    (ids, if frictionless { ContactHistory::default() } else { h })
+                })
+                .collect()
+        };
+        assert_eq!(ea.pairs, zero_if_frictionless(&eb));
     }
 }
