@@ -38,14 +38,29 @@ pub fn bed_height_of(position_m: &[Vec3], radius_m: &[f64], footprint: &Aabb) ->
         ((d.x / cell).ceil() as usize).max(1),
         ((d.y / cell).ceil() as usize).max(1),
     );
-    let mut top = vec![f64::NEG_INFINITY; nx * ny];
-    for (p, r) in position_m.iter().zip(radius_m) {
+    let cell_of = |p: &Vec3| {
         let ix = (((p.x - footprint.min_m.x) / cell).floor().max(0.0) as usize).min(nx - 1);
         let iy = (((p.y - footprint.min_m.y) / cell).floor().max(0.0) as usize).min(ny - 1);
-        let t = &mut top[iy * nx + ix];
-        *t = t.max(p.z + r);
-    }
-    let filled: Vec<f64> = top.into_iter().filter(|t| t.is_finite()).collect();
+        (iy, ix)
+    };
+    // Dense columns while their count is bounded by the grains; else only the
+    // occupied ones, in the same (row-major) order, so the mean has the same bits.
+    let filled: Vec<f64> = if (nx as f64) * (ny as f64) <= 4.0 * position_m.len() as f64 + 65_536.0 {
+        let mut top = vec![f64::NEG_INFINITY; nx * ny];
+        for (p, r) in position_m.iter().zip(radius_m) {
+            let (iy, ix) = cell_of(p);
+            let t = &mut top[iy * nx + ix];
+            *t = t.max(p.z + r);
+        }
+        top.into_iter().filter(|t| t.is_finite()).collect()
+    } else {
+        let mut top = std::collections::BTreeMap::<(usize, usize), f64>::new();
+        for (p, r) in position_m.iter().zip(radius_m) {
+            let t = top.entry(cell_of(p)).or_insert(f64::NEG_INFINITY);
+            *t = t.max(p.z + r);
+        }
+        top.into_values().filter(|t| t.is_finite()).collect()
+    };
     Some(filled.iter().sum::<f64>() / filled.len() as f64)
 }
 

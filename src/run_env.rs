@@ -1,6 +1,8 @@
 //! The environment of a run, for provenance: the date (UTC), the host name and the
 //! worker thread count. Read once per invocation by `stages` into the checkpoint's
-//! provenance (docs/CHECKPOINT.md); never used by the simulation itself.
+//! provenance (docs/CHECKPOINT.md); never used by the simulation itself. Also the
+//! memory this machine has free ([`available_memory_bytes`]), against which a stage
+//! checks its estimate before allocating ([`check_memory`]).
 
 use std::time::{SystemTime, UNIX_EPOCH};
 
@@ -73,4 +75,62 @@ mod tests {
     fn a_host_name_is_never_empty() {
         assert!(!host_name().is_empty());
     }
+}
+
+/// Environment variable that replaces the machine's free memory in
+/// [`available_memory_bytes`] (bytes; tests, or to leave room for other jobs).
+pub const MEMORY_LIMIT_ENV: &str = "SPARGE_MEMORY_LIMIT_BYTES";
+
+/// Memory this process may still use, bytes: `SPARGE_MEMORY_LIMIT_BYTES` when set,
+/// else the smaller of `MemAvailable` (`/proc/meminfo`) and the cgroup's
+/// `memory.max`; `None` where neither can be read (no check is then made).
+pub fn available_memory_bytes() -> Option<f64> {
+    if let Some(v) = std::env::var_os(MEMORY_LIMIT_ENV) {
+        return v.to_str().and_then(|v| v.trim().parse::<f64>().ok());
+    }
+    let meminfo = std::fs::read_to_string("/proc/meminfo").ok().and_then(|text| {
+        text.lines()
+            .find_map(|l| l.strip_prefix("MemAvailable:"))
+            .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
+            .map(|kib| kib * 1024.0)
+    });
+    let cgroup = std::fs::read_to_string("/sys/fs/cgroup/memory.max")
+        .ok()
+        .and_then(|v| v.trim().parse::<f64>().ok());
+    match (meminfo, cgroup) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    }
+}
+
+/// Bytes as a short human figure (`21.6 GB`).
+pub fn human_bytes(bytes: f64) -> String {
+    const UNITS: [&str; 7] = ["B", "kB", "MB", "GB", "TB", "PB", "EB"];
+    let mut v = bytes;
+    let mut unit = 0;
+    while v >= 1000.0 && unit + 1 < UNITS.len() {
+        v /= 1000.0;
+        unit += 1;
+    }
+    if v >= 1000.0 {
+        return format!("{bytes:.3e} B");
+    }
+    format!("{v:.1} {}", UNITS[unit])
+}
+
+/// Refuses, before allocating, work whose memory estimate exceeds what this
+/// machine has free: the message gives `what`, the estimate and the free memory.
+pub fn check_memory(what: &str, estimate_bytes: f64) -> Result<(), String> {
+    let Some(available) = available_memory_bytes() else {
+        return Ok(());
+    };
+    if estimate_bytes.is_nan() || estimate_bytes > available {
+        return Err(format!(
+            "{what} needs about {} of memory, but this machine has {} free; refusing before allocating \
+             (a coarser soil.size, a smaller box or pack.region, or a larger machine)",
+            human_bytes(estimate_bytes),
+            human_bytes(available)
+        ));
+    }
+    Ok(())
 }

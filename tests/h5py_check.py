@@ -9,6 +9,8 @@ Usage: python3 tests/h5py_check.py FILE [N M K W]
 Exit status 0 when the file conforms; otherwise every problem is printed.
 Run by tests/h5py_check.rs.
 """
+import hashlib
+import struct
 import sys
 
 import h5py
@@ -129,9 +131,31 @@ def check_datasets(group, label, spec, sizes):
             problem(f"{label}/{name}: {ds.shape[0]} rows but compression {ds.compression!r}, expected gzip")
 
 
+def content_sha256(f):
+    """The checksum of docs/CHECKPOINT.md ("Checksum"), computed independently."""
+    paths = []
+    f.visititems(lambda name, obj: paths.append("/" + name) if isinstance(obj, h5py.Dataset) else None)
+    h = hashlib.sha256()
+    for path in sorted(paths):
+        ds = f[path]
+        if h5py.check_string_dtype(ds.dtype) is not None:
+            tag = "str"
+            values = ds.asstr()[()] if ds.ndim else [ds.asstr()[()]]
+            data = b"".join(struct.pack("<Q", len(v.encode())) + v.encode() for v in np.ravel(values))
+        else:
+            tag = f"{ds.dtype.kind}{ds.dtype.itemsize}"
+            data = np.ascontiguousarray(ds[()]).astype(ds.dtype.newbyteorder("<")).tobytes()
+        h.update(path.encode() + b"\0" + tag.encode() + b"\0")
+        h.update(struct.pack("<Q", ds.ndim) + b"".join(struct.pack("<Q", d) for d in ds.shape))
+        h.update(data)
+    return h.hexdigest()
+
+
 def main(path, expected):
     with h5py.File(path, "r") as f:
         check_attrs(f, "/", ROOT_ATTRS)
+        if "content_sha256" in f.attrs and f.attrs["content_sha256"] != content_sha256(f):
+            problem(f"/: content_sha256 {f.attrs['content_sha256']} differs from the datasets' {content_sha256(f)}")
         if f.attrs.get("format") != FORMAT:
             problem(f"/: format {f.attrs.get('format')!r}, expected {FORMAT!r}")
         if f.attrs.get("schema_version") != SCHEMA_VERSION:

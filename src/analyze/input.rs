@@ -115,6 +115,14 @@ impl SpargeResult {
 
 fn read(path: &Path) -> Result<SpargeResult> {
     let file = hdf5::File::open(path).map_err(|e| anyhow!("cannot open as HDF5: {e}"))?;
+    if let crate::checkpoint::checksum::Verdict::Differs { stored, computed } =
+        crate::checkpoint::checksum::verify(&file).map_err(|e| anyhow!("checking the checksum: {e}"))?
+    {
+        bail!(
+            "the datasets do not match the stored checksum (root attribute `content_sha256` {stored}, computed \
+             {computed}): the file was changed or damaged after it was written"
+        );
+    }
     let stage = str_attr(&file, "stage")?;
     if stage != "sparge" {
         bail!("attribute `stage` is {stage:?}, expected \"sparge\" (analyze reads sparge results)");

@@ -117,9 +117,14 @@ pub struct Checkpoint {
     pub measurements: BTreeMap<String, f64>,
 }
 
+pub mod checksum;
 mod layout;
+pub mod lock;
 mod read;
+pub mod space;
 mod summary;
+pub mod validate;
+pub mod verify;
 mod write;
 
 pub use read::read;
@@ -197,6 +202,25 @@ pub enum CheckpointError {
         found: u64,
         /// Version this program reads ([`SCHEMA_VERSION`]).
         expected: u32,
+    },
+    /// The file system is full (or nearly): nothing was written under the real
+    /// name, the temporary file is removed.
+    #[error(
+        "no space left on {device} writing {}: {free} bytes free, about {needed} needed; the last good checkpoint is \
+         {last_good}",
+        path.display()
+    )]
+    NoSpace {
+        /// The file being written.
+        path: PathBuf,
+        /// Device and mount point.
+        device: String,
+        /// Free bytes.
+        free: u64,
+        /// Estimated bytes needed.
+        needed: u64,
+        /// The last complete checkpoint left.
+        last_good: String,
     },
     /// A file-system operation failed.
     #[error("{}: {action}: {cause}", path.display())]

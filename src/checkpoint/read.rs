@@ -178,7 +178,7 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
         measurements.insert(name, value);
     }
 
-    Ok(Checkpoint {
+    let ckpt = Checkpoint {
         stage,
         status,
         config_yaml,
@@ -196,7 +196,18 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
         rng,
         provenance,
         measurements,
-    })
+    };
+    super::validate::contents(&ckpt).map_err(|what| r.invalid(what))?;
+    if let super::checksum::Verdict::Differs { stored, computed } =
+        super::checksum::verify(&file).map_err(|e| r.hdf5("the datasets for their checksum", e))?
+    {
+        return Err(r.invalid(format!(
+            "the datasets do not match the stored checksum (root attribute `{}` {stored}, computed {computed}): \
+             the file was changed or damaged after it was written",
+            super::checksum::CHECKSUM_ATTR
+        )));
+    }
+    Ok(ckpt)
 }
 
 /// Opens `path` read-only and checks that it is a checkpoint of [`SCHEMA_VERSION`].

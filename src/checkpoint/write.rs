@@ -44,13 +44,28 @@ pub fn write_with(
             path: path.to_path_buf(),
         });
     }
+    let needed = super::space::estimate_bytes(path, ckpt.state.particles.len(), ckpt.contacts.pairs.len());
+    let no_space = |free: u64| CheckpointError::NoSpace {
+        path: path.to_path_buf(),
+        device: super::space::device_of(parent_dir(path)),
+        free,
+        needed,
+        last_good: super::space::last_good(path),
+    };
+    if let Some(free) = super::space::free_bytes(parent_dir(path)).filter(|&f| f < needed) {
+        return Err(no_space(free));
+    }
     let temp = TempFile::new(path)?;
+    // A failure of HDF5 on a full file system is reported as that, in one line.
     let hdf5_err = |action: &str| {
         let action = action.to_string();
-        move |cause| CheckpointError::Hdf5 {
-            path: path.to_path_buf(),
-            action,
-            cause,
+        move |cause| match super::space::free_bytes(parent_dir(path)) {
+            Some(free) if free < 64 * 1024 => no_space(free),
+            _ => CheckpointError::Hdf5 {
+                path: path.to_path_buf(),
+                action,
+                cause,
+            },
         }
     };
     {
@@ -60,6 +75,7 @@ pub fn write_with(
         file.flush().map_err(hdf5_err("flushing"))?;
         file.close().map_err(hdf5_err("closing"))?;
     }
+    super::checksum::stamp(&temp.path).map_err(hdf5_err("recording the checksum of the datasets"))?;
     let io_err = |p: &Path, action| {
         let p = p.to_path_buf();
         move |cause| CheckpointError::Io {

@@ -166,8 +166,16 @@ pub fn child_provenance(
     })
 }
 
-/// Fails early, before any work, when `path` exists and `force` is not set.
+/// Fails early, before any work, when `path` exists and `force` is not set, or is
+/// a directory (with or without `force`).
 pub fn refuse_overwrite(path: &Path, force: bool) -> anyhow::Result<()> {
+    if path.is_dir() {
+        bail!(
+            "{} is a directory; give the output as a file name (e.g. {})",
+            path.display(),
+            path.join("result.h5").display()
+        );
+    }
     if path.exists() && !force {
         bail!("{} exists; pass --force to overwrite it", path.display());
     }
@@ -176,8 +184,11 @@ pub fn refuse_overwrite(path: &Path, force: bool) -> anyhow::Result<()> {
 
 /// Refuses what a dynamic stage must not replace without `--force`: its result, and
 /// (starting afresh) the periodic checkpoint of a paused run, whose progress would be
-/// lost: that one is continued with `--resume`.
-pub fn refuse_overwrite_run(options: &StageOptions) -> anyhow::Result<()> {
+/// lost: that one is continued with `--resume`; and an output that is the input
+/// itself. Then takes the output's lock, held by the caller for the whole run
+/// (`checkpoint::lock`): a second writer of the same output is refused.
+pub fn refuse_overwrite_run(options: &StageOptions) -> anyhow::Result<checkpoint::lock::OutputLock> {
+    crate::checkpoint::lock::refuse_output_is_input(&options.input, &options.output, options.resume)?;
     refuse_overwrite(&options.output, options.force)?;
     let periodic = periodic_path(&options.output);
     if !options.resume && !options.force && periodic.exists() {
@@ -189,7 +200,8 @@ pub fn refuse_overwrite_run(options: &StageOptions) -> anyhow::Result<()> {
             periodic.display()
         );
     }
-    Ok(())
+    create_parent_dir(&options.output)?;
+    checkpoint::lock::OutputLock::acquire(&options.output)
 }
 
 /// Removes a periodic checkpoint superseded by the stage's result, with its

@@ -87,6 +87,9 @@ pub enum PackError {
         /// Attempts made for it.
         attempts: u64,
     },
+    /// The packing would not fit this machine's memory (estimate in the message).
+    #[error("pack: {0}")]
+    TooLarge(String),
     /// The region cannot hold even one grain.
     #[error("pack: the region is smaller than a grain of radius {radius_m} m in some direction")]
     RegionTooSmall {
@@ -112,23 +115,66 @@ pub fn open_volume_m3(config: &Config, region: &Aabb) -> f64 {
     region.volume_m3() - nozzle
 }
 
-/// Uniform grid of placed grain indices, for overlap tests during placement.
+/// Bytes a placed grain takes while packing: its particle row (~100 B), its
+/// entry in the grid, and the slack of growing vectors (a generous estimate).
+pub const PACK_BYTES_PER_GRAIN: f64 = 256.0;
+/// Bytes of one dense grid cell (an empty `Vec<u32>`).
+const DENSE_CELL_BYTES: f64 = 24.0;
+
+/// Grid of placed grain indices, for overlap tests during placement: cells of
+/// edge `2 r_max`, so a grain's neighbours are in the 27 cells around it. Dense
+/// (one vector per cell) when the region has few cells for the grains asked;
+/// else hashed by cell, so that memory follows the grains placed and not the
+/// region's volume (a fine soil in a large region). Both answer every overlap
+/// test the same, so the packing does not depend on which is used.
 struct PlacementGrid {
     origin_m: Vec3,
     cell_m: f64,
     dims: [usize; 3],
-    cells: Vec<Vec<u32>>,
+    cells: Cells,
+}
+
+enum Cells {
+    Dense(Vec<Vec<u32>>),
+    Sparse(std::collections::HashMap<[usize; 3], Vec<u32>>),
 }
 
 impl PlacementGrid {
-    fn new(region: &Aabb, cell_m: f64) -> Self {
+    /// The cell count of a dense grid over `region` (as f64: it may exceed usize).
+    fn dense_cells(region: &Aabb, cell_m: f64) -> f64 {
+        let d = region.max_m - region.min_m;
+        [d.x, d.y, d.z].iter().map(|s| (s / cell_m).ceil().max(1.0)).product()
+    }
+
+    /// Whether a grid for `grains` grains over `region` is kept dense: at most 16
+    /// cells per grain (plus 65,536), where its memory is bounded by the grains.
+    fn dense_for(region: &Aabb, cell_m: f64, grains: usize) -> bool {
+        Self::dense_cells(region, cell_m) <= 16.0 * grains as f64 + 65_536.0
+    }
+
+    /// Estimated bytes of the grid for `grains` grains.
+    fn estimate_bytes(region: &Aabb, cell_m: f64, grains: usize) -> f64 {
+        if Self::dense_for(region, cell_m, grains) {
+            Self::dense_cells(region, cell_m) * DENSE_CELL_BYTES
+        } else {
+            // A hash entry (key, vector, control byte) per occupied cell.
+            grains as f64 * 64.0
+        }
+    }
+
+    fn new(region: &Aabb, cell_m: f64, grains: usize) -> Self {
         let d = region.max_m - region.min_m;
         let dims = [d.x, d.y, d.z].map(|s| ((s / cell_m).ceil() as usize).max(1));
+        let cells = if Self::dense_for(region, cell_m, grains) {
+            Cells::Dense(vec![Vec::new(); dims[0] * dims[1] * dims[2]])
+        } else {
+            Cells::Sparse(std::collections::HashMap::new())
+        };
         PlacementGrid {
             origin_m: region.min_m,
             cell_m,
             dims,
-            cells: vec![Vec::new(); dims[0] * dims[1] * dims[2]],
+            cells,
         }
     }
     fn coords(&self, p: Vec3) -> [usize; 3] {
@@ -144,8 +190,24 @@ impl PlacementGrid {
         (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
     }
     fn insert(&mut self, p: Vec3, i: u32) {
-        let k = self.index(self.coords(p));
-        self.cells[k].push(i);
+        let c = self.coords(p);
+        let k = self.index_if_dense(c);
+        match &mut self.cells {
+            Cells::Dense(cells) => cells[k].push(i),
+            Cells::Sparse(cells) => cells.entry(c).or_default().push(i),
+        }
+    }
+    fn index_if_dense(&self, c: [usize; 3]) -> usize {
+        match self.cells {
+            Cells::Dense(_) => self.index(c),
+            Cells::Sparse(_) => 0,
+        }
+    }
+    fn cell(&self, c: [usize; 3]) -> &[u32] {
+        match &self.cells {
+            Cells::Dense(cells) => &cells[self.index(c)],
+            Cells::Sparse(cells) => cells.get(&c).map_or(&[], Vec::as_slice),
+        }
     }
     fn overlaps(&self, p: Vec3, r: f64, particles: &Particles) -> bool {
         let c = self.coords(p);
@@ -153,7 +215,7 @@ impl PlacementGrid {
         for z in range(2) {
             for y in range(1) {
                 for x in range(0) {
-                    for &j in &self.cells[self.index([x, y, z])] {
+                    for &j in self.cell([x, y, z]) {
                         let j = j as usize;
                         let reach = r + particles.radius_m[j];
                         if (particles.position_m[j] - p).norm_sq() < reach * reach {
@@ -191,9 +253,17 @@ pub fn pack(config: &Config) -> Result<PackOutcome, PackError> {
     if [extent.x, extent.y, extent.z].iter().any(|&e| e <= 2.0 * r_max) {
         return Err(PackError::RegionTooSmall { radius_m: r_max });
     }
+    // The count as a float: a porosity over a fine soil may ask for more grains
+    // than usize holds (the cast in `requested_count` saturates).
+    let grains = match config.pack.amount {
+        PackAmount::Count(n) => n as f64,
+        PackAmount::Porosity(p) => (1.0 - p) * open_m3 / config.soil.size.mean_volume_m3(),
+    };
+    let estimate = grains * PACK_BYTES_PER_GRAIN + PlacementGrid::estimate_bytes(&region, 2.0 * r_max, requested);
+    crate::run_env::check_memory(&format!("packing {grains:.4e} grains"), estimate).map_err(PackError::TooLarge)?;
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     rng.set_stream(PACK_STREAM);
-    let mut grid = PlacementGrid::new(&region, 2.0 * r_max);
+    let mut grid = PlacementGrid::new(&region, 2.0 * r_max, requested);
     let mut particles = Particles::default();
     let mut solid_m3 = 0.0;
     let nozzle = kept_free_nozzle(config);
@@ -243,6 +313,8 @@ pub fn pack(config: &Config) -> Result<PackOutcome, PackError> {
 /// Packs a configuration and writes the `pack` checkpoint to `output`.
 pub fn pack_to_file(config: &Config, output: &Path, force: bool) -> anyhow::Result<PackOutcome> {
     super::refuse_overwrite(output, force)?;
+    super::create_parent_dir(output)?;
+    let _lock = checkpoint::lock::OutputLock::acquire(output)?;
     let provenance = super::new_run_provenance(config.seed);
     let outcome = pack(config)?;
     let mut measurements = BTreeMap::new();

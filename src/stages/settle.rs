@@ -143,7 +143,7 @@ pub fn measure_sample(engine: &Engine, config: &Config) -> BTreeMap<String, f64>
 
 /// Runs `settle`.
 pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
-    refuse_overwrite_run(options)?;
+    let _lock = refuse_overwrite_run(options)?;
     let input =
         checkpoint::read(&options.input).with_context(|| format!("reading {}", options.input.display()))?;
     let (config, state, history, provenance) = if options.resume {
@@ -163,6 +163,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
             super::resumed_provenance(&input.provenance),
         )
     } else {
+        checkpoint::validate::expect_stage(&input, &options.input, "settle", &["pack", "settle"])?;
         let config = match &options.config {
             Some(c) => c.clone(),
             None => config::load_str(&input.config_yaml, &options.input.display().to_string(), &[])?,
@@ -200,6 +201,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         None
     };
     let scene = scene_for(&config, phase, r_min);
+    checkpoint::validate::check_bed_in_box(&state.particles, &scene.walls, &config.r#box, &options.input.display().to_string())?;
     let mut state = state;
     if !options.resume {
         state.dt_s = choose_time_step_s(&config, &state, &scene)?;
@@ -296,7 +298,10 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
             }
             checkpoint::write(&periodic, &snapshot(&engine, Status::Periodic, phase_code), true)
                 .with_context(|| format!("writing {}", periodic.display()))?;
-            crate::xdmf::write_xdmf_sidecar(&periodic)?;
+            // A convenience: a periodic file removed meanwhile must not end the run.
+            if let Err(e) = crate::xdmf::write_xdmf_sidecar(&periodic) {
+                eprintln!("warning: {e:#}; the run goes on");
+            }
         }
         if pause {
             bar.abandon();

@@ -425,7 +425,7 @@ fn sparge_time_step_s(config: &Config, soil: &Particles, scene: &Scene) -> anyho
 
 /// Runs `sparge`.
 pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
-    refuse_overwrite_run(options)?;
+    let _lock = refuse_overwrite_run(options)?;
     let input =
         checkpoint::read(&options.input).with_context(|| format!("reading {}", options.input.display()))?;
     let source = options.input.display().to_string();
@@ -512,6 +512,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     let size = &config.bubble.size;
     let r_min = size.min_radius_m().min(config.soil.size.min_radius_m());
     let scene = Scene::from_config(&config, config.sparge.local_damping, r_min);
+    checkpoint::validate::check_bed_in_box(&state.particles, &scene.walls, &config.r#box, &options.input.display().to_string())?;
     let mut state = state;
     if !options.resume {
         state.dt_s = sparge_time_step_s(&config, &state.particles, &scene)?;
@@ -579,7 +580,14 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
                 record::write_record(file, &run.record, nozzle_center, nozzle_size, mode)
             })
             .with_context(|| format!("writing {}", path.display()))?;
-            crate::xdmf::write_xdmf_sidecar(path)?;
+            // The sidecar of a periodic checkpoint is a convenience: a file removed
+            // meanwhile must not end the run (issue 15).
+            if let Err(e) = crate::xdmf::write_xdmf_sidecar(path) {
+                if status == Status::Final {
+                    return Err(e);
+                }
+                eprintln!("warning: {e:#}; the run goes on");
+            }
             Ok(())
         };
     if !options.resume {

@@ -117,6 +117,21 @@ pub struct SnapshotFile {
     pub count: usize,
     /// Time of the last, s.
     pub last_time_s: f64,
+    /// The file kept open since it was written or read, so that the snapshots
+    /// copied into the next checkpoint are the ones this process wrote even when
+    /// the name was removed or taken by another file meanwhile (issue 15).
+    pub held: HeldFile,
+}
+
+/// An open HDF5 file, or none (then the path is opened when needed). Equal to
+/// any other: it is how the snapshots are reached, not what they are.
+#[derive(Clone, Debug, Default)]
+pub struct HeldFile(pub Option<File>);
+
+impl PartialEq for HeldFile {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 impl Record {
@@ -137,6 +152,7 @@ impl Record {
                 path: path.to_path_buf(),
                 count,
                 last_time_s,
+                held: HeldFile(File::open(path).ok()),
             });
         }
         self.snapshots.clear();
@@ -289,7 +305,10 @@ pub fn write_record(
 /// Copies the snapshot groups of `from` into `to` as stored (H5Ocopy: chunks are
 /// copied without decoding).
 fn copy_snapshots(from: &SnapshotFile, to: &Group) -> hdf5::Result<()> {
-    let source = File::open(&from.path)?;
+    let source = match &from.held.0 {
+        Some(file) => file.clone(),
+        None => File::open(&from.path)?,
+    };
     for k in 0..from.count {
         let (src, dst) = (format!("{SNAPSHOTS}/{k:04}"), format!("{k:04}"));
         let (src_c, dst_c) = (
@@ -430,6 +449,7 @@ fn read_record_parts(
             path: path.to_path_buf(),
             count: names.len(),
             last_time_s,
+            held: HeldFile(Some(file.clone())),
         });
         names.clear();
     }
