@@ -11,6 +11,7 @@
 
 pub mod angle;
 pub mod input;
+pub mod limits;
 pub mod output;
 pub mod plot;
 pub mod roi;
@@ -105,6 +106,7 @@ pub fn analyze(r: &SpargeResult, opt: &AnalyzeOptions) -> Analysis {
 /// figures). Returns the analysis.
 pub fn analyze_file(path: &Path, dir: &Path, opt: &AnalyzeOptions) -> Result<Analysis> {
     let r = SpargeResult::open(path)?;
+    limits::check(&r, opt)?;
     let a = analyze(&r, opt);
     write_outputs(&a, dir, opt)?;
     Ok(a)

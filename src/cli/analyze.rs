@@ -8,6 +8,14 @@ use sparge_pipe::analyze::{self, sweep, AnalyzeOptions, SpargeResult};
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 
+/// Most planes for the aeration angle (`--planes`).
+const MAX_PLANES: usize = 10_000;
+/// Fewest and most time bins (`--rate-bins`): the steady-state test compares 4.
+const MIN_RATE_BINS: usize = 4;
+const MAX_RATE_BINS: usize = 100_000;
+/// Most bootstrap replicates (`--bootstrap`).
+const MAX_BOOTSTRAP: usize = 1_000_000;
+
 /// Arguments of `analyze`.
 #[derive(Debug, clap::Args)]
 pub struct AnalyzeArgs {
@@ -67,6 +75,28 @@ pub fn run(args: AnalyzeArgs) -> Result<()> {
     if !(args.bin_width_m.is_finite() && args.bin_width_m > 0.0) {
         bail!("--bin-width-m must be positive (got {})", args.bin_width_m);
     }
+    if !(1..=MAX_PLANES).contains(&args.planes) {
+        bail!("--planes {}: expected 1 to {MAX_PLANES} planes", args.planes);
+    }
+    if !(MIN_RATE_BINS..=MAX_RATE_BINS).contains(&args.rate_bins) {
+        bail!(
+            "--rate-bins {}: expected {MIN_RATE_BINS} to {MAX_RATE_BINS} bins (the steady-state test needs {MIN_RATE_BINS})",
+            args.rate_bins
+        );
+    }
+    if args.bootstrap > MAX_BOOTSTRAP {
+        bail!("--bootstrap {}: expected at most {MAX_BOOTSTRAP} replicates", args.bootstrap);
+    }
+    if let Some(t) = args.steady_from_s {
+        if !(t.is_finite() && t >= 0.0) {
+            bail!("--steady-from-s {t}: expected a finite time >= 0 s");
+        }
+    }
+    if let Some(h) = args.beam_height_m {
+        if !(h.is_finite() && h >= 0.0) {
+            bail!("--beam-height-m {h}: expected a finite height >= 0 m");
+        }
+    }
     let figures = analyze::plot::FigureStyle {
         size_px: analyze::plot::FigureStyle::parse_size(&args.figure_size)?,
         dpi: args.dpi,
@@ -97,6 +127,7 @@ pub fn run(args: AnalyzeArgs) -> Result<()> {
     let mut entries = Vec::new();
     for (i, path) in args.files.iter().enumerate() {
         let r = SpargeResult::open(path)?;
+        analyze::limits::check(&r, &opt)?;
         let param = match &args.sweep_key {
             Some(k) => sweep::sweep_value(&r, k)?,
             None => i as f64,

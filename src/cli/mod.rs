@@ -8,6 +8,7 @@ mod run;
 mod settle;
 mod sparge;
 mod study;
+mod values;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
@@ -145,7 +146,7 @@ pub struct RunControl {
     #[arg(long)]
     stop_at_step: Option<u64>,
     /// Pause after this many seconds of wall time, writing the periodic checkpoint.
-    #[arg(long)]
+    #[arg(long, value_parser = values::wall_time_s)]
     wall_time_limit_s: Option<f64>,
     /// Also print the wall time per phase and the throughput (BENCHMARKS.md).
     #[arg(long)]

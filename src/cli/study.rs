@@ -42,7 +42,7 @@ struct RunStudyArgs {
     task: Option<usize>,
     /// Pause after this many seconds of wall time (the running stage writes its
     /// periodic checkpoint; the exit status is then 75).
-    #[arg(long)]
+    #[arg(long, value_parser = super::values::wall_time_s)]
     wall_time_limit_s: Option<f64>,
 }
 

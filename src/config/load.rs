@@ -109,6 +109,7 @@ pub fn load_with_source(path: &Path, overrides: &[String]) -> Result<(Config, Co
         value: None,
         message: format!("cannot read configuration: {err}"),
     })?;
+    super::validate::warn_if_empty(&name, &text);
     let source = ConfigSource::new(&name, &text, overrides);
     let config = source.load()?;
     Ok((config, source))

@@ -32,6 +32,23 @@ pub fn validate(config: &Config) -> Result<(), ConfigError> {
     })
 }
 
+/// Warns (stderr) when a configuration file has no content (empty, blank or
+/// only comments): it means every default, which is allowed (`tests/config/good/
+/// empty.yaml`) but more often a mistake (a wrong or truncated file) than a wish.
+/// Writing `{}` asks for the defaults without the warning.
+pub(crate) fn warn_if_empty(source_name: &str, text: &str) {
+    let content = text
+        .lines()
+        .map(str::trim)
+        .any(|l| !l.is_empty() && !l.starts_with('#') && l != "---" && l != "...");
+    if !content {
+        eprintln!(
+            "warning: {source_name}: the configuration is empty (no keys): running with every default \
+             (write `{{}}` to ask for that without this warning)"
+        );
+    }
+}
+
 /// The first broken rule, in file order.
 pub(crate) fn check(c: &Config) -> Check {
     if c.version != CONFIG_VERSION {
@@ -62,6 +79,7 @@ pub(crate) fn check(c: &Config) -> Check {
     check_pack(&c.pack, &c.r#box, &c.soil.size)?;
     check_settle(&c.settle)?;
     check_sparge(&c.sparge, &c.r#box)?;
+    check_bubble_fits_nozzle(&c.bubble.size, &c.sparge)?;
     check_output(&c.output)
 }
 
@@ -314,6 +332,30 @@ fn check_settle(s: &SettleConfig) -> Check {
         s.sampling_margin_radii,
         "largest soil radii",
     )
+}
+
+/// The largest bubble must fit the nozzle box: it is injected wholly inside it
+/// (a larger one would never find room and every injection would be dropped).
+fn check_bubble_fits_nozzle(size: &SizeDistribution, s: &SpargeConfig) -> Check {
+    let diameter = 2.0 * size.max_radius_m();
+    let edge = s.nozzle_size_m.iter().copied().fold(f64::INFINITY, f64::min);
+    if diameter > edge {
+        let (key, r) = match *size {
+            SizeDistribution::Monosize { radius_m } => ("bubble.size.radius_m", radius_m),
+            SizeDistribution::Uniform { max_radius_m, .. } => ("bubble.size.max_radius_m", max_radius_m),
+        };
+        return fail(
+            key,
+            num(r),
+            format!(
+                "a bubble of this radius does not fit the nozzle box (sparge.nozzle_size_m, smallest edge {} m): \
+                 must be <= {} (m, half the smallest edge)",
+                num(edge),
+                num(edge / 2.0)
+            ),
+        );
+    }
+    Ok(())
 }
 
 fn check_sparge(s: &SpargeConfig, b: &BoxConfig) -> Check {
