@@ -119,7 +119,7 @@ pub fn measure_sample(engine: &Engine, config: &Config) -> BTreeMap<String, f64>
 
 /// Runs `settle`.
 pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
-    refuse_overwrite_run(options)?;
+    let _lock = refuse_overwrite_run(options)?;
     let input =
         checkpoint::read(&options.input).with_context(|| format!("reading {}", options.input.display()))?;
     let (config, state, history, provenance) = if options.resume {
@@ -139,6 +139,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
             super::resumed_provenance(&input.provenance),
         )
     } else {
+        checkpoint::validate::expect_stage(&input, &options.input, "settle", &["pack", "settle"])?;
         let config = match &options.config {
             Some(c) => c.clone(),
             None => config::load_str(&input.config_yaml, &options.input.display().to_string(), &[])?,
@@ -176,6 +177,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         None
     };
     let scene = scene_for(&config, phase, r_min);
+    checkpoint::validate::check_bed_in_box(&state.particles, &scene.walls, &config.r#box, &options.input.display().to_string())?;
     let mut state = state;
     if !options.resume {
         state.dt_s = super::time_step_s(&config, &state.particles, &scene)?;
@@ -308,8 +310,7 @@ impl DynamicStage for Settling {
             .made_with
             .checkpoint(Stage::Settle, status, engine, None, measurements);
         checkpoint::write(path, &checkpoint, force).with_context(|| format!("writing {}", path.display()))?;
-        crate::xdmf::write_xdmf_sidecar(path)?;
-        Ok(())
+        super::write_sidecar(path, status)
     }
 }
 

@@ -423,7 +423,7 @@ fn sparge_time_step_s(config: &Config, soil: &Particles, scene: &Scene) -> anyho
 
 /// Runs `sparge`.
 pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
-    refuse_overwrite_run(options)?;
+    let _lock = refuse_overwrite_run(options)?;
     let input =
         checkpoint::read(&options.input).with_context(|| format!("reading {}", options.input.display()))?;
     let source = options.input.display().to_string();
@@ -510,6 +510,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     let size = &config.bubble.size;
     let r_min = size.min_radius_m().min(config.soil.size.min_radius_m());
     let scene = Scene::from_config(&config, config.sparge.local_damping, r_min);
+    checkpoint::validate::check_bed_in_box(&state.particles, &scene.walls, &config.r#box, &options.input.display().to_string())?;
     let mut state = state;
     if !options.resume {
         state.dt_s = sparge_time_step_s(&config, &state.particles, &scene)?;
@@ -665,7 +666,7 @@ impl DynamicStage for Run {
             record::write_record(file, &self.record, center, size, mode)
         })
         .with_context(|| format!("writing {}", path.display()))?;
-        crate::xdmf::write_xdmf_sidecar(path)?;
+        super::write_sidecar(path, status)?;
         if status == Status::Periodic {
             // Later checkpoints copy the snapshots written so far from this file.
             self.record.snapshots_written_to(path);
