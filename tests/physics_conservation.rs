@@ -299,7 +299,7 @@ fn a_damped_settle_loses_energy_on_average() {
     let r = 1e-3;
     let mut particles = Particles::default();
     for (ix, iy, iz) in (0..27).map(|k| (k % 3, (k / 3) % 3, k / 9)) {
-        let jitter = Vec3::new(rng.gen_range(-0.2..0.2), rng.gen_range(-0.2..0.2), 0.0) * r;
+        let jitter = Vec3::new(rng.random_range(-0.2..0.2), rng.random_range(-0.2..0.2), 0.0) * r;
         let x = Vec3::new(ix as f64, iy as f64, iz as f64) * 2.4 * r + Vec3::new(0.0, 0.0, 2.0 * r) + jitter;
         push_sphere(&mut particles, ParticleKind::Soil, r, 1650.0, x, Vec3::ZERO);
     }

@@ -166,7 +166,10 @@ pub(super) fn contents(c: &Checkpoint) -> Result<(), String> {
 /// The first particle whose centre lies more than `tolerance_radii` of its radius
 /// beyond a plane wall of `walls`, described (dataset, row, value, wall).
 pub fn outside_walls(p: &crate::particles::Particles, walls: &[crate::scene::Wall], tolerance_radii: f64) -> Option<String> {
-    for wall in walls {
+    // The box's own planes only: a scene's other walls (the nozzle box, planes a test
+    // builds) may have particles on either side.
+    const BOX_WALLS: [&str; 5] = ["floor", "x_min", "x_max", "y_min", "y_max"];
+    for wall in walls.iter().filter(|w| BOX_WALLS.contains(&w.name.as_str())) {
         let WallShape::Plane { point_m, normal } = wall.shape else { continue };
         for k in 0..p.len() {
             let d = (p.position_m[k] - point_m).dot(normal);

@@ -38,6 +38,29 @@ pub fn write_with(
     force: bool,
     extra: impl FnOnce(&hdf5::File) -> hdf5::Result<()>,
 ) -> Result<(), CheckpointError> {
+    write_inner(path, ckpt, force, extra, false).map(|_| ())
+}
+
+/// Like [`write_with`], and returns the written file open for reading: opened before
+/// it took its name, so it is the file this process wrote even if the name is
+/// removed or taken by another file afterwards (a sparge run copies its earlier
+/// snapshots from it, issue 15).
+pub fn write_with_held(
+    path: &Path,
+    ckpt: &Checkpoint,
+    force: bool,
+    extra: impl FnOnce(&hdf5::File) -> hdf5::Result<()>,
+) -> Result<hdf5::File, CheckpointError> {
+    Ok(write_inner(path, ckpt, force, extra, true)?.expect("held on request"))
+}
+
+fn write_inner(
+    path: &Path,
+    ckpt: &Checkpoint,
+    force: bool,
+    extra: impl FnOnce(&hdf5::File) -> hdf5::Result<()>,
+    hold: bool,
+) -> Result<Option<hdf5::File>, CheckpointError> {
     validate(ckpt).map_err(|e| e.at(path))?;
     if !force && path.exists() {
         return Err(CheckpointError::Exists {
@@ -87,6 +110,10 @@ pub fn write_with(
     std::fs::File::open(&temp.path)
         .and_then(|f| f.sync_all())
         .map_err(io_err(&temp.path, "syncing the temporary file"))?;
+    let held = match hold {
+        true => Some(hdf5::File::open(&temp.path).map_err(hdf5_err("reopening the written file"))?),
+        false => None,
+    };
     if force {
         std::fs::rename(&temp.path, path).map_err(io_err(path, "renaming the temporary file into place"))?;
     } else {
@@ -117,7 +144,7 @@ pub fn write_with(
     std::fs::File::open(dir)
         .and_then(|d| d.sync_all())
         .map_err(io_err(dir, "syncing the directory"))?;
-    Ok(())
+    Ok(held)
 }
 
 /// The directory holding `path` (`.` for a bare file name).

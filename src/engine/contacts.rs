@@ -1060,7 +1060,7 @@ mod tests {
         }
         list.rebuild(&p, &scene.walls, scene.skin_m);
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-        assert!(list.pairs.len() > 4 * crate::engine::MIN_CHUNK, "the merge is split");
+        assert!(list.pairs.len() > 4 * crate::engine::shares::MIN_CHUNK, "the merge is split");
         pool.install(|| a.rebuild(&list, &p, &scene));
         b.coefficients_current = false;
         b.rebuild(&list, &p, &scene);

@@ -148,14 +148,14 @@ impl Record {
 
     /// After a checkpoint with this record was written to `path`: its snapshots are
     /// read from there from now on.
-    pub fn snapshots_written_to(&mut self, path: &Path) {
+    pub fn snapshots_written_to(&mut self, path: &Path, file: File) {
         let count = self.earlier_snapshots.as_ref().map_or(0, |e| e.count) + self.snapshots.len();
         if let Some(last_time_s) = self.last_snapshot_time_s() {
             self.earlier_snapshots = Some(SnapshotFile {
                 path: path.to_path_buf(),
                 count,
                 last_time_s,
-                held: HeldFile(File::open(path).ok()),
+                held: HeldFile(Some(file)),
             });
         }
         self.snapshots.clear();
