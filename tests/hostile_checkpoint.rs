@@ -15,51 +15,147 @@ use std::path::Path;
 type Tamper = fn(&Path);
 
 /// (name, fixture copied, damage, arguments with `{in}` for the damaged copy, outcome).
-type Row = (&'static str, &'static str, Tamper, &'static [&'static str], Expect);
+type Row = (
+    &'static str,
+    &'static str,
+    Tamper,
+    &'static [&'static str],
+    Expect,
+);
 
 fn nothing(_: &Path) {}
-fn nan_position(p: &Path) { tamper_f64(p, "particles/position_m", 0, f64::NAN) }
-fn inf_velocity(p: &Path) { tamper_f64(p, "particles/velocity_m_s", 4, f64::INFINITY) }
-fn nan_spin(p: &Path) { tamper_f64(p, "particles/angular_velocity_rad_s", 8, f64::NAN) }
-fn negative_radius(p: &Path) { tamper_f64(p, "particles/radius_m", 3, -2.5e-3) }
-fn zero_radius(p: &Path) { tamper_f64(p, "particles/radius_m", 3, 0.0) }
-fn nan_radius(p: &Path) { tamper_f64(p, "particles/radius_m", 3, f64::NAN) }
-fn negative_mass(p: &Path) { tamper_f64(p, "particles/mass_kg", 5, -1.0) }
-fn zero_mass(p: &Path) { tamper_f64(p, "particles/mass_kg", 5, 0.0) }
-fn outside_x(p: &Path) { tamper_f64(p, "particles/position_m", 3 * 7, 1.0) }
-fn below_floor(p: &Path) { tamper_f64(p, "particles/position_m", 3 * 7 + 2, -0.5) }
-fn slightly_out(p: &Path) { tamper_f64(p, "particles/position_m", 3 * 7 + 2, -3e-3) }
-fn duplicate_id(p: &Path) { tamper_u64(p, "particles/id", 1, 0) }
-fn unsorted_id(p: &Path) { tamper_u64(p, "particles/id", 0, 1_000_000) }
-fn bad_kind(p: &Path) { tamper_u8(p, "particles/kind", 2, 7) }
-fn bad_fixed(p: &Path) { tamper_u8(p, "particles/fixed", 2, 3) }
-fn negative_dt(p: &Path) { set_root_attr(p, "dt_s", -1e-5f64) }
-fn nan_dt(p: &Path) { set_root_attr(p, "dt_s", f64::NAN) }
-fn nan_time(p: &Path) { set_root_attr(p, "time_s", f64::NAN) }
-fn negative_time(p: &Path) { set_root_attr(p, "time_s", -1.0f64) }
-fn bogus_stage(p: &Path) { set_root_str_attr(p, "stage", "bogus") }
-fn bogus_status(p: &Path) { set_root_str_attr(p, "status", "halfway") }
-fn other_format(p: &Path) { set_root_str_attr(p, "format", "someone else's") }
-fn no_format(p: &Path) { delete_root_attr(p, "format") }
-fn schema_2(p: &Path) { set_root_attr(p, "schema_version", 2u32) }
-fn no_mass(p: &Path) { delete_dataset(p, "particles", "mass_kg") }
-fn short_radius(p: &Path) { replace_f64(p, "particles", "radius_m", &[2.5e-3; 3]) }
-fn no_step(p: &Path) { delete_root_attr(p, "step") }
-fn no_checksum(p: &Path) { delete_root_attr(p, "content_sha256") }
-fn wrong_checksum(p: &Path) { set_root_str_attr(p, "content_sha256", "00") }
-fn small_move(p: &Path) { tamper_f64(p, "particles/position_m", 3 * 7 + 2, 0.01) }
-fn pair_unknown(p: &Path) { set_pairs(p, &[[0, 999_999]], [0.0; 3]) }
-fn pair_reversed(p: &Path) { set_pairs(p, &[[5, 3]], [0.0; 3]) }
-fn nan_shear(p: &Path) { set_pairs(p, &[[0, 1]], [f64::NAN, 0.0, 0.0]) }
-fn wall_normal(p: &Path) { tamper_f64(p, "walls/normal", 2, 2.0) }
-fn wall_nan(p: &Path) { tamper_f64(p, "walls/point_m", 0, f64::NAN) }
-fn config_garbage(p: &Path) { set_root_str_attr(p, "config_yaml", "box: [unclosed") }
-fn config_empty(p: &Path) { set_root_str_attr(p, "config_yaml", "") }
-fn config_bad_value(p: &Path) { set_root_str_attr(p, "config_yaml", "gravity_m_s2: -3\n") }
-fn cut_half(p: &Path) { truncate(p, 0.5) }
-fn cut_all(p: &Path) { truncate(p, 0.0) }
-fn text(p: &Path) { std::fs::write(p, "not an HDF5 file\n").unwrap() }
-fn random_bytes(p: &Path) { std::fs::write(p, (0..4096u32).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect::<Vec<_>>()).unwrap() }
+fn nan_position(p: &Path) {
+    tamper_f64(p, "particles/position_m", 0, f64::NAN)
+}
+fn inf_velocity(p: &Path) {
+    tamper_f64(p, "particles/velocity_m_s", 4, f64::INFINITY)
+}
+fn nan_spin(p: &Path) {
+    tamper_f64(p, "particles/angular_velocity_rad_s", 8, f64::NAN)
+}
+fn negative_radius(p: &Path) {
+    tamper_f64(p, "particles/radius_m", 3, -2.5e-3)
+}
+fn zero_radius(p: &Path) {
+    tamper_f64(p, "particles/radius_m", 3, 0.0)
+}
+fn nan_radius(p: &Path) {
+    tamper_f64(p, "particles/radius_m", 3, f64::NAN)
+}
+fn negative_mass(p: &Path) {
+    tamper_f64(p, "particles/mass_kg", 5, -1.0)
+}
+fn zero_mass(p: &Path) {
+    tamper_f64(p, "particles/mass_kg", 5, 0.0)
+}
+fn outside_x(p: &Path) {
+    tamper_f64(p, "particles/position_m", 3 * 7, 1.0)
+}
+fn below_floor(p: &Path) {
+    tamper_f64(p, "particles/position_m", 3 * 7 + 2, -0.5)
+}
+fn slightly_out(p: &Path) {
+    tamper_f64(p, "particles/position_m", 3 * 7 + 2, -3e-3)
+}
+fn duplicate_id(p: &Path) {
+    tamper_u64(p, "particles/id", 1, 0)
+}
+fn unsorted_id(p: &Path) {
+    tamper_u64(p, "particles/id", 0, 1_000_000)
+}
+fn bad_kind(p: &Path) {
+    tamper_u8(p, "particles/kind", 2, 7)
+}
+fn bad_fixed(p: &Path) {
+    tamper_u8(p, "particles/fixed", 2, 3)
+}
+fn negative_dt(p: &Path) {
+    set_root_attr(p, "dt_s", -1e-5f64)
+}
+fn nan_dt(p: &Path) {
+    set_root_attr(p, "dt_s", f64::NAN)
+}
+fn nan_time(p: &Path) {
+    set_root_attr(p, "time_s", f64::NAN)
+}
+fn negative_time(p: &Path) {
+    set_root_attr(p, "time_s", -1.0f64)
+}
+fn bogus_stage(p: &Path) {
+    set_root_str_attr(p, "stage", "bogus")
+}
+fn bogus_status(p: &Path) {
+    set_root_str_attr(p, "status", "halfway")
+}
+fn other_format(p: &Path) {
+    set_root_str_attr(p, "format", "someone else's")
+}
+fn no_format(p: &Path) {
+    delete_root_attr(p, "format")
+}
+fn schema_2(p: &Path) {
+    set_root_attr(p, "schema_version", 2u32)
+}
+fn no_mass(p: &Path) {
+    delete_dataset(p, "particles", "mass_kg")
+}
+fn short_radius(p: &Path) {
+    replace_f64(p, "particles", "radius_m", &[2.5e-3; 3])
+}
+fn no_step(p: &Path) {
+    delete_root_attr(p, "step")
+}
+fn no_checksum(p: &Path) {
+    delete_root_attr(p, "content_sha256")
+}
+fn wrong_checksum(p: &Path) {
+    set_root_str_attr(p, "content_sha256", "00")
+}
+fn small_move(p: &Path) {
+    tamper_f64(p, "particles/position_m", 3 * 7 + 2, 0.01)
+}
+fn pair_unknown(p: &Path) {
+    set_pairs(p, &[[0, 999_999]], [0.0; 3])
+}
+fn pair_reversed(p: &Path) {
+    set_pairs(p, &[[5, 3]], [0.0; 3])
+}
+fn nan_shear(p: &Path) {
+    set_pairs(p, &[[0, 1]], [f64::NAN, 0.0, 0.0])
+}
+fn wall_normal(p: &Path) {
+    tamper_f64(p, "walls/normal", 2, 2.0)
+}
+fn wall_nan(p: &Path) {
+    tamper_f64(p, "walls/point_m", 0, f64::NAN)
+}
+fn config_garbage(p: &Path) {
+    set_root_str_attr(p, "config_yaml", "box: [unclosed")
+}
+fn config_empty(p: &Path) {
+    set_root_str_attr(p, "config_yaml", "")
+}
+fn config_bad_value(p: &Path) {
+    set_root_str_attr(p, "config_yaml", "gravity_m_s2: -3\n")
+}
+fn cut_half(p: &Path) {
+    truncate(p, 0.5)
+}
+fn cut_all(p: &Path) {
+    truncate(p, 0.0)
+}
+fn text(p: &Path) {
+    std::fs::write(p, "not an HDF5 file\n").unwrap()
+}
+fn random_bytes(p: &Path) {
+    std::fs::write(
+        p,
+        (0..4096u32)
+            .map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8)
+            .collect::<Vec<_>>(),
+    )
+    .unwrap()
+}
 fn flip_byte(p: &Path) {
     let mut b = std::fs::read(p).unwrap();
     let half = b.len() / 2;
@@ -196,7 +292,11 @@ fn verify_of_a_directory_says_what_to_rerun() {
     ] {
         assert!(run.stdout.contains(want), "{want:?} not in\n{}", run.stdout);
     }
-    assert!(!run.stdout.contains(".tmp-"), "temporary files are not checkpoints:\n{}", run.stdout);
+    assert!(
+        !run.stdout.contains(".tmp-"),
+        "temporary files are not checkpoints:\n{}",
+        run.stdout
+    );
     assert!(!run.stderr.contains("panicked"));
 
     // A parent replaced after its child was made: the child is stale.
@@ -204,7 +304,8 @@ fn verify_of_a_directory_says_what_to_rerun() {
     let run = run_in(d, &["inspect", "--verify", "case0"], &[]);
     assert_eq!(run.code, Some(1), "{run:?}");
     assert!(
-        run.stdout.contains("STALE    case0/sparge.h5: its parent case0/settle.h5 changed since it was made"),
+        run.stdout
+            .contains("STALE    case0/sparge.h5: its parent case0/settle.h5 changed since it was made"),
         "{}",
         run.stdout
     );

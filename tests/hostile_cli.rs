@@ -3,35 +3,115 @@
 //! fit in memory. Each case is one line: arguments and the exact outcome; none may
 //! panic or abort (`tests/hostile/mod.rs` checks the exit status and stderr).
 
-mod hostile;
 #[path = "analyze_support/mod.rs"]
 mod analyze_support;
+mod hostile;
 
 use hostile::Expect::*;
 use hostile::{fixtures, run_table, run_table_env, Case};
 
 /// Durations, thread counts and intervals given on the command line.
 const CLI_VALUES: &[Case] = &[
-    ("wall-nan", &["settle", "pack.h5", "-o", "{out}", "--wall-time-limit-s", "nan"], Usage("expected a finite number of seconds in [0, 1e9], got nan")),
-    ("wall-inf", &["settle", "pack.h5", "-o", "{out}", "--wall-time-limit-s", "inf"], Usage("got inf")),
-    ("wall-negative", &["settle", "pack.h5", "-o", "{out}", "--wall-time-limit-s=-5"], Usage("got -5")),
-    ("wall-huge", &["settle", "pack.h5", "-o", "{out}", "--wall-time-limit-s", "1e300"], Usage("got 1e300")),
-    ("wall-text", &["settle", "pack.h5", "-o", "{out}", "--wall-time-limit-s", "soon"], Usage("expected a number of seconds")),
-    ("sparge-wall-nan", &["sparge", "settle.h5", "-o", "{out}", "--wall-time-limit-s", "NaN"], Usage("got NaN")),
-    ("sparge-wall-negative", &["sparge", "settle.h5", "-o", "{out}", "--wall-time-limit-s=-1e-3"], Usage("got -1e-3")),
-    ("study-wall-inf", &["study", "run", "none.yaml", "--wall-time-limit-s", "inf"], Usage("got inf")),
-    ("study-wall-negative", &["study", "run", "none.yaml", "--wall-time-limit-s=-5"], Usage("got -5")),
-    ("log-interval-nan", &["--log-interval-s", "nan", "inspect", "pack.h5"], Fails("--log-interval-s NaN: expected a number of seconds >= 0")),
-    ("log-interval-negative", &["--log-interval-s=-1", "inspect", "pack.h5"], Fails("--log-interval-s -1")),
-    ("stop-at-step-negative", &["settle", "pack.h5", "-o", "{out}", "--stop-at-step=-1"], Usage("invalid value '-1'")),
-    ("stop-at-step-float", &["settle", "pack.h5", "-o", "{out}", "--stop-at-step", "1.5"], Usage("invalid value '1.5'")),
-    ("threads-text", &["--threads", "many", "inspect", "pack.h5"], Usage("invalid value 'many'")),
-    ("wall-zero-pauses", &["settle", "pack.h5", "-o", "{out}", "--wall-time-limit-s", "0"], Pauses("paused at step")),
-    ("unknown-subcommand", &["brew"], Usage("unrecognized subcommand 'brew'")),
-    ("settle-no-input", &["settle"], Fails("give the packed sample, or --resume PERIODIC_CHECKPOINT")),
-    ("sparge-no-input", &["sparge"], Fails("give the settled sample, or --resume PERIODIC_CHECKPOINT")),
-    ("settle-input-and-resume", &["settle", "pack.h5", "--resume", "pack.h5"], Usage("cannot be used with")),
-    ("resume-with-config", &["settle", "--resume", "pack.h5", "-c", "scene.yaml"], Fails("drop --config")),
+    (
+        "wall-nan",
+        &["settle", "pack.h5", "-o", "{out}", "--wall-time-limit-s", "nan"],
+        Usage("expected a finite number of seconds in [0, 1e9], got nan"),
+    ),
+    (
+        "wall-inf",
+        &["settle", "pack.h5", "-o", "{out}", "--wall-time-limit-s", "inf"],
+        Usage("got inf"),
+    ),
+    (
+        "wall-negative",
+        &["settle", "pack.h5", "-o", "{out}", "--wall-time-limit-s=-5"],
+        Usage("got -5"),
+    ),
+    (
+        "wall-huge",
+        &["settle", "pack.h5", "-o", "{out}", "--wall-time-limit-s", "1e300"],
+        Usage("got 1e300"),
+    ),
+    (
+        "wall-text",
+        &["settle", "pack.h5", "-o", "{out}", "--wall-time-limit-s", "soon"],
+        Usage("expected a number of seconds"),
+    ),
+    (
+        "sparge-wall-nan",
+        &["sparge", "settle.h5", "-o", "{out}", "--wall-time-limit-s", "NaN"],
+        Usage("got NaN"),
+    ),
+    (
+        "sparge-wall-negative",
+        &["sparge", "settle.h5", "-o", "{out}", "--wall-time-limit-s=-1e-3"],
+        Usage("got -1e-3"),
+    ),
+    (
+        "study-wall-inf",
+        &["study", "run", "none.yaml", "--wall-time-limit-s", "inf"],
+        Usage("got inf"),
+    ),
+    (
+        "study-wall-negative",
+        &["study", "run", "none.yaml", "--wall-time-limit-s=-5"],
+        Usage("got -5"),
+    ),
+    (
+        "log-interval-nan",
+        &["--log-interval-s", "nan", "inspect", "pack.h5"],
+        Fails("--log-interval-s NaN: expected a number of seconds >= 0"),
+    ),
+    (
+        "log-interval-negative",
+        &["--log-interval-s=-1", "inspect", "pack.h5"],
+        Fails("--log-interval-s -1"),
+    ),
+    (
+        "stop-at-step-negative",
+        &["settle", "pack.h5", "-o", "{out}", "--stop-at-step=-1"],
+        Usage("invalid value '-1'"),
+    ),
+    (
+        "stop-at-step-float",
+        &["settle", "pack.h5", "-o", "{out}", "--stop-at-step", "1.5"],
+        Usage("invalid value '1.5'"),
+    ),
+    (
+        "threads-text",
+        &["--threads", "many", "inspect", "pack.h5"],
+        Usage("invalid value 'many'"),
+    ),
+    (
+        "wall-zero-pauses",
+        &["settle", "pack.h5", "-o", "{out}", "--wall-time-limit-s", "0"],
+        Pauses("paused at step"),
+    ),
+    (
+        "unknown-subcommand",
+        &["brew"],
+        Usage("unrecognized subcommand 'brew'"),
+    ),
+    (
+        "settle-no-input",
+        &["settle"],
+        Fails("give the packed sample, or --resume PERIODIC_CHECKPOINT"),
+    ),
+    (
+        "sparge-no-input",
+        &["sparge"],
+        Fails("give the settled sample, or --resume PERIODIC_CHECKPOINT"),
+    ),
+    (
+        "settle-input-and-resume",
+        &["settle", "pack.h5", "--resume", "pack.h5"],
+        Usage("cannot be used with"),
+    ),
+    (
+        "resume-with-config",
+        &["settle", "--resume", "pack.h5", "-c", "scene.yaml"],
+        Fails("drop --config"),
+    ),
 ];
 
 #[test]
@@ -82,15 +162,99 @@ fn analyze_options_outside_the_data_are_refused() {
 /// with the estimate before allocating, or packed in memory that follows the
 /// grains (a sparse grid) when the count is small.
 const FINE_SOILS: &[Case] = &[
-    ("radius-2e-4-porosity", &["pack", "--set", "soil.size.radius_m=2e-4", "--set", "pack.amount={porosity: 0.65}", "-o", "{out}"], Fails("pack: packing 6.0161e8 grains needs about 175.6 GB of memory")),
-    ("radius-1e-5-porosity", &["pack", "--set", "soil.size.radius_m=1e-5", "--set", "pack.amount={porosity: 0.65}", "-o", "{out}"], Fails("refusing before allocating")),
-    ("radius-1e-9-porosity", &["pack", "--set", "soil.size.radius_m=1e-9", "--set", "pack.amount={porosity: 0.65}", "-o", "{out}"], Fails("pack: packing 4.8128e24 grains")),
-    ("radius-2e-4-jammed", &["pack", "--set", "soil.size.radius_m=2e-4", "--set", "pack.amount={porosity: 0.4}", "-o", "{out}"], Fails("above what random sequential addition can reach")),
-    ("radius-1e-5-count", &["pack", "--set", "soil.size.radius_m=1e-5", "--set", "pack.amount.count=500", "-o", "{out}"], Ok("packed 500 grains")),
-    ("radius-1e-9-count", &["pack", "--set", "soil.size.radius_m=1e-9", "--set", "pack.amount.count=500", "-o", "{out}"], Ok("packed 500 grains")),
-    ("radius-zero", &["pack", "--set", "soil.size.radius_m=0", "-o", "{out}"], Fails("soil.size.radius_m")),
-    ("radius-nan", &["pack", "--set", "soil.size.radius_m=.nan", "-o", "{out}"], Fails("soil.size.radius_m")),
-    ("count-1e9", &["pack", "--set", "pack.amount.count=1000000000", "-o", "{out}"], Fails("above what random sequential addition can reach")),
+    (
+        "radius-2e-4-porosity",
+        &[
+            "pack",
+            "--set",
+            "soil.size.radius_m=2e-4",
+            "--set",
+            "pack.amount={porosity: 0.65}",
+            "-o",
+            "{out}",
+        ],
+        Fails("pack: packing 6.0161e8 grains needs about 175.6 GB of memory"),
+    ),
+    (
+        "radius-1e-5-porosity",
+        &[
+            "pack",
+            "--set",
+            "soil.size.radius_m=1e-5",
+            "--set",
+            "pack.amount={porosity: 0.65}",
+            "-o",
+            "{out}",
+        ],
+        Fails("refusing before allocating"),
+    ),
+    (
+        "radius-1e-9-porosity",
+        &[
+            "pack",
+            "--set",
+            "soil.size.radius_m=1e-9",
+            "--set",
+            "pack.amount={porosity: 0.65}",
+            "-o",
+            "{out}",
+        ],
+        Fails("pack: packing 4.8128e24 grains"),
+    ),
+    (
+        "radius-2e-4-jammed",
+        &[
+            "pack",
+            "--set",
+            "soil.size.radius_m=2e-4",
+            "--set",
+            "pack.amount={porosity: 0.4}",
+            "-o",
+            "{out}",
+        ],
+        Fails("above what random sequential addition can reach"),
+    ),
+    (
+        "radius-1e-5-count",
+        &[
+            "pack",
+            "--set",
+            "soil.size.radius_m=1e-5",
+            "--set",
+            "pack.amount.count=500",
+            "-o",
+            "{out}",
+        ],
+        Ok("packed 500 grains"),
+    ),
+    (
+        "radius-1e-9-count",
+        &[
+            "pack",
+            "--set",
+            "soil.size.radius_m=1e-9",
+            "--set",
+            "pack.amount.count=500",
+            "-o",
+            "{out}",
+        ],
+        Ok("packed 500 grains"),
+    ),
+    (
+        "radius-zero",
+        &["pack", "--set", "soil.size.radius_m=0", "-o", "{out}"],
+        Fails("soil.size.radius_m"),
+    ),
+    (
+        "radius-nan",
+        &["pack", "--set", "soil.size.radius_m=.nan", "-o", "{out}"],
+        Fails("soil.size.radius_m"),
+    ),
+    (
+        "count-1e9",
+        &["pack", "--set", "pack.amount.count=1000000000", "-o", "{out}"],
+        Fails("above what random sequential addition can reach"),
+    ),
 ];
 
 #[test]
@@ -101,8 +265,12 @@ fn fine_soils_are_refused_with_an_estimate_or_packed_sparsely() {
 /// With the free memory set low, the same refusal for an ordinary scene.
 #[test]
 fn a_pack_larger_than_free_memory_is_refused() {
-    let cases: &[Case] = &[
-        ("count-low-memory", &["pack", "-c", "scene.yaml", "-o", "{out}"], Fails("pack: packing 2.0000e2 grains needs about 60.4 kB of memory, but this machine has 10.0 kB free")),
-    ];
+    let cases: &[Case] = &[(
+        "count-low-memory",
+        &["pack", "-c", "scene.yaml", "-o", "{out}"],
+        Fails(
+            "pack: packing 2.0000e2 grains needs about 60.4 kB of memory, but this machine has 10.0 kB free",
+        ),
+    )];
     run_table_env(fixtures(), cases, &[("SPARGE_MEMORY_LIMIT_BYTES", "10000")]);
 }

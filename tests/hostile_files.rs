@@ -14,21 +14,81 @@ use std::time::{Duration, Instant};
 
 /// Outputs that would destroy the input, or are not files.
 const OUTPUTS: &[Case] = &[
-    ("settle-onto-input", &["settle", "pack.h5", "-o", "pack.h5"], Fails("-o pack.h5 is the input itself; a stage never replaces what it reads (not even with --force)")),
-    ("settle-onto-input-force", &["settle", "pack.h5", "-o", "pack.h5", "--force"], Fails("-o pack.h5 is the input itself")),
-    ("settle-onto-input-dotted", &["settle", "pack.h5", "-o", "./pack.h5", "--force"], Fails("is the input itself")),
-    ("settle-onto-link", &["settle", "pack.h5", "-o", "link.h5", "--force"], Fails("-o link.h5 is the input itself")),
-    ("sparge-onto-input-force", &["sparge", "settle.h5", "-o", "settle.h5", "--force"], Fails("-o settle.h5 is the input itself")),
-    ("settle-onto-dir", &["settle", "pack.h5", "-o", "adir"], Fails("adir is a directory; give the output as a file name")),
-    ("settle-onto-dir-force", &["settle", "pack.h5", "-o", "adir", "--force"], Fails("adir is a directory")),
-    ("sparge-onto-dir", &["sparge", "settle.h5", "-o", "adir", "--force"], Fails("adir is a directory")),
-    ("pack-onto-dir", &["pack", "-c", "scene.yaml", "-o", "adir", "--force"], Fails("adir is a directory")),
-    ("settle-from-dir", &["settle", "adir", "-o", "{out}"], Fails("adir")),
-    ("settle-from-missing", &["settle", "missing.h5", "-o", "{out}"], Fails("missing.h5: opening: No such file or directory")),
-    ("pack-config-missing", &["pack", "-c", "missing.yaml", "-o", "{out}"], Fails("missing.yaml: cannot read configuration")),
-    ("pack-config-dir", &["pack", "-c", "adir", "-o", "{out}"], Fails("adir: cannot read configuration")),
-    ("pack-into-missing-dir", &["pack", "-c", "scene.yaml", "-o", "new/sub/p.h5"], Ok("packed 200 grains")),
-    ("settle-no-force", &["settle", "pack.h5", "-o", "settle.h5"], Fails("settle.h5 exists; pass --force to overwrite it")),
+    (
+        "settle-onto-input",
+        &["settle", "pack.h5", "-o", "pack.h5"],
+        Fails("-o pack.h5 is the input itself; a stage never replaces what it reads (not even with --force)"),
+    ),
+    (
+        "settle-onto-input-force",
+        &["settle", "pack.h5", "-o", "pack.h5", "--force"],
+        Fails("-o pack.h5 is the input itself"),
+    ),
+    (
+        "settle-onto-input-dotted",
+        &["settle", "pack.h5", "-o", "./pack.h5", "--force"],
+        Fails("is the input itself"),
+    ),
+    (
+        "settle-onto-link",
+        &["settle", "pack.h5", "-o", "link.h5", "--force"],
+        Fails("-o link.h5 is the input itself"),
+    ),
+    (
+        "sparge-onto-input-force",
+        &["sparge", "settle.h5", "-o", "settle.h5", "--force"],
+        Fails("-o settle.h5 is the input itself"),
+    ),
+    (
+        "settle-onto-dir",
+        &["settle", "pack.h5", "-o", "adir"],
+        Fails("adir is a directory; give the output as a file name"),
+    ),
+    (
+        "settle-onto-dir-force",
+        &["settle", "pack.h5", "-o", "adir", "--force"],
+        Fails("adir is a directory"),
+    ),
+    (
+        "sparge-onto-dir",
+        &["sparge", "settle.h5", "-o", "adir", "--force"],
+        Fails("adir is a directory"),
+    ),
+    (
+        "pack-onto-dir",
+        &["pack", "-c", "scene.yaml", "-o", "adir", "--force"],
+        Fails("adir is a directory"),
+    ),
+    (
+        "settle-from-dir",
+        &["settle", "adir", "-o", "{out}"],
+        Fails("adir"),
+    ),
+    (
+        "settle-from-missing",
+        &["settle", "missing.h5", "-o", "{out}"],
+        Fails("missing.h5: opening: No such file or directory"),
+    ),
+    (
+        "pack-config-missing",
+        &["pack", "-c", "missing.yaml", "-o", "{out}"],
+        Fails("missing.yaml: cannot read configuration"),
+    ),
+    (
+        "pack-config-dir",
+        &["pack", "-c", "adir", "-o", "{out}"],
+        Fails("adir: cannot read configuration"),
+    ),
+    (
+        "pack-into-missing-dir",
+        &["pack", "-c", "scene.yaml", "-o", "new/sub/p.h5"],
+        Ok("packed 200 grains"),
+    ),
+    (
+        "settle-no-force",
+        &["settle", "pack.h5", "-o", "settle.h5"],
+        Fails("settle.h5 exists; pass --force to overwrite it"),
+    ),
 ];
 
 #[test]
@@ -42,13 +102,26 @@ fn outputs_that_are_the_input_or_a_directory_are_refused() {
     std::os::unix::fs::symlink("pack.h5", d.join("link.h5")).unwrap();
     let before = std::fs::read(d.join("pack.h5")).unwrap();
     run_table(d, OUTPUTS);
-    assert_eq!(std::fs::read(d.join("pack.h5")).unwrap(), before, "the input must be unchanged");
+    assert_eq!(
+        std::fs::read(d.join("pack.h5")).unwrap(),
+        before,
+        "the input must be unchanged"
+    );
 }
 
 /// A settle run long enough to be caught running (0.5 s of settling).
 fn start_long_settle(dir: &Path, output: &str) -> Child {
     Command::new(BIN)
-        .args(["settle", "pack.h5", "-o", output, "--set", "settle.max_time_s=0.5", "--set", "settle.min_time_s=0.5"])
+        .args([
+            "settle",
+            "pack.h5",
+            "-o",
+            output,
+            "--set",
+            "settle.max_time_s=0.5",
+            "--set",
+            "settle.min_time_s=0.5",
+        ])
         .current_dir(dir)
         .env("HDF5_USE_FILE_LOCKING", "FALSE")
         .stdout(Stdio::null())
@@ -67,7 +140,9 @@ fn wait_for(what: &str, limit: Duration, mut ok: impl FnMut() -> bool) {
 
 /// Stops a child started by this test (SIGTERM pauses it) and waits for it.
 fn stop(mut child: Child) -> std::process::Output {
-    let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
+    let _ = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status();
     let _ = child.try_wait();
     child.wait_with_output().unwrap()
 }
@@ -92,17 +167,39 @@ fn a_second_writer_of_one_output_is_refused_naming_the_holder() {
         let second = run_in(d, args, &[]);
         assert_eq!(second.code, Some(1), "{second:?}");
         assert!(
-            second.stderr.contains(&format!("out.h5 is being written by another process (pid {pid}; lock ")),
+            second.stderr.contains(&format!(
+                "out.h5 is being written by another process (pid {pid}; lock "
+            )),
             "{}",
             second.stderr
         );
     }
     let out = stop(first);
-    assert_eq!(out.status.code(), Some(75), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(!d.join(".out.h5.lock").exists(), "the lock file is removed at the end");
+    assert_eq!(
+        out.status.code(),
+        Some(75),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        !d.join(".out.h5.lock").exists(),
+        "the lock file is removed at the end"
+    );
     // A lock file left by a killed process (no holder) does not block.
     std::fs::write(d.join(".out.h5.lock"), "999999999").unwrap();
-    let again = run_in(d, &["settle", "--resume", "out.periodic.h5", "-o", "out.h5", "--wall-time-limit-s", "0"], &[]);
+    let again = run_in(
+        d,
+        &[
+            "settle",
+            "--resume",
+            "out.periodic.h5",
+            "-o",
+            "out.h5",
+            "--wall-time-limit-s",
+            "0",
+        ],
+        &[],
+    );
     assert_eq!(again.code, Some(75), "{again:?}");
     assert!(!again.stderr.contains("being written"), "{again:?}");
 }
@@ -124,7 +221,15 @@ fn stale_temporary_files_of_dead_processes_are_removed() {
     }
     let run = run_in(d, &["pack", "-c", "scene.yaml", "-o", "p.h5"], &[]);
     assert_eq!(run.code, Some(0), "{run:?}");
-    assert!(run.stderr.contains("removed ./.p.h5.tmp-999999999-0, left by process 999999999 (no longer running)") || run.stderr.contains(".p.h5.tmp-999999999-0, left by process 999999999"), "{}", run.stderr);
+    assert!(
+        run.stderr
+            .contains("removed ./.p.h5.tmp-999999999-0, left by process 999999999 (no longer running)")
+            || run
+                .stderr
+                .contains(".p.h5.tmp-999999999-0, left by process 999999999"),
+        "{}",
+        run.stderr
+    );
     assert!(!d.join(dead).exists() && !d.join(dead_periodic).exists());
     assert!(d.join(&alive).exists(), "a live process's temporary file is kept");
     assert!(d.join(other).exists(), "another output's temporary file is kept");
@@ -139,8 +244,26 @@ fn a_periodic_checkpoint_removed_or_replaced_during_a_run_is_rewritten_from_what
     let d = tmp.path();
     std::fs::copy(fixtures().join("settle.h5"), d.join("settle.h5")).unwrap();
     std::fs::copy(fixtures().join("pack.h5"), d.join("pack.h5")).unwrap();
-    let args = ["sparge", "settle.h5", "-o", "s.h5", "--set", "sparge.checkpoint_interval_s=0.001"];
-    let reference = run_in(d, &["sparge", "settle.h5", "-o", "ref.h5", "--set", "sparge.checkpoint_interval_s=0.001"], &[]);
+    let args = [
+        "sparge",
+        "settle.h5",
+        "-o",
+        "s.h5",
+        "--set",
+        "sparge.checkpoint_interval_s=0.001",
+    ];
+    let reference = run_in(
+        d,
+        &[
+            "sparge",
+            "settle.h5",
+            "-o",
+            "ref.h5",
+            "--set",
+            "sparge.checkpoint_interval_s=0.001",
+        ],
+        &[],
+    );
     assert_eq!(reference.code, Some(0), "{reference:?}");
     let child = Command::new(BIN)
         .args(args)
@@ -172,13 +295,25 @@ fn a_periodic_checkpoint_removed_or_replaced_during_a_run_is_rewritten_from_what
     assert!(meddled >= 1, "the periodic checkpoint was never seen to remove");
     let verify = run_in(d, &["inspect", "--verify", "s.h5"], &[]);
     assert_eq!(verify.code, Some(0), "{verify:?}");
-    let (a, b) = (hdf5::File::open(d.join("s.h5")).unwrap(), hdf5::File::open(d.join("ref.h5")).unwrap());
+    let (a, b) = (
+        hdf5::File::open(d.join("s.h5")).unwrap(),
+        hdf5::File::open(d.join("ref.h5")).unwrap(),
+    );
     let names = |f: &hdf5::File| f.group("snapshots").unwrap().member_names().unwrap();
     assert_eq!(names(&a), names(&b), "the same snapshots");
     for n in names(&b) {
-        let pos = |f: &hdf5::File| f.dataset(&format!("snapshots/{n}/position_m")).unwrap().read_raw::<f64>().unwrap();
+        let pos = |f: &hdf5::File| {
+            f.dataset(&format!("snapshots/{n}/position_m"))
+                .unwrap()
+                .read_raw::<f64>()
+                .unwrap()
+        };
         let bits = |v: Vec<f64>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits(pos(&a)), bits(pos(&b)), "snapshot {n} differs from the undisturbed run");
+        assert_eq!(
+            bits(pos(&a)),
+            bits(pos(&b)),
+            "snapshot {n} differs from the undisturbed run"
+        );
     }
 }
 
@@ -232,9 +367,34 @@ fn a_full_disk_ends_each_stage_with_one_line_and_resumes_after() {
     let small = disk.path().to_path_buf();
     let f = fixtures();
     let cases: [(&str, Vec<String>); 3] = [
-        ("pack", vec!["pack".into(), "-c".into(), f.join("scene.yaml").display().to_string(), "-o".into(), small.join("p.h5").display().to_string()]),
-        ("settle", vec!["settle".into(), f.join("pack.h5").display().to_string(), "-o".into(), small.join("s.h5").display().to_string()]),
-        ("sparge", vec!["sparge".into(), f.join("settle.h5").display().to_string(), "-o".into(), small.join("g.h5").display().to_string()]),
+        (
+            "pack",
+            vec![
+                "pack".into(),
+                "-c".into(),
+                f.join("scene.yaml").display().to_string(),
+                "-o".into(),
+                small.join("p.h5").display().to_string(),
+            ],
+        ),
+        (
+            "settle",
+            vec![
+                "settle".into(),
+                f.join("pack.h5").display().to_string(),
+                "-o".into(),
+                small.join("s.h5").display().to_string(),
+            ],
+        ),
+        (
+            "sparge",
+            vec![
+                "sparge".into(),
+                f.join("settle.h5").display().to_string(),
+                "-o".into(),
+                small.join("g.h5").display().to_string(),
+            ],
+        ),
     ];
     // Fill the small disk but for a few KiB.
     let filler = small.join("filler");
@@ -244,30 +404,60 @@ fn a_full_disk_ends_each_stage_with_one_line_and_resumes_after() {
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
         let run = run_in(f, &args, &[]);
         assert_eq!(run.code, Some(1), "{stage}: {run:?}");
-        let errors: Vec<&str> = run.stderr.lines().filter(|l| l.contains("no space left on tmpfs")).collect();
+        let errors: Vec<&str> = run
+            .stderr
+            .lines()
+            .filter(|l| l.contains("no space left on tmpfs"))
+            .collect();
         assert_eq!(errors.len(), 1, "{stage}: one line: {}", run.stderr);
-        assert!(errors[0].contains("the last good checkpoint is none"), "{stage}: {}", run.stderr);
-        assert!(!run.stderr.contains("HDF5") && !run.stderr.contains("panicked"), "{stage}: {}", run.stderr);
-        assert!(leftovers(&small).is_empty(), "{stage}: temporary files left: {:?}", leftovers(&small));
+        assert!(
+            errors[0].contains("the last good checkpoint is none"),
+            "{stage}: {}",
+            run.stderr
+        );
+        assert!(
+            !run.stderr.contains("HDF5") && !run.stderr.contains("panicked"),
+            "{stage}: {}",
+            run.stderr
+        );
+        assert!(
+            leftovers(&small).is_empty(),
+            "{stage}: temporary files left: {:?}",
+            leftovers(&small)
+        );
     }
     std::fs::remove_file(&filler).unwrap();
     drop(disk);
 
     // Mid-run: room for the first periodic checkpoints, then the disk fills.
-    let Some(disk) = SmallDisk::mount(4096) else { return };
+    let Some(disk) = SmallDisk::mount(4096) else {
+        return;
+    };
     let small = disk.path().to_path_buf();
     std::fs::copy(f.join("settle.h5"), small.join("settle.h5")).unwrap();
     let mut child = Command::new(BIN)
-        .args(["sparge", "settle.h5", "-o", "g.h5", "--set", "sparge.checkpoint_interval_s=0.001"])
+        .args([
+            "sparge",
+            "settle.h5",
+            "-o",
+            "g.h5",
+            "--set",
+            "sparge.checkpoint_interval_s=0.001",
+        ])
         .current_dir(&small)
         .env("HDF5_USE_FILE_LOCKING", "FALSE")
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    wait_for("the first periodic checkpoint", Duration::from_secs(120), || small.join("g.periodic.h5").exists());
+    wait_for("the first periodic checkpoint", Duration::from_secs(120), || {
+        small.join("g.periodic.h5").exists()
+    });
     let free = sparge_free(&small);
-    let _ = std::fs::write(&filler_path(&small), vec![1u8; free.saturating_sub(4 * 1024) as usize]);
+    let _ = std::fs::write(
+        &filler_path(&small),
+        vec![1u8; free.saturating_sub(4 * 1024) as usize],
+    );
     let status = child.wait().unwrap();
     let mut stderr = String::new();
     std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
@@ -277,11 +467,25 @@ fn a_full_disk_ends_each_stage_with_one_line_and_resumes_after() {
     }
     assert_eq!(status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("no space left on tmpfs"), "{stderr}");
-    assert!(stderr.contains("the last good checkpoint is ") && stderr.contains("g.periodic.h5"), "{stderr}");
-    assert!(!stderr.contains("panicked") && !stderr.contains("HDF5-DIAG"), "{stderr}");
-    assert!(leftovers(&small).is_empty(), "temporary files left: {:?}", leftovers(&small));
+    assert!(
+        stderr.contains("the last good checkpoint is ") && stderr.contains("g.periodic.h5"),
+        "{stderr}"
+    );
+    assert!(
+        !stderr.contains("panicked") && !stderr.contains("HDF5-DIAG"),
+        "{stderr}"
+    );
+    assert!(
+        leftovers(&small).is_empty(),
+        "temporary files left: {:?}",
+        leftovers(&small)
+    );
     std::fs::remove_file(filler_path(&small)).unwrap();
-    let resumed = run_in(&small, &["sparge", "--resume", "g.periodic.h5", "-o", "g.h5"], &[]);
+    let resumed = run_in(
+        &small,
+        &["sparge", "--resume", "g.periodic.h5", "-o", "g.h5"],
+        &[],
+    );
     assert_eq!(resumed.code, Some(0), "{resumed:?}");
     let verify = run_in(&small, &["inspect", "--verify", "g.h5"], &[]);
     assert_eq!(verify.code, Some(0), "{verify:?}");
@@ -293,6 +497,16 @@ fn filler_path(dir: &Path) -> std::path::PathBuf {
 
 /// Free bytes of the file system at `dir` (from `df`).
 fn sparge_free(dir: &Path) -> u64 {
-    let out = Command::new("df").args(["-B1", "--output=avail"]).arg(dir).output().unwrap();
-    String::from_utf8_lossy(&out.stdout).lines().nth(1).unwrap().trim().parse().unwrap()
+    let out = Command::new("df")
+        .args(["-B1", "--output=avail"])
+        .arg(dir)
+        .output()
+        .unwrap();
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .nth(1)
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap()
 }

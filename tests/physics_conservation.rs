@@ -341,5 +341,8 @@ fn a_damped_settle_loses_energy_on_average() {
         "lost only {lost:.3e} J of the {:.3e} J the pile could fall through",
         e0 - floor_j
     );
-    assert!(kinetic < 1e-3 * lost, "not at rest: kinetic {kinetic:.3e} J, lost {lost:.3e} J");
+    assert!(
+        kinetic < 1e-3 * lost,
+        "not at rest: kinetic {kinetic:.3e} J, lost {lost:.3e} J"
+    );
 }

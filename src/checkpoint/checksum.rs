@@ -43,18 +43,34 @@ pub fn compute(file: &hdf5::File) -> hdf5::Result<String> {
         let shape = ds.shape();
         let descriptor = ds.dtype()?.to_descriptor()?;
         let (tag, bytes): (&str, Vec<u8>) = match descriptor {
-            TypeDescriptor::Float(FloatSize::U8) => {
-                ("f8", ds.read_raw::<f64>()?.iter().flat_map(|v| v.to_le_bytes()).collect())
-            }
-            TypeDescriptor::Unsigned(IntSize::U8) => {
-                ("u8", ds.read_raw::<u64>()?.iter().flat_map(|v| v.to_le_bytes()).collect())
-            }
-            TypeDescriptor::Unsigned(IntSize::U4) => {
-                ("u4", ds.read_raw::<u32>()?.iter().flat_map(|v| v.to_le_bytes()).collect())
-            }
-            TypeDescriptor::Unsigned(IntSize::U2) => {
-                ("u2", ds.read_raw::<u16>()?.iter().flat_map(|v| v.to_le_bytes()).collect())
-            }
+            TypeDescriptor::Float(FloatSize::U8) => (
+                "f8",
+                ds.read_raw::<f64>()?
+                    .iter()
+                    .flat_map(|v| v.to_le_bytes())
+                    .collect(),
+            ),
+            TypeDescriptor::Unsigned(IntSize::U8) => (
+                "u8",
+                ds.read_raw::<u64>()?
+                    .iter()
+                    .flat_map(|v| v.to_le_bytes())
+                    .collect(),
+            ),
+            TypeDescriptor::Unsigned(IntSize::U4) => (
+                "u4",
+                ds.read_raw::<u32>()?
+                    .iter()
+                    .flat_map(|v| v.to_le_bytes())
+                    .collect(),
+            ),
+            TypeDescriptor::Unsigned(IntSize::U2) => (
+                "u2",
+                ds.read_raw::<u16>()?
+                    .iter()
+                    .flat_map(|v| v.to_le_bytes())
+                    .collect(),
+            ),
             TypeDescriptor::Unsigned(IntSize::U1) => ("u1", ds.read_raw::<u8>()?),
             TypeDescriptor::VarLenUnicode => (
                 "str",
@@ -62,7 +78,10 @@ pub fn compute(file: &hdf5::File) -> hdf5::Result<String> {
                     .iter()
                     .flat_map(|s| {
                         let b = s.as_str().as_bytes();
-                        (b.len() as u64).to_le_bytes().into_iter().chain(b.iter().copied())
+                        (b.len() as u64)
+                            .to_le_bytes()
+                            .into_iter()
+                            .chain(b.iter().copied())
                     })
                     .collect(),
             ),
@@ -102,7 +121,11 @@ pub fn verify(file: &hdf5::File) -> hdf5::Result<Verdict> {
     if !file.attr_names()?.iter().any(|n| n == CHECKSUM_ATTR) {
         return Ok(Verdict::Absent);
     }
-    let stored = file.attr(CHECKSUM_ATTR)?.read_scalar::<VarLenUnicode>()?.as_str().to_string();
+    let stored = file
+        .attr(CHECKSUM_ATTR)?
+        .read_scalar::<VarLenUnicode>()?
+        .as_str()
+        .to_string();
     let computed = compute(file)?;
     Ok(if stored == computed {
         Verdict::Matches

@@ -56,7 +56,11 @@ impl OutputLock {
                         "{} is being written by another process ({}; lock {}): wait for it to end, or write \
                          elsewhere with -o",
                         output.display(),
-                        if holder.is_empty() { "pid unknown".to_string() } else { format!("pid {holder}") },
+                        if holder.is_empty() {
+                            "pid unknown".to_string()
+                        } else {
+                            format!("pid {holder}")
+                        },
                         path.display()
                     );
                 }
@@ -138,7 +142,10 @@ pub fn remove_stale_temporaries(output: &Path) -> Vec<PathBuf> {
         let file_name = entry.file_name().to_string_lossy().into_owned();
         if let Some(pid) = temporary_pid(&file_name, &names) {
             if pid != std::process::id() && !alive(pid) && std::fs::remove_file(entry.path()).is_ok() {
-                eprintln!("removed {}, left by process {pid} (no longer running)", entry.path().display());
+                eprintln!(
+                    "removed {}, left by process {pid} (no longer running)",
+                    entry.path().display()
+                );
                 removed.push(entry.path());
             }
         }

@@ -27,11 +27,17 @@ pub fn device_of(dir: &Path) -> String {
         .lines()
         .filter_map(|l| {
             let mut f = l.split_whitespace();
-            Some((f.next()?.to_string(), PathBuf::from(f.next()?.replace("\\040", " "))))
+            Some((
+                f.next()?.to_string(),
+                PathBuf::from(f.next()?.replace("\\040", " ")),
+            ))
         })
         .filter(|(_, point)| dir.starts_with(point))
         .max_by_key(|(_, point)| point.as_os_str().len())
-        .map_or_else(|| dir.display().to_string(), |(source, point)| format!("{source} ({})", point.display()))
+        .map_or_else(
+            || dir.display().to_string(),
+            |(source, point)| format!("{source} ({})", point.display()),
+        )
 }
 
 /// The last complete checkpoint a failed write of `path` leaves: `path` itself

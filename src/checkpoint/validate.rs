@@ -38,7 +38,10 @@ pub(super) fn contents(c: &Checkpoint) -> Result<(), String> {
     }
     let s = &c.state;
     if c.config_yaml.trim().is_empty() && !s.particles.is_empty() {
-        return Err("root attribute `config_yaml` is empty: a checkpoint with particles carries its configuration".into());
+        return Err(
+            "root attribute `config_yaml` is empty: a checkpoint with particles carries its configuration"
+                .into(),
+        );
     }
     // A time step once steps were taken (a pack has taken none: its `dt_s` is 0).
     let dt_ok = s.dt_s.is_finite() && (s.dt_s > 0.0 || (s.dt_s == 0.0 && s.step == 0));
@@ -49,7 +52,10 @@ pub(super) fn contents(c: &Checkpoint) -> Result<(), String> {
         ));
     }
     if !(s.time_s.is_finite() && s.time_s >= 0.0) {
-        return Err(format!("root attribute `time_s` = {}: expected a finite time >= 0 s", s.time_s));
+        return Err(format!(
+            "root attribute `time_s` = {}: expected a finite time >= 0 s",
+            s.time_s
+        ));
     }
     let p = &s.particles;
     if let Some(k) = p.id.windows(2).position(|w| w[0] >= w[1]) {
@@ -66,11 +72,17 @@ pub(super) fn contents(c: &Checkpoint) -> Result<(), String> {
         let id = Some(p.id[k]);
         let r = p.radius_m[k];
         if !(r.is_finite() && r > 0.0) {
-            return Err(format!("{} = {r}: expected a finite radius > 0 m", at(l::RADIUS_M, k, id)));
+            return Err(format!(
+                "{} = {r}: expected a finite radius > 0 m",
+                at(l::RADIUS_M, k, id)
+            ));
         }
         let m = p.mass_kg[k];
         if !(m.is_finite() && m > 0.0) {
-            return Err(format!("{} = {m}: expected a finite mass > 0 kg", at(l::MASS_KG, k, id)));
+            return Err(format!(
+                "{} = {m}: expected a finite mass > 0 kg",
+                at(l::MASS_KG, k, id)
+            ));
         }
         for (name, v) in [
             (l::POSITION_M, p.position_m[k]),
@@ -96,11 +108,13 @@ pub(super) fn contents(c: &Checkpoint) -> Result<(), String> {
                         row3(normal)
                     ));
                 }
-
             }
             WallShape::Box(b) => {
-                if !(b.min_m.is_finite() && b.max_m.is_finite() && b.min_m.x <= b.max_m.x
-                    && b.min_m.y <= b.max_m.y && b.min_m.z <= b.max_m.z)
+                if !(b.min_m.is_finite()
+                    && b.max_m.is_finite()
+                    && b.min_m.x <= b.max_m.x
+                    && b.min_m.y <= b.max_m.y
+                    && b.min_m.z <= b.max_m.z)
                 {
                     return Err(format!(
                         "/{}/{} row {w} ({}): box {} to {}: expected finite corners, lower below upper",
@@ -165,12 +179,18 @@ pub(super) fn contents(c: &Checkpoint) -> Result<(), String> {
 
 /// The first particle whose centre lies more than `tolerance_radii` of its radius
 /// beyond a plane wall of `walls`, described (dataset, row, value, wall).
-pub fn outside_walls(p: &crate::particles::Particles, walls: &[crate::scene::Wall], tolerance_radii: f64) -> Option<String> {
+pub fn outside_walls(
+    p: &crate::particles::Particles,
+    walls: &[crate::scene::Wall],
+    tolerance_radii: f64,
+) -> Option<String> {
     // The box's own planes only: a scene's other walls (the nozzle box, planes a test
     // builds) may have particles on either side.
     const BOX_WALLS: [&str; 5] = ["floor", "x_min", "x_max", "y_min", "y_max"];
     for wall in walls.iter().filter(|w| BOX_WALLS.contains(&w.name.as_str())) {
-        let WallShape::Plane { point_m, normal } = wall.shape else { continue };
+        let WallShape::Plane { point_m, normal } = wall.shape else {
+            continue;
+        };
         for k in 0..p.len() {
             let d = (p.position_m[k] - point_m).dot(normal);
             let allowed = tolerance_radii * p.radius_m[k];
@@ -211,7 +231,12 @@ pub fn check_bed_in_box(
 /// Refuses an input that `consumer` does not start from: `stages` lists the
 /// stages whose final result it reads (a periodic checkpoint is continued with
 /// `--resume`, never started from).
-pub fn expect_stage(c: &Checkpoint, path: &std::path::Path, consumer: &str, stages: &[&str]) -> anyhow::Result<()> {
+pub fn expect_stage(
+    c: &Checkpoint,
+    path: &std::path::Path,
+    consumer: &str,
+    stages: &[&str],
+) -> anyhow::Result<()> {
     if !stages.contains(&c.stage.as_str()) {
         anyhow::bail!(
             "{}: a {} checkpoint, but {consumer} starts from the result of {}",

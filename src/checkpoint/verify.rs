@@ -43,7 +43,9 @@ fn files(path: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     let mut stack = vec![path.to_path_buf()];
     while let Some(dir) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&dir) else { continue };
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            continue;
+        };
         for e in entries.flatten() {
             let p = e.path();
             let name = e.file_name().to_string_lossy().into_owned();
@@ -75,7 +77,9 @@ fn rerun(path: &Path) -> String {
 pub fn check_file(path: &Path) -> Finding {
     match open(path) {
         // HDF5 that opens but is not ours is skipped; a file that does not open is damaged.
-        Err(CheckpointError::NotCheckpoint { reason, .. }) if !reason.starts_with("not a readable HDF5 file") => {
+        Err(CheckpointError::NotCheckpoint { reason, .. })
+            if !reason.starts_with("not a readable HDF5 file") =>
+        {
             return Finding::Skipped(reason)
         }
         Err(e) => return Finding::Bad(e.to_string(), rerun(path)),
@@ -129,7 +133,10 @@ pub fn verify(path: &Path) -> (String, bool) {
                 good += 1;
                 writeln!(out, "ok       {f} ({what}; checksum matches)")
             }
-            Finding::Good { what, checksum: false } => {
+            Finding::Good {
+                what,
+                checksum: false,
+            } => {
                 unsummed += 1;
                 writeln!(
                     out,

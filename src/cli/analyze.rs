@@ -85,7 +85,10 @@ pub fn run(args: AnalyzeArgs) -> Result<()> {
         );
     }
     if args.bootstrap > MAX_BOOTSTRAP {
-        bail!("--bootstrap {}: expected at most {MAX_BOOTSTRAP} replicates", args.bootstrap);
+        bail!(
+            "--bootstrap {}: expected at most {MAX_BOOTSTRAP} replicates",
+            args.bootstrap
+        );
     }
     if let Some(t) = args.steady_from_s {
         if !(t.is_finite() && t >= 0.0) {

@@ -311,7 +311,15 @@ impl<'a, K> SlotsOut<'a, K> {
         let (coefficients, coefficients_b) = self.coefficients.split_at_mut(k);
         let (history, history_b) = self.history.split_at_mut(k);
         (
-            SlotsOut { body, key, touching, frictionless, normal, coefficients, history },
+            SlotsOut {
+                body,
+                key,
+                touching,
+                frictionless,
+                normal,
+                coefficients,
+                history,
+            },
             SlotsOut {
                 body: body_b,
                 key: key_b,
@@ -572,7 +580,14 @@ impl ContactSlots {
         self.owed.resize_with(shares.list().len(), Vec::new);
         let sums = sums.disjoint();
         let t = &mut self.pairs;
-        let (body, terms) = (&t.body, SlotTerms { frictionless: &t.frictionless, normal: &t.normal, coefficients: &t.coefficients });
+        let (body, terms) = (
+            &t.body,
+            SlotTerms {
+                frictionless: &t.frictionless,
+                normal: &t.normal,
+                coefficients: &t.coefficients,
+            },
+        );
         let (history, touching, owed) = (
             Disjoint::new(&mut t.history),
             Disjoint::new(&mut t.touching),
@@ -618,7 +633,14 @@ impl ContactSlots {
             }
         });
         let t = &mut self.walls;
-        let (body, terms) = (&t.body, SlotTerms { frictionless: &t.frictionless, normal: &t.normal, coefficients: &t.coefficients });
+        let (body, terms) = (
+            &t.body,
+            SlotTerms {
+                frictionless: &t.frictionless,
+                normal: &t.normal,
+                coefficients: &t.coefficients,
+            },
+        );
         let (history, touching, owed) = (
             Disjoint::new(&mut t.history),
             Disjoint::new(&mut t.touching),
@@ -717,7 +739,6 @@ struct SlotTerms<'a> {
 }
 
 impl<'a> SlotTerms<'a> {
-
     /// Slot k's terms (its whole coefficients are read only if it has friction).
     #[inline]
     fn at(&self, k: usize) -> Terms<'a> {
@@ -942,7 +963,12 @@ mod tests {
             if let Some(s) = pair_force(
                 &p,
                 (i, j),
-                SlotTerms { frictionless: &pairs.frictionless, normal: &pairs.normal, coefficients: &pairs.coefficients }.at(k),
+                SlotTerms {
+                    frictionless: &pairs.frictionless,
+                    normal: &pairs.normal,
+                    coefficients: &pairs.coefficients,
+                }
+                .at(k),
                 &mut pairs.history[k],
                 &mut pairs.touching[k],
                 dt,
@@ -969,7 +995,12 @@ mod tests {
                 &p,
                 &scene.walls,
                 (i, w),
-                SlotTerms { frictionless: &walls.frictionless, normal: &walls.normal, coefficients: &walls.coefficients }.at(k),
+                SlotTerms {
+                    frictionless: &walls.frictionless,
+                    normal: &walls.normal,
+                    coefficients: &walls.coefficients,
+                }
+                .at(k),
                 &mut walls.history[k],
                 &mut walls.touching[k],
                 dt,
@@ -1048,7 +1079,14 @@ mod tests {
         for slots in [&mut a, &mut b] {
             slots.rebuild(&list, &p, &scene);
             let mut shares = Shares::default();
-            shares.plan_with(p.fixed_prefix_len(), n, slots.pair_bodies(), slots.wall_bodies(), 1, 1);
+            shares.plan_with(
+                p.fixed_prefix_len(),
+                n,
+                slots.pair_bodies(),
+                slots.wall_bodies(),
+                1,
+                1,
+            );
             let mut sums = ContactSums::default();
             sums.resize(n);
             for _ in 0..3 {
@@ -1060,7 +1098,10 @@ mod tests {
         }
         list.rebuild(&p, &scene.walls, scene.skin_m);
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-        assert!(list.pairs.len() > 4 * crate::engine::shares::MIN_CHUNK, "the merge is split");
+        assert!(
+            list.pairs.len() > 4 * crate::engine::shares::MIN_CHUNK,
+            "the merge is split"
+        );
         pool.install(|| a.rebuild(&list, &p, &scene));
         b.coefficients_current = false;
         b.rebuild(&list, &p, &scene);
@@ -1069,7 +1110,10 @@ mod tests {
             assert_eq!((&x.frictionless, &x.normal), (&y.frictionless, &y.normal));
             assert!(x.frictionless.iter().any(|&f| f) && x.frictionless.iter().any(|&f| !f));
             for k in (0..x.len()).filter(|&k| !x.frictionless[k]) {
-                assert_eq!((x.coefficients[k], x.history[k]), (y.coefficients[k], y.history[k]));
+                assert_eq!(
+                    (x.coefficients[k], x.history[k]),
+                    (y.coefficients[k], y.history[k])
+                );
             }
         }
         assert_eq!(a.walls.body, b.walls.body);
@@ -1082,7 +1126,14 @@ mod tests {
                 .iter()
                 .map(|&(ids, h)| {
                     let frictionless = ids.iter().all(|&id| id >= 200);
-                    (ids, if frictionless { ContactHistory::default() } else { h })
+                    (
+                        ids,
+                        if frictionless {
+                            ContactHistory::default()
+                        } else {
+                            h
+                        },
+                    )
                 })
                 .collect()
         };

@@ -143,7 +143,10 @@ impl PlacementGrid {
     /// The cell count of a dense grid over `region` (as f64: it may exceed usize).
     fn dense_cells(region: &Aabb, cell_m: f64) -> f64 {
         let d = region.max_m - region.min_m;
-        [d.x, d.y, d.z].iter().map(|s| (s / cell_m).ceil().max(1.0)).product()
+        [d.x, d.y, d.z]
+            .iter()
+            .map(|s| (s / cell_m).ceil().max(1.0))
+            .product()
     }
 
     /// Whether a grid for `grains` grains over `region` is kept dense: at most 16
@@ -259,8 +262,10 @@ pub fn pack(config: &Config) -> Result<PackOutcome, PackError> {
         PackAmount::Count(n) => n as f64,
         PackAmount::Porosity(p) => (1.0 - p) * open_m3 / config.soil.size.mean_volume_m3(),
     };
-    let estimate = grains * PACK_BYTES_PER_GRAIN + PlacementGrid::estimate_bytes(&region, 2.0 * r_max, requested);
-    crate::run_env::check_memory(&format!("packing {grains:.4e} grains"), estimate).map_err(PackError::TooLarge)?;
+    let estimate =
+        grains * PACK_BYTES_PER_GRAIN + PlacementGrid::estimate_bytes(&region, 2.0 * r_max, requested);
+    crate::run_env::check_memory(&format!("packing {grains:.4e} grains"), estimate)
+        .map_err(PackError::TooLarge)?;
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     rng.set_stream(PACK_STREAM);
     let mut grid = PlacementGrid::new(&region, 2.0 * r_max, requested);

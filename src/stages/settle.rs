@@ -177,7 +177,12 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         None
     };
     let scene = scene_for(&config, phase, r_min);
-    checkpoint::validate::check_bed_in_box(&state.particles, &scene.walls, &config.r#box, &options.input.display().to_string())?;
+    checkpoint::validate::check_bed_in_box(
+        &state.particles,
+        &scene.walls,
+        &config.r#box,
+        &options.input.display().to_string(),
+    )?;
     let mut state = state;
     if !options.resume {
         state.dt_s = super::time_step_s(&config, &state.particles, &scene)?;

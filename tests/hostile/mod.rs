@@ -234,7 +234,12 @@ pub fn set_root_attr<T: hdf5::H5Type>(path: &Path, name: &str, value: T) {
     if file.attr_names().unwrap().iter().any(|n| n == name) {
         file.delete_attr(name).unwrap();
     }
-    file.new_attr::<T>().shape(()).create(name).unwrap().write_scalar(&value).unwrap();
+    file.new_attr::<T>()
+        .shape(())
+        .create(name)
+        .unwrap()
+        .write_scalar(&value)
+        .unwrap();
 }
 
 /// Removes a root attribute.
@@ -284,9 +289,18 @@ pub fn set_pairs(path: &Path, ids: &[[u64; 2]], shear: [f64; 3]) {
     let n = ids.len();
     let flat: Vec<u64> = ids.iter().flatten().copied().collect();
     let a = ndarray::Array2::from_shape_vec((n, 2), flat).unwrap();
-    g.new_dataset_builder().with_data(a.view()).create("pair_ids").unwrap();
+    g.new_dataset_builder()
+        .with_data(a.view())
+        .create("pair_ids")
+        .unwrap();
     let s = ndarray::Array2::from_shape_vec((n, 3), shear.repeat(n)).unwrap();
-    g.new_dataset_builder().with_data(s.view()).create("pair_shear_force_n").unwrap();
+    g.new_dataset_builder()
+        .with_data(s.view())
+        .create("pair_shear_force_n")
+        .unwrap();
     let r = ndarray::Array2::<f64>::zeros((n, 3));
-    g.new_dataset_builder().with_data(r.view()).create("pair_rolling_moment_n_m").unwrap();
+    g.new_dataset_builder()
+        .with_data(r.view())
+        .create("pair_rolling_moment_n_m")
+        .unwrap();
 }

@@ -510,7 +510,12 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     let size = &config.bubble.size;
     let r_min = size.min_radius_m().min(config.soil.size.min_radius_m());
     let scene = Scene::from_config(&config, config.sparge.local_damping, r_min);
-    checkpoint::validate::check_bed_in_box(&state.particles, &scene.walls, &config.r#box, &options.input.display().to_string())?;
+    checkpoint::validate::check_bed_in_box(
+        &state.particles,
+        &scene.walls,
+        &config.r#box,
+        &options.input.display().to_string(),
+    )?;
     let mut state = state;
     if !options.resume {
         state.dt_s = sparge_time_step_s(&config, &state.particles, &scene)?;
