@@ -197,7 +197,7 @@ const ROWS: &[Row] = &[
     ("nonzero-dt-pack", "pack.h5", negative_dt, PACK_IN, Fails("root attribute `dt_s` = -0.00001: expected a finite time step")),
     ("nan-time-sparge", "settle.h5", nan_time, SETTLE_IN, Fails("root attribute `time_s` = NaN")),
     ("negative-time-settle", "pack.h5", negative_time, PACK_IN, Fails("root attribute `time_s` = -1")),
-    ("bogus-stage-settle", "pack.h5", bogus_stage, PACK_IN, Fails("root attribute `stage` is \"bogus\"; expected one of pack, settle, sparge")),
+    ("bogus-stage-settle", "pack.h5", bogus_stage, PACK_IN, Fails("stage is \"bogus\", expected \"pack\", \"settle\" or \"sparge\"")),
     ("bogus-stage-verify", "pack.h5", bogus_stage, VERIFY, Fails("verification failed")),
     ("bogus-status-sparge", "settle.h5", bogus_status, SETTLE_IN, Fails("status is \"halfway\", expected \"final\" or \"periodic\"")),
     ("other-format-settle", "pack.h5", other_format, PACK_IN, Fails("not a sparge-pipe checkpoint: its `format` attribute is \"someone else's\"")),

@@ -228,22 +228,28 @@ fn crowded_box_run(threads: usize, n: usize, steps: u64) -> (Particles, u64, u32
             touching += e.contact_counts().iter().sum::<u32>() / 2;
         }
     });
-    (e.state.particles.clone(), e.neighbour_builds(), touching)
+    let timers = e.profile();
+    (
+        e.state.particles.clone(),
+        timers.neighbour_builds + timers.neighbour_relists,
+        touching,
+    )
 }
 
 /// Regression guard for the determinism promise of `engine`: 600 spheres (more than
 /// one neighbour-list chunk of 256, so the parallel build splits) colliding in a
-/// small box for 3000 steps give the same bits on 1 and 2 rayon threads, for every
+/// small box for 3000 steps, their lists changed on the way (rebuilt or, for a few
+/// fast particles, re-listed), give the same bits on 1 and 2 rayon threads, for every
 /// position, velocity and spin.
 #[test]
 fn one_and_two_threads_give_identical_bits() {
     let (n, steps) = (600, 3000);
     let (one, builds, touching) = crowded_box_run(1, n, steps);
     let (two, _, _) = crowded_box_run(2, n, steps);
-    println!("{n} spheres, {steps} steps: {builds} neighbour builds, {touching} touching contacts over the samples");
+    println!("{n} spheres, {steps} steps: {builds} neighbour builds and re-listings, {touching} touching contacts over the samples");
     assert!(
         builds > 1 && touching > 1000,
-        "the scene must rebuild its lists and be crowded ({builds}, {touching})"
+        "the scene must change its lists and be crowded ({builds}, {touching})"
     );
     let bits = |v: &[Vec3]| {
         v.iter()

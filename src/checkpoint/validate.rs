@@ -1,9 +1,10 @@
 //! Contents of a checkpoint checked on read, beyond the shapes the reader checks:
 //! every value finite, radii and masses positive, the time step positive, centres
 //! inside the box (within one radius of each plane wall, see docs/CHECKPOINT.md),
-//! ids unique and strictly increasing, contacts naming particles that exist, the
-//! stage one of ours. The first violation is named by dataset, row and value, so
-//! that a tampered or damaged file is refused before any stage runs on it.
+//! ids unique and strictly increasing, contacts naming particles that exist (an
+//! unknown stage name is refused by the reader already). The first violation is
+//! named by dataset, row and value, so that a tampered or damaged file is refused
+//! before any stage runs on it.
 //!
 //! Also [`expect_stage`]: the check a stage makes that its input is what it
 //! continues from. To add a rule: one check in [`contents`], in dataset order.
@@ -12,9 +13,6 @@ use super::layout as l;
 use super::{Checkpoint, Status};
 use crate::math::Vec3;
 use crate::scene::WallShape;
-
-/// The stages that write checkpoints.
-pub const STAGES: [&str; 3] = ["pack", "settle", "sparge"];
 
 fn row3(v: Vec3) -> String {
     format!("({}, {}, {})", v.x, v.y, v.z)
@@ -30,12 +28,6 @@ fn at(dataset: &str, row: usize, id: Option<u64>) -> String {
 /// The first violation of the rules of the module doc, as a message naming the
 /// dataset, the row and the value.
 pub(super) fn contents(c: &Checkpoint) -> Result<(), String> {
-    if !STAGES.contains(&c.stage.as_str()) {
-        return Err(format!(
-            "root attribute `stage` is {:?}; expected one of pack, settle, sparge",
-            c.stage
-        ));
-    }
     let s = &c.state;
     if c.config_yaml.trim().is_empty() && !s.particles.is_empty() {
         return Err(
