@@ -236,8 +236,8 @@ fn stale_temporary_files_of_dead_processes_are_removed() {
 }
 
 /// A sparge run whose periodic checkpoint is removed, then replaced by another
-/// file, while it runs, finishes with the snapshots it wrote itself: the same
-/// result as the run left alone (the fixture).
+/// file (renamed over its name), while it runs, finishes with the snapshots it wrote
+/// itself: the same result as the run left alone (the fixture).
 #[test]
 fn a_periodic_checkpoint_removed_or_replaced_during_a_run_is_rewritten_from_what_the_run_wrote() {
     let tmp = tempdir();
@@ -281,7 +281,12 @@ fn a_periodic_checkpoint_removed_or_replaced_during_a_run_is_rewritten_from_what
             if meddled % 2 == 0 {
                 let _ = std::fs::remove_file(&periodic);
             } else {
-                let _ = std::fs::copy(d.join("pack.h5"), &periodic);
+                // Replaced as tools replace files (a new file renamed over the name);
+                // writing into the run's own file in place is not covered (issue 15 note).
+                let other = d.join("other.h5.part");
+                if std::fs::copy(d.join("pack.h5"), &other).is_ok() {
+                    let _ = std::fs::rename(&other, &periodic);
+                }
             }
             meddled += 1;
             std::thread::sleep(Duration::from_millis(20));

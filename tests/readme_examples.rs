@@ -164,7 +164,18 @@ fn inspect_config_prints_the_files_configuration_with_its_docs() {
     let dir = tempfile::tempdir().unwrap();
     let c = sparge_support::scene_config();
     let packed = dir.path().join("pack.h5");
-    sparge_pipe::stages::pack::pack_to_file(&c, &packed, false).unwrap();
+    // Packed by the binary, not in this process: a child spawned meanwhile by another
+    // test of this file would inherit the open HDF5 file, and its lock with it.
+    let file = dir.path().join("scene.yaml");
+    std::fs::write(&file, config::to_yaml(&c)).unwrap();
+    let pack = Command::new(env!("CARGO_BIN_EXE_sparge-pipe"))
+        .args(["pack", "-c"])
+        .arg(&file)
+        .arg("-o")
+        .arg(&packed)
+        .output()
+        .unwrap();
+    assert!(pack.status.success(), "{}", String::from_utf8_lossy(&pack.stderr));
     let out = Command::new(env!("CARGO_BIN_EXE_sparge-pipe"))
         .args(["inspect", "--config"])
         .arg(&packed)
