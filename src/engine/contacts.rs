@@ -910,15 +910,17 @@ mod tests {
     use crate::particles::ParticleKind;
     use rand::{Rng, SeedableRng};
 
-    #[test]
-    fn every_split_into_shares_gives_the_bits_of_one_serial_sweep() {
-        // Fixed grains first, then a crowd of moving bubbles touching them, each
-        // other and the walls: every role of a particle in a slot occurs.
-        let config = Config::default();
-        let scene = Scene::from_config(&config, 0.0, 0.001);
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    /// Fixed grains (the first 200, R 4 mm) under a crowd of moving 1 mm bubbles,
+    /// `n` in all, at random in a 4 cm cube, each with the velocity `velocity` draws
+    /// after its position; the generator is returned to go on drawing.
+    fn crowd(
+        n: u64,
+        seed: u64,
+        velocity: impl Fn(&mut rand_chacha::ChaCha8Rng) -> Vec3,
+    ) -> (Particles, rand_chacha::ChaCha8Rng) {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let mut p = Particles::default();
-        for id in 0..1500u64 {
+        for id in 0..n {
             let (kind, r, fixed) = if id < 200 {
                 (ParticleKind::Soil, 0.004, true)
             } else {
@@ -926,13 +928,27 @@ mod tests {
             };
             let u = Vec3::new(rng.random(), rng.random(), rng.random());
             let pos = Vec3::new(-0.02 + 0.04 * u.x, -0.02 + 0.04 * u.y, 0.04 * u.z);
-            let v = Vec3::new(
-                rng.random::<f64>() - 0.5,
-                rng.random::<f64>() - 0.5,
-                rng.random::<f64>() - 0.5,
-            );
+            let v = velocity(&mut rng);
             p.push(id, kind, r, 1e-6, pos, v, fixed);
-            p.angular_velocity_rad_s[id as usize] = v * 10.0;
+        }
+        (p, rng)
+    }
+
+    #[test]
+    fn every_split_into_shares_gives_the_bits_of_one_serial_sweep() {
+        // Fixed grains first, then a crowd of moving bubbles touching them, each
+        // other and the walls: every role of a particle in a slot occurs.
+        let config = Config::default();
+        let scene = Scene::from_config(&config, 0.0, 0.001);
+        let (mut p, _) = crowd(1500, 11, |rng| {
+            Vec3::new(
+                rng.random::<f64>() - 0.5,
+                rng.random::<f64>() - 0.5,
+                rng.random::<f64>() - 0.5,
+            )
+        });
+        for (w, v) in p.angular_velocity_rad_s.iter_mut().zip(&p.velocity_m_s) {
+            *w = *v * 10.0;
         }
         let mut list = NeighbourList::default();
         list.rebuild(&p, &scene.walls, scene.skin_m);
@@ -1059,19 +1075,9 @@ mod tests {
         config.contacts.bubble_bubble.friction = 0.0;
         config.contacts.bubble_bubble.rolling_friction = 0.0;
         let scene = Scene::from_config(&config, 0.0, 0.001);
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        let mut p = Particles::default();
-        for id in 0..6200u64 {
-            let (kind, r, fixed) = if id < 200 {
-                (ParticleKind::Soil, 0.004, true)
-            } else {
-                (ParticleKind::Bubble, 0.001, false)
-            };
-            let u = Vec3::new(rng.random(), rng.random(), rng.random());
-            let pos = Vec3::new(-0.02 + 0.04 * u.x, -0.02 + 0.04 * u.y, 0.04 * u.z);
-            let v = Vec3::new(rng.random::<f64>() - 0.5, 0.0, rng.random::<f64>() - 0.5);
-            p.push(id, kind, r, 1e-6, pos, v, fixed);
-        }
+        let (mut p, mut rng) = crowd(6200, 5, |rng| {
+            Vec3::new(rng.random::<f64>() - 0.5, 0.0, rng.random::<f64>() - 0.5)
+        });
         let mut list = NeighbourList::default();
         list.rebuild(&p, &scene.walls, scene.skin_m);
         let n = p.len();
@@ -1105,16 +1111,15 @@ mod tests {
         pool.install(|| a.rebuild(&list, &p, &scene));
         b.coefficients_current = false;
         b.rebuild(&list, &p, &scene);
-        for (x, y) in [(&a.pairs, &b.pairs)] {
-            assert_eq!((&x.body, &x.key, &x.touching), (&y.body, &y.key, &y.touching));
-            assert_eq!((&x.frictionless, &x.normal), (&y.frictionless, &y.normal));
-            assert!(x.frictionless.iter().any(|&f| f) && x.frictionless.iter().any(|&f| !f));
-            for k in (0..x.len()).filter(|&k| !x.frictionless[k]) {
-                assert_eq!(
-                    (x.coefficients[k], x.history[k]),
-                    (y.coefficients[k], y.history[k])
-                );
-            }
+        let (x, y) = (&a.pairs, &b.pairs);
+        assert_eq!((&x.body, &x.key, &x.touching), (&y.body, &y.key, &y.touching));
+        assert_eq!((&x.frictionless, &x.normal), (&y.frictionless, &y.normal));
+        assert!(x.frictionless.iter().any(|&f| f) && x.frictionless.iter().any(|&f| !f));
+        for k in (0..x.len()).filter(|&k| !x.frictionless[k]) {
+            assert_eq!(
+                (x.coefficients[k], x.history[k]),
+                (y.coefficients[k], y.history[k])
+            );
         }
         assert_eq!(a.walls.body, b.walls.body);
         assert_eq!(a.walls.touching, b.walls.touching);
