@@ -17,11 +17,10 @@ use sha2::{Digest, Sha256};
 /// Root attribute holding the checksum.
 pub const CHECKSUM_ATTR: &str = "content_sha256";
 
-/// Every dataset's full path under `group` (itself at `prefix`), sorted.
+/// Every dataset's full path under `group` (itself at `prefix`), in no particular
+/// order ([`compute`] sorts the full paths).
 fn dataset_paths(group: &hdf5::Group, prefix: &str, out: &mut Vec<String>) -> hdf5::Result<()> {
-    let mut names = group.member_names()?;
-    names.sort();
-    for name in names {
+    for name in group.member_names()? {
         let path = format!("{prefix}/{name}");
         if let Ok(g) = group.group(&name) {
             dataset_paths(&g, &path, out)?;
@@ -30,6 +29,14 @@ fn dataset_paths(group: &hdf5::Group, prefix: &str, out: &mut Vec<String>) -> hd
         }
     }
     Ok(())
+}
+
+/// The values of a numeric dataset in storage order, each as its little-endian bytes.
+fn little_endian<T: hdf5::H5Type, const N: usize>(
+    ds: &hdf5::Dataset,
+    to_le_bytes: fn(T) -> [u8; N],
+) -> hdf5::Result<Vec<u8>> {
+    Ok(ds.read_raw::<T>()?.into_iter().flat_map(to_le_bytes).collect())
 }
 
 /// The checksum of the datasets of `file` (see the module doc).
@@ -43,34 +50,10 @@ pub fn compute(file: &hdf5::File) -> hdf5::Result<String> {
         let shape = ds.shape();
         let descriptor = ds.dtype()?.to_descriptor()?;
         let (tag, bytes): (&str, Vec<u8>) = match descriptor {
-            TypeDescriptor::Float(FloatSize::U8) => (
-                "f8",
-                ds.read_raw::<f64>()?
-                    .iter()
-                    .flat_map(|v| v.to_le_bytes())
-                    .collect(),
-            ),
-            TypeDescriptor::Unsigned(IntSize::U8) => (
-                "u8",
-                ds.read_raw::<u64>()?
-                    .iter()
-                    .flat_map(|v| v.to_le_bytes())
-                    .collect(),
-            ),
-            TypeDescriptor::Unsigned(IntSize::U4) => (
-                "u4",
-                ds.read_raw::<u32>()?
-                    .iter()
-                    .flat_map(|v| v.to_le_bytes())
-                    .collect(),
-            ),
-            TypeDescriptor::Unsigned(IntSize::U2) => (
-                "u2",
-                ds.read_raw::<u16>()?
-                    .iter()
-                    .flat_map(|v| v.to_le_bytes())
-                    .collect(),
-            ),
+            TypeDescriptor::Float(FloatSize::U8) => ("f8", little_endian(&ds, f64::to_le_bytes)?),
+            TypeDescriptor::Unsigned(IntSize::U8) => ("u8", little_endian(&ds, u64::to_le_bytes)?),
+            TypeDescriptor::Unsigned(IntSize::U4) => ("u4", little_endian(&ds, u32::to_le_bytes)?),
+            TypeDescriptor::Unsigned(IntSize::U2) => ("u2", little_endian(&ds, u16::to_le_bytes)?),
             TypeDescriptor::Unsigned(IntSize::U1) => ("u1", ds.read_raw::<u8>()?),
             TypeDescriptor::VarLenUnicode => (
                 "str",
