@@ -125,6 +125,17 @@ pub(super) fn contents(c: &Checkpoint) -> Result<(), String> {
         return Err(why);
     }
     let known = |id: u64| p.id.binary_search(&id).is_ok();
+    let finite = |shear_dataset: &str, row: usize, h: &crate::physics::contact_law::ContactHistory| {
+        if h.shear_force_n.is_finite() && h.rolling_moment_n_m.is_finite() {
+            return Ok(());
+        }
+        Err(format!(
+            "/{}/{shear_dataset} row {row} = {}, rolling {}: not finite",
+            l::CONTACTS,
+            row3(h.shear_force_n),
+            row3(h.rolling_moment_n_m)
+        ))
+    };
     for (row, ([a, b], h)) in c.contacts.pairs.iter().enumerate() {
         if let Some(id) = [*a, *b].into_iter().find(|&id| !known(id)) {
             return Err(format!(
@@ -133,15 +144,7 @@ pub(super) fn contents(c: &Checkpoint) -> Result<(), String> {
                 l::PAIR_IDS
             ));
         }
-        if !(h.shear_force_n.is_finite() && h.rolling_moment_n_m.is_finite()) {
-            return Err(format!(
-                "/{}/{} row {row} = {}, rolling {}: not finite",
-                l::CONTACTS,
-                l::PAIR_SHEAR,
-                row3(h.shear_force_n),
-                row3(h.rolling_moment_n_m)
-            ));
-        }
+        finite(l::PAIR_SHEAR, row, h)?;
     }
     for (row, ((id, _), h)) in c.contacts.walls.iter().enumerate() {
         if !known(*id) {
@@ -151,15 +154,7 @@ pub(super) fn contents(c: &Checkpoint) -> Result<(), String> {
                 l::WALL_PARTICLE_IDS
             ));
         }
-        if !(h.shear_force_n.is_finite() && h.rolling_moment_n_m.is_finite()) {
-            return Err(format!(
-                "/{}/{} row {row} = {}, rolling {}: not finite",
-                l::CONTACTS,
-                l::WALL_SHEAR,
-                row3(h.shear_force_n),
-                row3(h.rolling_moment_n_m)
-            ));
-        }
+        finite(l::WALL_SHEAR, row, h)?;
     }
     for (name, &v) in &c.measurements {
         if !v.is_finite() {
