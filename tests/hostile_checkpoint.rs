@@ -25,49 +25,49 @@ type Row = (
 
 fn nothing(_: &Path) {}
 fn nan_position(p: &Path) {
-    tamper_f64(p, "particles/position_m", 0, f64::NAN)
+    tamper(p, "particles/position_m", 0, f64::NAN)
 }
 fn inf_velocity(p: &Path) {
-    tamper_f64(p, "particles/velocity_m_s", 4, f64::INFINITY)
+    tamper(p, "particles/velocity_m_s", 4, f64::INFINITY)
 }
 fn nan_spin(p: &Path) {
-    tamper_f64(p, "particles/angular_velocity_rad_s", 8, f64::NAN)
+    tamper(p, "particles/angular_velocity_rad_s", 8, f64::NAN)
 }
 fn negative_radius(p: &Path) {
-    tamper_f64(p, "particles/radius_m", 3, -2.5e-3)
+    tamper(p, "particles/radius_m", 3, -2.5e-3)
 }
 fn zero_radius(p: &Path) {
-    tamper_f64(p, "particles/radius_m", 3, 0.0)
+    tamper(p, "particles/radius_m", 3, 0.0)
 }
 fn nan_radius(p: &Path) {
-    tamper_f64(p, "particles/radius_m", 3, f64::NAN)
+    tamper(p, "particles/radius_m", 3, f64::NAN)
 }
 fn negative_mass(p: &Path) {
-    tamper_f64(p, "particles/mass_kg", 5, -1.0)
+    tamper(p, "particles/mass_kg", 5, -1.0)
 }
 fn zero_mass(p: &Path) {
-    tamper_f64(p, "particles/mass_kg", 5, 0.0)
+    tamper(p, "particles/mass_kg", 5, 0.0)
 }
 fn outside_x(p: &Path) {
-    tamper_f64(p, "particles/position_m", 3 * 7, 1.0)
+    tamper(p, "particles/position_m", 3 * 7, 1.0)
 }
 fn below_floor(p: &Path) {
-    tamper_f64(p, "particles/position_m", 3 * 7 + 2, -0.5)
+    tamper(p, "particles/position_m", 3 * 7 + 2, -0.5)
 }
 fn slightly_out(p: &Path) {
-    tamper_f64(p, "particles/position_m", 3 * 7 + 2, -3e-3)
+    tamper(p, "particles/position_m", 3 * 7 + 2, -3e-3)
 }
 fn duplicate_id(p: &Path) {
-    tamper_u64(p, "particles/id", 1, 0)
+    tamper(p, "particles/id", 1, 0u64)
 }
 fn unsorted_id(p: &Path) {
-    tamper_u64(p, "particles/id", 0, 1_000_000)
+    tamper(p, "particles/id", 0, 1_000_000u64)
 }
 fn bad_kind(p: &Path) {
-    tamper_u8(p, "particles/kind", 2, 7)
+    tamper(p, "particles/kind", 2, 7u8)
 }
 fn bad_fixed(p: &Path) {
-    tamper_u8(p, "particles/fixed", 2, 3)
+    tamper(p, "particles/fixed", 2, 3u8)
 }
 fn negative_dt(p: &Path) {
     set_root_attr(p, "dt_s", -1e-5f64)
@@ -112,7 +112,7 @@ fn wrong_checksum(p: &Path) {
     set_root_str_attr(p, "content_sha256", "00")
 }
 fn small_move(p: &Path) {
-    tamper_f64(p, "particles/position_m", 3 * 7 + 2, 0.01)
+    tamper(p, "particles/position_m", 3 * 7 + 2, 0.01)
 }
 fn pair_unknown(p: &Path) {
     set_pairs(p, &[[0, 999_999]], [0.0; 3])
@@ -124,10 +124,10 @@ fn nan_shear(p: &Path) {
     set_pairs(p, &[[0, 1]], [f64::NAN, 0.0, 0.0])
 }
 fn wall_normal(p: &Path) {
-    tamper_f64(p, "walls/normal", 2, 2.0)
+    tamper(p, "walls/normal", 2, 2.0)
 }
 fn wall_nan(p: &Path) {
-    tamper_f64(p, "walls/point_m", 0, f64::NAN)
+    tamper(p, "walls/point_m", 0, f64::NAN)
 }
 fn config_garbage(p: &Path) {
     set_root_str_attr(p, "config_yaml", "box: [unclosed")

@@ -193,23 +193,13 @@ pub fn copy_fixture(dir: &Path, name: &str, new_name: &str) -> PathBuf {
     to
 }
 
-/// Rewrites one f64 value of dataset `dataset` (e.g. `particles/position_m`) of
-/// the checkpoint at `path`: element `index` of its values in storage order.
-pub fn tamper_f64(path: &Path, dataset: &str, index: usize, value: f64) {
+/// Rewrites one value of dataset `dataset` (e.g. `particles/position_m`) of the
+/// checkpoint at `path`: element `index` of its values in storage order, of the
+/// dataset's own type (`f64`, `u64`, `u8`).
+pub fn tamper<T: hdf5::H5Type>(path: &Path, dataset: &str, index: usize, value: T) {
     let file = hdf5::File::open_rw(path).unwrap();
     let ds = file.dataset(dataset).unwrap();
-    let mut v: Vec<f64> = ds.read_raw().unwrap();
-    v[index] = value;
-    let shape = ds.shape();
-    let a = ndarray::ArrayD::from_shape_vec(shape, v).unwrap();
-    ds.write(a.view()).unwrap();
-}
-
-/// Rewrites one u64 value of a dataset (as [`tamper_f64`]).
-pub fn tamper_u64(path: &Path, dataset: &str, index: usize, value: u64) {
-    let file = hdf5::File::open_rw(path).unwrap();
-    let ds = file.dataset(dataset).unwrap();
-    let mut v: Vec<u64> = ds.read_raw().unwrap();
+    let mut v: Vec<T> = ds.read_raw().unwrap();
     v[index] = value;
     let a = ndarray::ArrayD::from_shape_vec(ds.shape(), v).unwrap();
     ds.write(a.view()).unwrap();
@@ -217,15 +207,7 @@ pub fn tamper_u64(path: &Path, dataset: &str, index: usize, value: u64) {
 
 /// Replaces a string attribute of the root group.
 pub fn set_root_str_attr(path: &Path, name: &str, value: &str) {
-    let file = hdf5::File::open_rw(path).unwrap();
-    file.delete_attr(name).unwrap();
-    let v: hdf5::types::VarLenUnicode = value.parse().unwrap();
-    file.new_attr::<hdf5::types::VarLenUnicode>()
-        .shape(())
-        .create(name)
-        .unwrap()
-        .write_scalar(&v)
-        .unwrap();
+    set_root_attr(path, name, value.parse::<hdf5::types::VarLenUnicode>().unwrap());
 }
 
 /// Replaces a scalar attribute of the root group (any type).
@@ -245,16 +227,6 @@ pub fn set_root_attr<T: hdf5::H5Type>(path: &Path, name: &str, value: T) {
 /// Removes a root attribute.
 pub fn delete_root_attr(path: &Path, name: &str) {
     hdf5::File::open_rw(path).unwrap().delete_attr(name).unwrap();
-}
-
-/// Rewrites one u8 value of a dataset (as [`tamper_f64`]).
-pub fn tamper_u8(path: &Path, dataset: &str, index: usize, value: u8) {
-    let file = hdf5::File::open_rw(path).unwrap();
-    let ds = file.dataset(dataset).unwrap();
-    let mut v: Vec<u8> = ds.read_raw().unwrap();
-    v[index] = value;
-    let a = ndarray::ArrayD::from_shape_vec(ds.shape(), v).unwrap();
-    ds.write(a.view()).unwrap();
 }
 
 /// Removes dataset `name` of group `group`.
