@@ -110,9 +110,10 @@ fn write_inner(
     std::fs::File::open(&temp.path)
         .and_then(|f| f.sync_all())
         .map_err(io_err(&temp.path, "syncing the temporary file"))?;
-    let held = match hold {
-        true => Some(hdf5::File::open(&temp.path).map_err(hdf5_err("reopening the written file"))?),
-        false => None,
+    let held = if hold {
+        Some(hdf5::File::open(&temp.path).map_err(hdf5_err("reopening the written file"))?)
+    } else {
+        None
     };
     if force {
         std::fs::rename(&temp.path, path).map_err(io_err(path, "renaming the temporary file into place"))?;

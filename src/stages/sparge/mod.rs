@@ -667,16 +667,14 @@ impl DynamicStage for Run {
             .checkpoint(Stage::Sparge, status, engine, Some(rng), measurements);
         let (center, size) = (self.nozzle_center_m, self.nozzle_size_m);
         let mode = nozzle_mode_name(self.config.sparge.nozzle_mode);
-        let write_record = |file: &hdf5::File| record::write_record(file, &self.record, center, size, mode);
-        let held = match status {
-            Status::Periodic => checkpoint::write_with_held(path, &ckpt, force, write_record).map(Some),
-            Status::Final => checkpoint::write_with(path, &ckpt, force, write_record).map(|()| None),
-        }
+        let written = checkpoint::write_with_held(path, &ckpt, force, |file| {
+            record::write_record(file, &self.record, center, size, mode)
+        })
         .with_context(|| format!("writing {}", path.display()))?;
         super::write_sidecar(path, status)?;
-        if let Some(file) = held {
+        if status == Status::Periodic {
             // Later checkpoints copy the snapshots written so far from this file.
-            self.record.snapshots_written_to(path, file);
+            self.record.snapshots_written_to(path, written);
         }
         Ok(())
     }
