@@ -6,6 +6,7 @@
 //! Cundall local damping, when enabled, acts on the unbalanced force and moment.
 
 use super::contacts::ContactSums;
+use super::neighbour::two_largest;
 use super::shares::{Disjoint, Shares};
 use super::{ForceBalance, Instability, State};
 use crate::math::Vec3;
@@ -25,6 +26,9 @@ pub struct Workspace {
     applied_n: Vec<f64>,
     /// Per share, its first particle that went unstable this step.
     first_unstable: Vec<Option<usize>>,
+    /// Per share, the two largest squared displacements of its particles from the
+    /// neighbour lists' reference positions, m².
+    top_displacement_sq: Vec<[f64; 2]>,
 }
 
 impl Workspace {
@@ -119,17 +123,30 @@ impl BodyTerms {
     }
 }
 
+/// What one step's integration found besides the new state.
+pub struct Advanced {
+    /// The force balance, when asked for.
+    pub balance: Option<ForceBalance>,
+    /// The first particle that is not finite or moved more than the allowed
+    /// fraction of its radius (see [`instability`]).
+    pub unstable: Option<usize>,
+    /// The two largest squared displacements of the moving particles from the
+    /// `reference` positions given, m² (the next step's neighbour check).
+    pub top_displacement_sq: Option<[f64; 2]>,
+}
+
 /// Integrates every moving particle over one step, each share its own particles,
-/// then checks them. Returns the force balance when asked for, and the first
-/// particle that is not finite or moved more than the allowed fraction of its
-/// radius (see [`instability`]).
+/// then checks them, and measures how far they are from `reference` (the neighbour
+/// lists' reference positions, one per particle) in the same pass, so that the
+/// next step's neighbour check needs no pass of its own.
 pub fn advance(
     state: &mut State,
     scene: &Scene,
     work: &mut Workspace,
     measure: bool,
     shares: &Shares,
-) -> (Option<ForceBalance>, Option<usize>) {
+    reference: &[Vec3],
+) -> Advanced {
     let dt = state.dt_s;
     let alpha = scene.local_damping;
     let limit = scene.max_step_displacement_fraction;
@@ -139,6 +156,8 @@ pub fn advance(
     let spins = [ParticleKind::Soil, ParticleKind::Bubble].map(|k| scene.contacts.can_spin(k));
     let c = &work.contact;
     work.first_unstable.resize(shares.list().len(), None);
+    work.top_displacement_sq.resize(shares.list().len(), [0.0, 0.0]);
+    let reference = (reference.len() == p.len()).then_some(reference);
     let (position, velocity, spin) = (
         Disjoint::new(&mut p.position_m),
         Disjoint::new(&mut p.velocity_m_s),
@@ -149,10 +168,11 @@ pub fn advance(
         Disjoint::new(&mut work.applied_n),
     );
     let first_unstable = Disjoint::new(&mut work.first_unstable);
+    let top_displacement_sq = Disjoint::new(&mut work.top_displacement_sq);
     shares.run(|s, share| {
         let range = share.particles.clone();
         // SAFETY: the shares' particles and indices do not overlap.
-        let (x, v, w, unbalanced, applied, first_unstable) = unsafe {
+        let (x, v, w, unbalanced, applied, first_unstable, top_sq) = unsafe {
             let r = range.clone();
             (
                 position.range(r.clone()),
@@ -161,6 +181,7 @@ pub fn advance(
                 unbalanced.range(r.clone()),
                 applied.range(r),
                 &mut first_unstable.range(s..s + 1)[0],
+                &mut top_displacement_sq.range(s..s + 1)[0],
             )
         };
         let mut last = None;
@@ -203,23 +224,40 @@ pub fn advance(
         *first_unstable = (0..range.len())
             .find(|&k| !(fixed[range.start + k] || good(k)))
             .map(|k| range.start + k);
+        if let Some(reference) = reference {
+            *top_sq = (0..range.len())
+                .filter(|&k| !fixed[range.start + k])
+                .fold([0.0, 0.0], |top, k| {
+                    two_largest(top, (x[k] - reference[range.start + k]).norm_sq())
+                });
+        }
     });
     let unstable = work.first_unstable.iter().find_map(|&i| i);
+    let top_displacement_sq = reference.map(|_| {
+        work.top_displacement_sq
+            .iter()
+            .fold([0.0, 0.0], |a, b| two_largest(two_largest(a, b[0]), b[1]))
+    });
     if !measure {
-        return (None, unstable);
+        return Advanced {
+            balance: None,
+            unstable,
+            top_displacement_sq,
+        };
     }
     let start = shares.first_moving();
     let moving = p.moving_count().max(1) as f64;
     // Serial sums: the same bits whatever the thread count.
     let unbalanced: f64 = work.unbalanced_n[start..].iter().sum();
     let applied: f64 = work.applied_n[start..].iter().sum();
-    (
-        Some(ForceBalance {
+    Advanced {
+        balance: Some(ForceBalance {
             mean_unbalanced_n: unbalanced / moving,
             mean_applied_n: applied / moving,
         }),
         unstable,
-    )
+        top_displacement_sq,
+    }
 }
 
 /// What went wrong with particle `i` (found by [`advance`]) after the step.

@@ -124,6 +124,10 @@ pub struct Engine {
     work: integrate::Workspace,
     /// Index of each particle after a removal (workspace of `remove_particles`).
     new_index: Vec<u32>,
+    /// The two largest squared displacements from the neighbour lists' reference
+    /// positions, found by the last step's integration; `None` once the particles
+    /// or the lists were changed outside a step (the check then measures them).
+    top_displacement_sq: Option<[f64; 2]>,
     /// Time spent per phase so far.
     pub timers: PhaseTimers,
 }
@@ -139,6 +143,7 @@ impl Engine {
             shares: Shares::default(),
             work: integrate::Workspace::default(),
             new_index: Vec::new(),
+            top_displacement_sq: None,
             timers: PhaseTimers::default(),
         }
     }
@@ -146,10 +151,12 @@ impl Engine {
     /// Advances one step. `measure_balance` asks for the force balance of this step.
     pub fn step(&mut self, measure_balance: bool) -> Result<Option<ForceBalance>, Instability> {
         let t0 = Instant::now();
-        match self
-            .neighbours
-            .refresh(&self.state.particles, &self.scene.walls, self.scene.skin_m)
-        {
+        match self.neighbours.refresh(
+            &self.state.particles,
+            &self.scene.walls,
+            self.scene.skin_m,
+            self.top_displacement_sq.take(),
+        ) {
             Refresh::Kept => {}
             refreshed => {
                 self.slots
@@ -180,13 +187,19 @@ impl Engine {
             &self.shares,
         );
         let t2 = Instant::now();
-        let (balance, unstable) = integrate::advance(
+        let integrate::Advanced {
+            balance,
+            unstable,
+            top_displacement_sq,
+        } = integrate::advance(
             &mut self.state,
             &self.scene,
             &mut self.work,
             measure_balance,
             &self.shares,
+            self.neighbours.reference_positions(),
         );
+        self.top_displacement_sq = top_displacement_sq;
         self.state.step += 1;
         self.state.time_s = self.state.step as f64 * self.state.dt_s;
         let t3 = Instant::now();
@@ -243,6 +256,7 @@ impl Engine {
         velocity_m_s: crate::math::Vec3,
         fixed: bool,
     ) {
+        self.top_displacement_sq = None;
         self.state
             .particles
             .push(id, kind, radius_m, mass_kg, position_m, velocity_m_s, fixed);
@@ -264,6 +278,7 @@ impl Engine {
     /// Removes the particles with `keep[i] == false`, keeping the neighbour lists
     /// and contact history of the others without a rebuild where possible.
     pub fn remove_particles(&mut self, keep: &[bool]) {
+        self.top_displacement_sq = None;
         let mut next = 0u32;
         self.new_index.clear();
         self.new_index.extend(keep.iter().map(|&k| {
@@ -290,6 +305,7 @@ impl Engine {
     /// Tells the engine the particle set was changed in place (removal, or a change
     /// of parameters); contact history of surviving pairs is kept by id.
     pub fn particles_changed(&mut self) {
+        self.top_displacement_sq = None;
         let history = self.slots.export();
         self.slots = ContactSlots::from_history(history);
         self.neighbours.invalidate();

@@ -180,9 +180,10 @@ impl CellGrid {
     }
 }
 
-/// `top` (largest first) with `x` taken in.
+/// `top` (largest first) with `x` taken in. The result does not depend on the
+/// order in which values are taken in (it keeps values, it sums nothing).
 #[inline]
-fn two_largest([a, b]: [f64; 2], x: f64) -> [f64; 2] {
+pub(super) fn two_largest([a, b]: [f64; 2], x: f64) -> [f64; 2] {
     if x > a {
         [x, a]
     } else if x > b {
@@ -242,7 +243,18 @@ impl NeighbourList {
     /// their current positions with reach R_i + R_j + 2·skin against moving
     /// partners (a partner not re-listed drifted at most skin/4 before, and the two
     /// drift at most a skin after), and their displacements restart from zero.
-    pub fn refresh(&mut self, particles: &Particles, walls: &[Wall], skin_m: f64) -> Refresh {
+    ///
+    /// `known_top_sq`, when given, are the two largest squared displacements of the
+    /// moving particles from [`NeighbourList::reference_positions`] at the current
+    /// positions (found by the integration as it moved them, which spares the step a
+    /// pass and a wait for the threads); otherwise they are found here.
+    pub fn refresh(
+        &mut self,
+        particles: &Particles,
+        walls: &[Wall],
+        skin_m: f64,
+        known_top_sq: Option<[f64; 2]>,
+    ) -> Refresh {
         let p = particles;
         if self.reference_positions_m.len() != p.len() || self.builds == 0 || skin_m != self.skin_m {
             self.rebuild(p, walls, skin_m);
@@ -256,17 +268,19 @@ impl NeighbourList {
                 (p.position_m[i] - self.reference_positions_m[i]).norm_sq()
             }
         };
-        // Whole chunks without an early exit: cheaper than a per-item parallel search.
-        let chunk = MIN_CHUNK;
-        let chunks = (p.len() - start).div_ceil(chunk);
-        let [first_sq, second_sq] = (0..chunks)
-            .into_par_iter()
-            .map(|c| {
-                let lo = start + c * chunk;
-                (lo..(lo + chunk).min(p.len()))
-                    .fold([0.0, 0.0], |top, i| two_largest(top, displacement_sq(i)))
-            })
-            .reduce(|| [0.0, 0.0], |a, b| two_largest(two_largest(a, b[0]), b[1]));
+        let [first_sq, second_sq] = known_top_sq.unwrap_or_else(|| {
+            // Whole chunks without an early exit: cheaper than a per-item parallel search.
+            let chunk = MIN_CHUNK;
+            let chunks = (p.len() - start).div_ceil(chunk);
+            (0..chunks)
+                .into_par_iter()
+                .map(|c| {
+                    let lo = start + c * chunk;
+                    (lo..(lo + chunk).min(p.len()))
+                        .fold([0.0, 0.0], |top, i| two_largest(top, displacement_sq(i)))
+                })
+                .reduce(|| [0.0, 0.0], |a, b| two_largest(two_largest(a, b[0]), b[1]))
+        });
         if first_sq.sqrt() + second_sq.sqrt() <= skin_m {
             return Refresh::Kept;
         }
@@ -460,6 +474,12 @@ impl NeighbourList {
         true
     }
 
+    /// The positions the lists were built (or the re-listed particles re-listed)
+    /// from, per particle; the displacements of `refresh` are from these.
+    pub fn reference_positions(&self) -> &[Vec3] {
+        &self.reference_positions_m
+    }
+
     /// Forgets the lists (not the static grid) so the next check rebuilds them.
     pub fn invalidate(&mut self) {
         self.builds = 0;
@@ -617,7 +637,7 @@ mod tests {
         let mut list = NeighbourList::default();
         list.rebuild(&p, &[], 0.002);
         assert_eq!(list.pairs, brute(&p, 0.002));
-        assert_eq!(list.refresh(&p, &[], 0.002), Refresh::Kept);
+        assert_eq!(list.refresh(&p, &[], 0.002, None), Refresh::Kept);
     }
 
     #[test]
@@ -664,7 +684,7 @@ mod tests {
         assert!(list.remove(&keep, &new_index));
         p.retain_mask(&keep);
         assert_eq!(list.pairs, brute(&p, 0.0004));
-        assert_eq!(list.refresh(&p, &[], 0.0004), Refresh::Kept);
+        assert_eq!(list.refresh(&p, &[], 0.0004, None), Refresh::Kept);
         // Removing a fixed particle would stale the static grid: refused.
         let keep: Vec<bool> = (0..p.len()).map(|i| i != 5).collect();
         assert!(!list.remove(&keep, &new_index[..p.len()]));
@@ -679,19 +699,19 @@ mod tests {
         list.rebuild(&p, &[], skin);
         p.position_m[120].x += 0.9 * skin;
         assert_eq!(
-            list.refresh(&p, &[], skin),
+            list.refresh(&p, &[], skin, None),
             Refresh::Kept,
             "one particle 0.9 skin away: every pair is still covered"
         );
         p.position_m[130].y -= 0.2 * skin;
         assert_eq!(
-            list.refresh(&p, &[], skin),
+            list.refresh(&p, &[], skin, None),
             Refresh::Relisted,
             "0.9 + 0.2 skin: particle 120 is re-listed"
         );
         assert_eq!(list.relisted, [120]);
         assert_eq!(
-            list.refresh(&p, &[], skin),
+            list.refresh(&p, &[], skin, None),
             Refresh::Kept,
             "120 starts again from zero, 130 is 0.2 skin away"
         );
@@ -699,7 +719,7 @@ mod tests {
             p.position_m[i].z += 0.6 * skin;
         }
         assert_eq!(
-            list.refresh(&p, &[], skin),
+            list.refresh(&p, &[], skin, None),
             Refresh::Rebuilt,
             "more than RELIST_LIMIT particles past a quarter of the skin: a full rebuild"
         );
@@ -731,7 +751,7 @@ mod tests {
             for (i, (x, d)) in p.position_m.iter_mut().zip(&heading).enumerate().skip(300) {
                 *x += *d * if i % 50 == 0 { 0.3 * skin } else { 0.01 * skin };
             }
-            match list.refresh(&p, &[], skin) {
+            match list.refresh(&p, &[], skin, None) {
                 Refresh::Kept => kept += 1,
                 Refresh::Relisted => relisted += 1,
                 Refresh::Rebuilt => {}
@@ -809,7 +829,7 @@ mod tests {
                 heading.remove(gone);
             }
             let loose_before = list.loose.len();
-            if list.refresh(&p, &[], skin) == Refresh::Relisted && loose_before > 0 {
+            if list.refresh(&p, &[], skin, None) == Refresh::Relisted && loose_before > 0 {
                 relisted_with_loose += 1;
             }
             assert!(
