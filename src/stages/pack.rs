@@ -304,7 +304,7 @@ pub fn pack(config: &Config) -> Result<PackOutcome, PackError> {
         }
     }
     Ok(PackOutcome {
-        particles,
+        particles: numbered_along_x(&particles),
         region,
         rng: RngState {
             seed: config.seed,
@@ -313,6 +313,31 @@ pub fn pack(config: &Config) -> Result<PackOutcome, PackError> {
         },
         solid_fraction: solid_m3 / open_m3,
     })
+}
+
+/// The grains renumbered in the order of their x coordinate (ties in placement
+/// order), ids from 0. The engine hands each thread a contiguous range of indices
+/// (`engine::shares`), so along x these ranges are slabs of the box, as in a slab
+/// domain decomposition: most contacts join two grains of one thread, and a thread
+/// seldom reads a grain that the other thread has just moved. In placement order
+/// (random in space) half the contacts of a 2-thread settle crossed the threads
+/// and the second thread bought nothing (BENCHMARKS.md, issue 16).
+fn numbered_along_x(p: &Particles) -> Particles {
+    let mut order: Vec<usize> = (0..p.len()).collect();
+    order.sort_by(|&a, &b| p.position_m[a].x.total_cmp(&p.position_m[b].x).then(a.cmp(&b)));
+    let mut out = Particles::default();
+    for (id, &k) in order.iter().enumerate() {
+        out.push(
+            id as u64,
+            p.kind[k],
+            p.radius_m[k],
+            p.mass_kg[k],
+            p.position_m[k],
+            p.velocity_m_s[k],
+            p.fixed[k],
+        );
+    }
+    out
 }
 
 /// Packs a configuration and writes the `pack` checkpoint to `output`.
@@ -382,6 +407,16 @@ mod tests {
         let mut other = small_config();
         other.seed = 43;
         assert_ne!(pack(&other).unwrap().particles.position_m, a.particles.position_m);
+    }
+
+    /// The threads' index ranges are slabs of the box only if the grains are
+    /// numbered along x (issue 16: in placement order the second thread of a
+    /// settle bought nothing).
+    #[test]
+    fn grains_are_numbered_along_x_from_zero() {
+        let p = pack(&small_config()).unwrap().particles;
+        assert!(p.id.iter().enumerate().all(|(k, &id)| id == k as u64));
+        assert!(p.position_m.windows(2).all(|w| w[0].x <= w[1].x));
     }
 
     #[test]
