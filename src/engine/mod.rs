@@ -116,7 +116,10 @@ impl ForceBalance {
 pub struct Engine {
     /// What is simulated.
     pub scene: Scene,
-    /// The persistent state.
+    /// The persistent state. Change its particles between steps only through the
+    /// engine (`push_particle`, `remove_particles`), or call `particles_changed`
+    /// after: the next step's neighbour check trusts the displacements the last
+    /// step's integration measured.
     pub state: State,
     neighbours: NeighbourList,
     slots: ContactSlots,
