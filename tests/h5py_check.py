@@ -147,7 +147,7 @@ def content_sha256(f):
             data = np.ascontiguousarray(ds[()]).astype(ds.dtype.newbyteorder("<")).tobytes()
         h.update(path.encode() + b"\0" + tag.encode() + b"\0")
         h.update(struct.pack("<Q", ds.ndim) + b"".join(struct.pack("<Q", d) for d in ds.shape))
-        h.update(data)
+        h.update(hashlib.sha256(data).digest())
     return h.hexdigest()
 
 

@@ -311,3 +311,75 @@ fn verify_of_a_directory_says_what_to_rerun() {
     );
     assert!(run.stdout.contains("rerun: "), "{}", run.stdout);
 }
+
+/// A stage whose input records a parent that is there but changed since (the
+/// settled sample's pack re-made, the run's own input replaced before a resume)
+/// goes on with a warning naming the parent and both SHA-256 (the input itself is
+/// valid; its provenance no longer is); an unchanged or missing parent says nothing.
+#[test]
+fn a_changed_parent_of_the_input_is_a_warning_naming_it() {
+    let dir = tempdir();
+    let d = dir.path();
+    for f in ["pack.h5", "settle.h5"] {
+        copy_fixture(d, f, f);
+    }
+    let short = ["--set", "sparge.max_time_s=0.0004"];
+    let sparge = |out: &str| {
+        let mut args = vec!["sparge", "settle.h5", "-o", out];
+        args.extend(short);
+        run_in(d, &args, &[])
+    };
+    let quiet = sparge("a.h5");
+    assert_eq!(quiet.code, Some(0), "{quiet:?}");
+    assert!(!quiet.stderr.contains("warning"), "{quiet:?}");
+
+    small_move(&d.join("pack.h5"));
+    let warned = sparge("b.h5");
+    assert_eq!(warned.code, Some(0), "{warned:?}");
+    assert!(
+        warned
+            .stderr
+            .contains("warning: settle.h5: its parent pack.h5 changed since it was made (SHA-256 recorded "),
+        "{}",
+        warned.stderr
+    );
+
+    // Resumed: the parent of a periodic checkpoint is the file the run started from.
+    copy_fixture(d, "pack.h5", "pack.h5");
+    let paused = run_in(
+        d,
+        &["settle", "pack.h5", "-o", "s.h5", "--stop-at-step", "5"],
+        &[],
+    );
+    assert_eq!(paused.code, Some(75), "{paused:?}");
+    copy_fixture(d, "settle.h5", "pack.h5");
+    let resumed = run_in(
+        d,
+        &[
+            "settle",
+            "--resume",
+            "s.periodic.h5",
+            "-o",
+            "s.h5",
+            "--stop-at-step",
+            "10",
+        ],
+        &[],
+    );
+    assert_eq!(resumed.code, Some(75), "{resumed:?}");
+    assert!(
+        resumed
+            .stderr
+            .contains("warning: s.periodic.h5: its parent pack.h5 changed since it was made")
+            && resumed
+                .stderr
+                .contains("the run continues from the state it holds"),
+        "{}",
+        resumed.stderr
+    );
+
+    std::fs::remove_file(d.join("pack.h5")).unwrap();
+    let missing = sparge("c.h5");
+    assert_eq!(missing.code, Some(0), "{missing:?}");
+    assert!(!missing.stderr.contains("warning"), "{missing:?}");
+}

@@ -165,7 +165,7 @@ pub mod validate;
 pub mod verify;
 mod write;
 
-pub use read::read;
+pub use read::{read, read_with_digests};
 pub use summary::summary;
 /// Dataset and attribute writers for the stages' extra groups (same conventions:
 /// chunked and compressed when large, a `units` attribute).

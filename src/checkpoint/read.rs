@@ -1,6 +1,7 @@
 //! Reading a checkpoint back: recognising the file (format and schema version),
 //! checking every dataset's shape, and rebuilding a [`Checkpoint`] bit for bit.
 
+use super::checksum::{Digests, Element};
 use super::layout as l;
 use super::write::{check_contact_keys, check_sorted};
 use super::{Checkpoint, CheckpointError, Provenance, RngState, Stage, Status, SCHEMA_VERSION};
@@ -11,6 +12,7 @@ use crate::physics::contact_law::ContactHistory;
 use crate::scene::{Wall, WallShape};
 use hdf5::types::VarLenUnicode;
 use hdf5::{Group, H5Type, Location};
+use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -19,8 +21,15 @@ use std::path::Path;
 /// inconsistent contents. Groups that a stage added (see [`super::write_with`]) are
 /// ignored.
 pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
+    Ok(read_with_digests(path)?.0)
+}
+
+/// Like [`read`], and returns the checksum entries of every dataset of the file
+/// (each decoded once, for the checkpoint and its checksum alike; a stage's
+/// extra groups are decoded for their entries only).
+pub fn read_with_digests(path: &Path) -> Result<(Checkpoint, Digests), CheckpointError> {
     let file = open(path)?;
-    let r = Reader { path };
+    let r = Reader::new(path);
     let stage_name = r.str_attr(&file, "", l::STAGE)?;
     let stage = Stage::from_name(&stage_name).ok_or_else(|| {
         r.invalid(format!(
@@ -203,16 +212,16 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
         measurements,
     };
     super::validate::contents(&ckpt).map_err(|what| r.invalid(what))?;
-    if let super::checksum::Verdict::Differs { stored, computed } =
-        super::checksum::verify(&file).map_err(|e| r.hdf5("the datasets for their checksum", e))?
-    {
+    let (verdict, sums) = super::checksum::verify_with(&file, r.sums.take())
+        .map_err(|e| r.hdf5("the datasets for their checksum", e))?;
+    if let super::checksum::Verdict::Differs { stored, computed } = verdict {
         return Err(r.invalid(format!(
             "the datasets do not match the stored checksum (root attribute `{}` {stored}, computed {computed}): \
              the file was changed or damaged after it was written",
             super::checksum::CHECKSUM_ATTR
         )));
     }
-    Ok(ckpt)
+    Ok((ckpt, sums))
 }
 
 /// Opens `path` read-only and checks that it is a checkpoint of [`SCHEMA_VERSION`].
@@ -227,7 +236,7 @@ pub(super) fn open(path: &Path) -> Result<hdf5::File, CheckpointError> {
         reason,
     };
     let file = hdf5::File::open(path).map_err(|e| not_ours(format!("not a readable HDF5 file ({e})")))?;
-    let r = Reader { path };
+    let r = Reader::new(path);
     let names = file.attr_names().map_err(|e| r.hdf5("root attributes", e))?;
     if !names.iter().any(|n| n == l::FORMAT_ATTR) {
         return Err(not_ours(format!(
@@ -281,6 +290,8 @@ pub(super) fn read_provenance(r: &Reader, file: &hdf5::File) -> Result<Provenanc
 /// object (`/group/name`).
 pub(super) struct Reader<'p> {
     pub(super) path: &'p Path,
+    /// Checksum entries of the datasets read so far.
+    sums: RefCell<Digests>,
 }
 
 fn full_name(group: &str, name: &str) -> String {
@@ -291,7 +302,14 @@ fn full_name(group: &str, name: &str) -> String {
     }
 }
 
-impl Reader<'_> {
+impl<'p> Reader<'p> {
+    pub(super) fn new(path: &'p Path) -> Self {
+        Reader {
+            path,
+            sums: RefCell::default(),
+        }
+    }
+
     pub(super) fn invalid(&self, what: String) -> CheckpointError {
         CheckpointError::Invalid {
             path: self.path.to_path_buf(),
@@ -401,7 +419,7 @@ impl Reader<'_> {
 
     /// A dataset's values in storage order; with `shape`, checked to have it
     /// (without, it must be one-dimensional).
-    fn array<T: H5Type>(
+    fn array<T: H5Type + Element>(
         &self,
         g: &Group,
         group: &str,
@@ -420,8 +438,11 @@ impl Reader<'_> {
             }
             None => {}
         }
-        ds.read_raw::<T>()
-            .map_err(|e| self.hdf5(&full_name(group, name), e))
+        let values = ds
+            .read_raw::<T>()
+            .map_err(|e| self.hdf5(&full_name(group, name), e))?;
+        self.sums.borrow_mut().add_in(g, name, &ds.shape(), &values);
+        Ok(values)
     }
 
     /// An (n, 3) array of f64 as vectors.

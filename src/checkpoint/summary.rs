@@ -26,7 +26,7 @@ pub fn summary(path: &Path) -> Result<String, CheckpointError> {
         let file = open(path)?;
         let members = file
             .member_names()
-            .map_err(|e| Reader { path }.hdf5("root members", e))?;
+            .map_err(|e| Reader::new(path).hdf5("root members", e))?;
         members
             .into_iter()
             .filter(|m| !l::CORE_GROUPS.contains(&m.as_str()))
@@ -183,7 +183,7 @@ fn resolve(child: &Path, recorded: &str) -> PathBuf {
 /// Stage, status and provenance of a parent, without reading its arrays.
 fn header(path: &Path) -> Result<(String, String, Provenance), CheckpointError> {
     let file = open(path)?;
-    let r = Reader { path };
+    let r = Reader::new(path);
     let stage = r.str_attr(&file, "", l::STAGE)?;
     let status = r.str_attr(&file, "", l::STATUS)?;
     Ok((stage, status, read_provenance(&r, &file)?))

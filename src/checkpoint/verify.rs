@@ -10,7 +10,7 @@
 //! skipped. For each bad or stale file the report gives the command that made it
 //! (from its provenance) to rerun.
 
-use super::checksum::{self, Verdict};
+use super::checksum;
 use super::read::{open, read, read_provenance, Reader};
 use super::{file_sha256, CheckpointError};
 use std::fmt::Write as _;
@@ -64,13 +64,55 @@ fn files(path: &Path) -> Vec<PathBuf> {
 fn rerun(path: &Path) -> String {
     let command = open(path)
         .ok()
-        .and_then(|file| read_provenance(&Reader { path }, &file).ok())
+        .and_then(|file| read_provenance(&Reader::new(path), &file).ok())
         .map(|p| p.command_line);
     match command {
         Some(c) if c.contains("--force") => format!("rerun: {c}"),
         Some(c) => format!("rerun: {c} --force"),
         None => "rerun the stage that wrote it (its provenance is unreadable)".into(),
     }
+}
+
+/// A parent that no longer is the file its child was made from.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ParentChanged {
+    /// The parent's path (resolved against the child's directory).
+    pub parent: PathBuf,
+    /// The SHA-256 the child recorded.
+    pub recorded: String,
+    /// The parent's SHA-256 now.
+    pub now: String,
+}
+
+impl std::fmt::Display for ParentChanged {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "parent {} changed since it was made (SHA-256 recorded {}, now {})",
+            self.parent.display(),
+            self.recorded,
+            self.now
+        )
+    }
+}
+
+/// Checks the parent recorded in `prov` (of the checkpoint at `child`) against its
+/// recorded SHA-256, when both the SHA-256 and the file are there: `Some` when it
+/// changed. A missing or unreadable parent is no finding (it is not used).
+pub fn parent_changed(child: &Path, prov: &super::Provenance) -> Option<ParentChanged> {
+    let (Some(parent), Some(recorded)) = (&prov.parent_path, &prov.parent_sha256) else {
+        return None;
+    };
+    let parent = match Path::new(parent) {
+        p if p.is_absolute() => p.to_path_buf(),
+        p => child.parent().map_or(p.to_path_buf(), |d| d.join(p)),
+    };
+    let now = file_sha256(&parent).ok()?;
+    (&now != recorded).then(|| ParentChanged {
+        parent,
+        recorded: recorded.clone(),
+        now,
+    })
 }
 
 /// Checks one file.
@@ -89,29 +131,14 @@ pub fn check_file(path: &Path) -> Finding {
         Ok(c) => c,
         Err(e) => return Finding::Bad(e.to_string(), rerun(path)),
     };
-    let has_sum = match open(path).map(|f| checksum::verify(&f)) {
-        Ok(Ok(Verdict::Matches)) => true,
-        Ok(Ok(Verdict::Absent)) => false,
-        Ok(Ok(Verdict::Differs { .. })) => unreachable!("read refuses a checksum mismatch"),
-        Ok(Err(e)) => return Finding::Bad(format!("computing its checksum: {e}"), rerun(path)),
+    // `read` has checked the checksum when there is one.
+    let has_sum = match open(path).map(|f| checksum::stored(&f)) {
+        Ok(Ok(stored)) => stored.is_some(),
+        Ok(Err(e)) => return Finding::Bad(format!("reading its checksum: {e}"), rerun(path)),
         Err(e) => return Finding::Bad(e.to_string(), rerun(path)),
     };
-    if let (Some(parent), Some(expected)) = (&c.provenance.parent_path, &c.provenance.parent_sha256) {
-        let parent = match Path::new(parent) {
-            p if p.is_absolute() => p.to_path_buf(),
-            p => path.parent().map_or(p.to_path_buf(), |d| d.join(p)),
-        };
-        if let Ok(actual) = file_sha256(&parent) {
-            if &actual != expected {
-                return Finding::Stale(
-                    format!(
-                        "its parent {} changed since it was made (SHA-256 recorded {expected}, now {actual})",
-                        parent.display()
-                    ),
-                    rerun(path),
-                );
-            }
-        }
+    if let Some(changed) = parent_changed(path, &c.provenance) {
+        return Finding::Stale(format!("its {changed}"), rerun(path));
     }
     Finding::Good {
         what: format!("{}, {}", c.stage, c.status.as_str()),

@@ -2,6 +2,7 @@
 //! layout, and the atomic replace (temporary name, fsync, rename, fsync of the
 //! directory) so that a crash never leaves a half-written file under the real name.
 
+use super::checksum::{Digests, Element};
 use super::layout as l;
 use super::{Checkpoint, CheckpointError, SCHEMA_VERSION};
 use crate::math::Vec3;
@@ -24,19 +25,19 @@ const GZIP_LEVEL: u8 = 4;
 /// Writes `ckpt` to `path` atomically. An existing `path` is replaced only when
 /// `force` is set. Nothing is written when the checkpoint holds a non-finite value.
 pub fn write(path: &Path, ckpt: &Checkpoint, force: bool) -> Result<(), CheckpointError> {
-    write_with(path, ckpt, force, |_| Ok(()))
+    write_with(path, ckpt, force, |_, _| Ok(()))
 }
 
 /// Like [`write`], and then lets the caller add its own groups to the same file
 /// (`extra` runs after the checkpoint layout is written, before the file is
-/// closed). The names of the layout (`particles`, `contacts`, `walls`, `rng`,
+/// closed), entering every dataset it writes in the checksum's `Digests`. The names of the layout (`particles`, `contacts`, `walls`, `rng`,
 /// `provenance`, `measurements`) are taken. An error from `extra` aborts the
 /// write and removes the temporary file.
 pub fn write_with(
     path: &Path,
     ckpt: &Checkpoint,
     force: bool,
-    extra: impl FnOnce(&hdf5::File) -> hdf5::Result<()>,
+    extra: impl FnOnce(&hdf5::File, &mut Digests) -> hdf5::Result<()>,
 ) -> Result<(), CheckpointError> {
     write_inner(path, ckpt, force, extra, false).map(|_| ())
 }
@@ -49,7 +50,7 @@ pub fn write_with_held(
     path: &Path,
     ckpt: &Checkpoint,
     force: bool,
-    extra: impl FnOnce(&hdf5::File) -> hdf5::Result<()>,
+    extra: impl FnOnce(&hdf5::File, &mut Digests) -> hdf5::Result<()>,
 ) -> Result<hdf5::File, CheckpointError> {
     Ok(write_inner(path, ckpt, force, extra, true)?.expect("held on request"))
 }
@@ -58,7 +59,7 @@ fn write_inner(
     path: &Path,
     ckpt: &Checkpoint,
     force: bool,
-    extra: impl FnOnce(&hdf5::File) -> hdf5::Result<()>,
+    extra: impl FnOnce(&hdf5::File, &mut Digests) -> hdf5::Result<()>,
     hold: bool,
 ) -> Result<Option<hdf5::File>, CheckpointError> {
     validate(ckpt).map_err(|e| e.at(path))?;
@@ -93,12 +94,15 @@ fn write_inner(
     };
     {
         let file = hdf5::File::create(&temp.path).map_err(hdf5_err("creating the file"))?;
-        write_layout(&file, ckpt).map_err(hdf5_err("writing the checkpoint layout"))?;
-        extra(&file).map_err(hdf5_err("writing the stage's extra groups"))?;
+        // The checksum comes from the values as written: the file is not read back.
+        let mut sums = Digests::default();
+        write_layout(&file, ckpt, &mut sums).map_err(hdf5_err("writing the checkpoint layout"))?;
+        extra(&file, &mut sums).map_err(hdf5_err("writing the stage's extra groups"))?;
+        str_attr(&file, super::checksum::CHECKSUM_ATTR, &sums.checksum())
+            .map_err(hdf5_err("recording the checksum of the datasets"))?;
         file.flush().map_err(hdf5_err("flushing"))?;
         file.close().map_err(hdf5_err("closing"))?;
     }
-    super::checksum::stamp(&temp.path).map_err(hdf5_err("recording the checksum of the datasets"))?;
     let io_err = |p: &Path, action| {
         let p = p.to_path_buf();
         move |cause| CheckpointError::Io {
@@ -351,14 +355,20 @@ pub(crate) fn scalar_attr<T: H5Type>(loc: &Location, name: &str, value: T) -> hd
     loc.new_attr::<T>().shape(()).create(name)?.write_scalar(&value)
 }
 
-/// A dataset, chunked and compressed when large, with a `units` attribute if given.
-pub(crate) fn dataset<'d, T: H5Type, D: Dimension>(
+/// A dataset, chunked and compressed when large, with a `units` attribute if
+/// given, entered in `sums`.
+pub(crate) fn dataset<'d, T: H5Type + Element + Clone, D: Dimension>(
+    sums: &mut Digests,
     group: &Group,
     name: &str,
     data: ArrayView<'d, T, D>,
     units: Option<&str>,
 ) -> hdf5::Result<()> {
     let shape = data.shape().to_vec();
+    match data.as_slice() {
+        Some(values) => sums.add_in(group, name, &shape, values),
+        None => sums.add_in(group, name, &shape, &data.iter().cloned().collect::<Vec<T>>()),
+    }
     let rows = shape.first().copied().unwrap_or(0);
     let mut builder = group.new_dataset_builder().with_data(data);
     if rows >= COMPRESS_MIN_ROWS && hdf5::filters::deflate_available() {
@@ -380,12 +390,13 @@ fn vec3_array(values: impl ExactSizeIterator<Item = Vec3>) -> hdf5::Result<Array
 }
 
 pub(crate) fn vec3_dataset(
+    sums: &mut Digests,
     group: &Group,
     name: &str,
     values: impl ExactSizeIterator<Item = Vec3>,
     units: &str,
 ) -> hdf5::Result<()> {
-    dataset(group, name, vec3_array(values)?.view(), Some(units))
+    dataset(sums, group, name, vec3_array(values)?.view(), Some(units))
 }
 
 /// A wall as the file stores it: shape code, `point_m`, `normal`, `box_max_m`
@@ -398,7 +409,7 @@ fn wall_fields(w: &Wall) -> (u8, Vec3, Vec3, Vec3) {
 }
 
 /// Writes everything but the caller's extra groups.
-fn write_layout(file: &hdf5::File, ckpt: &Checkpoint) -> hdf5::Result<()> {
+fn write_layout(file: &hdf5::File, ckpt: &Checkpoint, sums: &mut Digests) -> hdf5::Result<()> {
     let s = &ckpt.state;
     let pv = &ckpt.provenance;
     str_attr(file, l::FORMAT_ATTR, l::FORMAT)?;
@@ -414,50 +425,55 @@ fn write_layout(file: &hdf5::File, ckpt: &Checkpoint) -> hdf5::Result<()> {
 
     let p = &s.particles;
     let g = file.create_group(l::PARTICLES)?;
-    dataset(&g, l::ID, p.id.as_slice().into(), None)?;
+    dataset(sums, &g, l::ID, p.id.as_slice().into(), None)?;
     let kind: Vec<u8> = p.kind.iter().map(|k| k.code()).collect();
-    dataset(&g, l::KIND, kind.as_slice().into(), None)?;
-    dataset(&g, l::RADIUS_M, p.radius_m.as_slice().into(), Some("m"))?;
-    dataset(&g, l::MASS_KG, p.mass_kg.as_slice().into(), Some("kg"))?;
-    vec3_dataset(&g, l::POSITION_M, p.position_m.iter().copied(), "m")?;
-    vec3_dataset(&g, l::VELOCITY_M_S, p.velocity_m_s.iter().copied(), "m/s")?;
+    dataset(sums, &g, l::KIND, kind.as_slice().into(), None)?;
+    dataset(sums, &g, l::RADIUS_M, p.radius_m.as_slice().into(), Some("m"))?;
+    dataset(sums, &g, l::MASS_KG, p.mass_kg.as_slice().into(), Some("kg"))?;
+    vec3_dataset(sums, &g, l::POSITION_M, p.position_m.iter().copied(), "m")?;
+    vec3_dataset(sums, &g, l::VELOCITY_M_S, p.velocity_m_s.iter().copied(), "m/s")?;
     vec3_dataset(
+        sums,
         &g,
         l::ANGULAR_VELOCITY_RAD_S,
         p.angular_velocity_rad_s.iter().copied(),
         "rad/s",
     )?;
     let fixed: Vec<u8> = p.fixed.iter().map(|&f| u8::from(f)).collect();
-    dataset(&g, l::FIXED, fixed.as_slice().into(), None)?;
+    dataset(sums, &g, l::FIXED, fixed.as_slice().into(), None)?;
 
     let c = &ckpt.contacts;
     let g = file.create_group(l::CONTACTS)?;
     let pair_ids =
         Array2::from_shape_vec((c.pairs.len(), 2), c.pairs.iter().flat_map(|(k, _)| *k).collect())?;
-    dataset(&g, l::PAIR_IDS, pair_ids.view(), None)?;
+    dataset(sums, &g, l::PAIR_IDS, pair_ids.view(), None)?;
     vec3_dataset(
+        sums,
         &g,
         l::PAIR_SHEAR,
         c.pairs.iter().map(|(_, h)| h.shear_force_n),
         "N",
     )?;
     vec3_dataset(
+        sums,
         &g,
         l::PAIR_ROLLING,
         c.pairs.iter().map(|(_, h)| h.rolling_moment_n_m),
         "N m",
     )?;
     let ids: Vec<u64> = c.walls.iter().map(|((id, _), _)| *id).collect();
-    dataset(&g, l::WALL_PARTICLE_IDS, ids.as_slice().into(), None)?;
+    dataset(sums, &g, l::WALL_PARTICLE_IDS, ids.as_slice().into(), None)?;
     let index: Vec<u16> = c.walls.iter().map(|((_, w), _)| *w).collect();
-    dataset(&g, l::WALL_INDEX, index.as_slice().into(), None)?;
+    dataset(sums, &g, l::WALL_INDEX, index.as_slice().into(), None)?;
     vec3_dataset(
+        sums,
         &g,
         l::WALL_SHEAR,
         c.walls.iter().map(|(_, h)| h.shear_force_n),
         "N",
     )?;
     vec3_dataset(
+        sums,
         &g,
         l::WALL_ROLLING,
         c.walls.iter().map(|(_, h)| h.rolling_moment_n_m),
@@ -474,12 +490,30 @@ fn write_layout(file: &hdf5::File, ckpt: &Checkpoint) -> hdf5::Result<()> {
                 .map_err(|e| hdf5::Error::from(format!("wall name: {e}")))
         })
         .collect::<hdf5::Result<Vec<_>>>()?;
-    dataset(&g, l::NAME, names.as_slice().into(), None)?;
+    dataset(sums, &g, l::NAME, names.as_slice().into(), None)?;
     let shapes: Vec<u8> = ckpt.walls.iter().map(|w| wall_fields(w).0).collect();
-    dataset(&g, l::SHAPE, shapes.as_slice().into(), None)?;
-    vec3_dataset(&g, l::POINT_M, ckpt.walls.iter().map(|w| wall_fields(w).1), "m")?;
-    vec3_dataset(&g, l::NORMAL, ckpt.walls.iter().map(|w| wall_fields(w).2), "1")?;
-    vec3_dataset(&g, l::BOX_MAX_M, ckpt.walls.iter().map(|w| wall_fields(w).3), "m")?;
+    dataset(sums, &g, l::SHAPE, shapes.as_slice().into(), None)?;
+    vec3_dataset(
+        sums,
+        &g,
+        l::POINT_M,
+        ckpt.walls.iter().map(|w| wall_fields(w).1),
+        "m",
+    )?;
+    vec3_dataset(
+        sums,
+        &g,
+        l::NORMAL,
+        ckpt.walls.iter().map(|w| wall_fields(w).2),
+        "1",
+    )?;
+    vec3_dataset(
+        sums,
+        &g,
+        l::BOX_MAX_M,
+        ckpt.walls.iter().map(|w| wall_fields(w).3),
+        "m",
+    )?;
 
     if let Some(rng) = &ckpt.rng {
         let g = file.create_group(l::RNG)?;

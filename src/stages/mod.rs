@@ -146,6 +146,25 @@ fn this_invocation(p: Provenance) -> Provenance {
     }
 }
 
+/// Warns when the parent recorded by the input checkpoint (read from `input_path`)
+/// is there but no longer the file the input was made from: the input is still
+/// valid, its provenance no longer is (issue 15). Resumed, the parent is the file
+/// the run started from.
+pub fn warn_if_parent_changed(input_path: &Path, input: &Checkpoint, resume: bool) {
+    let Some(changed) = checkpoint::verify::parent_changed(input_path, &input.provenance) else {
+        return;
+    };
+    let input = input_path.display();
+    if resume {
+        eprintln!("warning: {input}: its {changed}; the run continues from the state it holds");
+    } else {
+        eprintln!(
+            "warning: {input}: its {changed}; the run goes on from {input} as it is \
+             (`sparge-pipe inspect --verify` says what to rerun)"
+        );
+    }
+}
+
 /// The command line of this process, for provenance.
 pub fn command_line() -> String {
     std::env::args().collect::<Vec<_>>().join(" ")

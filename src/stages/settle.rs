@@ -122,6 +122,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     let _lock = refuse_overwrite_run(options)?;
     let input =
         checkpoint::read(&options.input).with_context(|| format!("reading {}", options.input.display()))?;
+    super::warn_if_parent_changed(&options.input, &input, options.resume);
     let (config, state, history, provenance) = if options.resume {
         if input.stage != Stage::Settle || input.status != Status::Periodic {
             bail!(

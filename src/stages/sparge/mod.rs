@@ -424,8 +424,9 @@ fn sparge_time_step_s(config: &Config, soil: &Particles, scene: &Scene) -> anyho
 /// Runs `sparge`.
 pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     let _lock = refuse_overwrite_run(options)?;
-    let input =
-        checkpoint::read(&options.input).with_context(|| format!("reading {}", options.input.display()))?;
+    let (input, input_sums) = checkpoint::read_with_digests(&options.input)
+        .with_context(|| format!("reading {}", options.input.display()))?;
+    super::warn_if_parent_changed(&options.input, &input, options.resume);
     let source = options.input.display().to_string();
     let (config, state, contacts, record, rng_state, provenance) = if options.resume {
         // A finished run resumed is extended: it continues as a longer run would have.
@@ -456,11 +457,12 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
             record::read_record_to_extend(
                 &file,
                 &options.input,
+                &input_sums,
                 step % new.counters_every_steps != 0,
                 step % every != 0,
             )
         } else {
-            record::read_record_to_resume(&file, &options.input)
+            record::read_record_to_resume(&file, &options.input, &input_sums)
         }
         .with_context(|| format!("reading the sparge record of {source}"))?;
         let rng = input
@@ -667,14 +669,17 @@ impl DynamicStage for Run {
             .checkpoint(Stage::Sparge, status, engine, Some(rng), measurements);
         let (center, size) = (self.nozzle_center_m, self.nozzle_size_m);
         let mode = nozzle_mode_name(self.config.sparge.nozzle_mode);
-        let written = checkpoint::write_with_held(path, &ckpt, force, |file| {
-            record::write_record(file, &self.record, center, size, mode)
+        let mut sums = Default::default();
+        let written = checkpoint::write_with_held(path, &ckpt, force, |file, all| {
+            record::write_record(all, file, &self.record, center, size, mode)?;
+            sums = all.clone();
+            Ok(())
         })
         .with_context(|| format!("writing {}", path.display()))?;
         super::write_sidecar(path, status)?;
         if status == Status::Periodic {
             // Later checkpoints copy the snapshots written so far from this file.
-            self.record.snapshots_written_to(path, written);
+            self.record.snapshots_written_to(path, written, &sums);
         }
         Ok(())
     }

@@ -9,6 +9,7 @@
 //! decoded), so a long run neither grows in memory nor compresses its whole history
 //! again at every checkpoint.
 
+use crate::checkpoint::checksum::{Digests, Element};
 use crate::checkpoint::sparge_layout::{
     counters, exits, injection, snapshots, trajectories, NOZZLE_CENTER_M, NOZZLE_MODE, NOZZLE_SIZE_M,
 };
@@ -124,6 +125,9 @@ pub struct SnapshotFile {
     /// copied into the next checkpoint are the ones this process wrote even when
     /// the name was removed or taken by another file meanwhile (issue 15).
     pub held: HeldFile,
+    /// The checksum entries of those snapshots' datasets, entered for the copies
+    /// (which are not decoded).
+    pub digests: Digests,
 }
 
 /// An open HDF5 file, or none (then the path is opened when needed). Equal to
@@ -146,9 +150,9 @@ impl Record {
             .or(self.earlier_snapshots.as_ref().map(|e| e.last_time_s))
     }
 
-    /// After a checkpoint with this record was written to `path`: its snapshots are
-    /// read from there from now on.
-    pub fn snapshots_written_to(&mut self, path: &Path, file: File) {
+    /// After a checkpoint with this record was written to `path` (`file`, whose
+    /// checksum entries are `sums`): its snapshots are read from there from now on.
+    pub fn snapshots_written_to(&mut self, path: &Path, file: File, sums: &Digests) {
         let count = self.earlier_snapshots.as_ref().map_or(0, |e| e.count) + self.snapshots.len();
         if let Some(last_time_s) = self.last_snapshot_time_s() {
             self.earlier_snapshots = Some(SnapshotFile {
@@ -156,10 +160,20 @@ impl Record {
                 count,
                 last_time_s,
                 held: HeldFile(Some(file)),
+                digests: snapshot_digests(sums, count),
             });
         }
         self.snapshots.clear();
     }
+}
+
+/// The entries of `sums` of the first `count` snapshots.
+fn snapshot_digests(sums: &Digests, count: usize) -> Digests {
+    let mut out = Digests::default();
+    for k in 0..count {
+        out.extend(&sums.under(&format!("/{}/{}/", snapshots::GROUP, snapshots::name(k))));
+    }
+    out
 }
 
 /// Rows per chunk of the growing tables (exits, trajectories, counters).
@@ -167,7 +181,8 @@ const TABLE_CHUNK_ROWS: usize = 4096;
 
 /// A table column with an unlimited first dimension (chunked, compressed), so h5py
 /// users can append to it; `width` 0 for a 1-D column, else the row width.
-fn growing_column<T: hdf5::H5Type + Copy>(
+fn growing_column<T: hdf5::H5Type + Element + Copy>(
+    sums: &mut Digests,
     g: &Group,
     name: &str,
     rows: usize,
@@ -199,26 +214,41 @@ fn growing_column<T: hdf5::H5Type + Copy>(
     if let Some(units) = units {
         str_attr(&ds, "units", units)?;
     }
+    let shape = if width == 0 { vec![rows] } else { vec![rows, width] };
+    sums.add_in(g, name, &shape, flat);
     Ok(())
 }
 
-fn f64_column(g: &Group, name: &str, v: impl Iterator<Item = f64>, units: &str) -> hdf5::Result<()> {
+fn f64_column(
+    sums: &mut Digests,
+    g: &Group,
+    name: &str,
+    v: impl Iterator<Item = f64>,
+    units: &str,
+) -> hdf5::Result<()> {
     let data: Vec<f64> = v.collect();
-    growing_column(g, name, data.len(), 0, &data, Some(units))
+    growing_column(sums, g, name, data.len(), 0, &data, Some(units))
 }
 
-fn u64_column(g: &Group, name: &str, v: impl Iterator<Item = u64>) -> hdf5::Result<()> {
+fn u64_column(sums: &mut Digests, g: &Group, name: &str, v: impl Iterator<Item = u64>) -> hdf5::Result<()> {
     let data: Vec<u64> = v.collect();
-    growing_column(g, name, data.len(), 0, &data, None)
+    growing_column(sums, g, name, data.len(), 0, &data, None)
 }
 
-fn vec3_column(g: &Group, name: &str, v: impl Iterator<Item = Vec3>, units: &str) -> hdf5::Result<()> {
+fn vec3_column(
+    sums: &mut Digests,
+    g: &Group,
+    name: &str,
+    v: impl Iterator<Item = Vec3>,
+    units: &str,
+) -> hdf5::Result<()> {
     let data: Vec<f64> = v.flat_map(|p| p.to_array()).collect();
-    growing_column(g, name, data.len() / 3, 3, &data, Some(units))
+    growing_column(sums, g, name, data.len() / 3, 3, &data, Some(units))
 }
 
 /// Writes the record's groups and the nozzle attributes into a checkpoint file.
 pub fn write_record(
+    sums: &mut Digests,
     file: &File,
     r: &Record,
     nozzle_center_m: Vec3,
@@ -237,11 +267,12 @@ pub fn write_record(
     str_attr(root, NOZZLE_MODE, mode)?;
 
     let g = file.create_group(exits::GROUP)?;
-    u64_column(&g, exits::ID, r.exits.iter().map(|e| e.id))?;
-    f64_column(&g, exits::X_M, r.exits.iter().map(|e| e.x_m), "m")?;
-    f64_column(&g, exits::Y_M, r.exits.iter().map(|e| e.y_m), "m")?;
-    f64_column(&g, exits::TIME_S, r.exits.iter().map(|e| e.time_s), "s")?;
+    u64_column(sums, &g, exits::ID, r.exits.iter().map(|e| e.id))?;
+    f64_column(sums, &g, exits::X_M, r.exits.iter().map(|e| e.x_m), "m")?;
+    f64_column(sums, &g, exits::Y_M, r.exits.iter().map(|e| e.y_m), "m")?;
+    f64_column(sums, &g, exits::TIME_S, r.exits.iter().map(|e| e.time_s), "s")?;
     f64_column(
+        sums,
         &g,
         exits::INJECTION_TIME_S,
         r.exits.iter().map(|e| e.injection_time_s),
@@ -249,9 +280,16 @@ pub fn write_record(
     )?;
 
     let g = file.create_group(trajectories::GROUP)?;
-    u64_column(&g, trajectories::ID, r.track.iter().map(|t| t.id))?;
-    f64_column(&g, trajectories::TIME_S, r.track.iter().map(|t| t.time_s), "s")?;
+    u64_column(sums, &g, trajectories::ID, r.track.iter().map(|t| t.id))?;
+    f64_column(
+        sums,
+        &g,
+        trajectories::TIME_S,
+        r.track.iter().map(|t| t.time_s),
+        "s",
+    )?;
     vec3_column(
+        sums,
         &g,
         trajectories::POSITION_M,
         r.track.iter().map(|t| t.position_m),
@@ -259,35 +297,56 @@ pub fn write_record(
     )?;
 
     let g = file.create_group(counters::GROUP)?;
-    f64_column(&g, counters::TIME_S, r.counters.iter().map(|c| c.0), "s")?;
-    u64_column(&g, counters::INJECTED, r.counters.iter().map(|c| c.1.injected))?;
-    u64_column(&g, counters::VENTED, r.counters.iter().map(|c| c.1.vented))?;
-    u64_column(&g, counters::IN_BOX, r.counters.iter().map(|c| c.1.in_box))?;
-    u64_column(&g, counters::LOST, r.counters.iter().map(|c| c.1.lost))?;
+    f64_column(sums, &g, counters::TIME_S, r.counters.iter().map(|c| c.0), "s")?;
+    u64_column(
+        sums,
+        &g,
+        counters::INJECTED,
+        r.counters.iter().map(|c| c.1.injected),
+    )?;
+    u64_column(sums, &g, counters::VENTED, r.counters.iter().map(|c| c.1.vented))?;
+    u64_column(sums, &g, counters::IN_BOX, r.counters.iter().map(|c| c.1.in_box))?;
+    u64_column(sums, &g, counters::LOST, r.counters.iter().map(|c| c.1.lost))?;
 
     let g = file.create_group(snapshots::GROUP)?;
     let earlier = r.earlier_snapshots.as_ref().map_or(0, |e| e.count);
     if let Some(e) = &r.earlier_snapshots {
         copy_snapshots(e, &g)?;
+        sums.extend(&e.digests);
     }
     for (k, s) in r.snapshots.iter().enumerate() {
         let sg = g.create_group(&snapshots::name(earlier + k))?;
         scalar_attr(&sg, snapshots::TIME_S, s.time_s)?;
-        dataset(&sg, snapshots::ID, Array1::from_vec(s.id.clone()).view(), None)?;
         dataset(
+            sums,
+            &sg,
+            snapshots::ID,
+            Array1::from_vec(s.id.clone()).view(),
+            None,
+        )?;
+        dataset(
+            sums,
             &sg,
             snapshots::KIND,
             Array1::from_elem(s.id.len(), 1u8).view(),
             None,
         )?;
         dataset(
+            sums,
             &sg,
             snapshots::RADIUS_M,
             Array1::from_vec(s.radius_m.clone()).view(),
             Some("m"),
         )?;
-        vec3_dataset(&sg, snapshots::POSITION_M, s.position_m.iter().copied(), "m")?;
         vec3_dataset(
+            sums,
+            &sg,
+            snapshots::POSITION_M,
+            s.position_m.iter().copied(),
+            "m",
+        )?;
+        vec3_dataset(
+            sums,
             &sg,
             snapshots::VELOCITY_M_S,
             s.velocity_m_s.iter().copied(),
@@ -303,8 +362,14 @@ pub fn write_record(
     scalar_attr(&g, injection::FIRST_BUBBLE_ID, i.first_bubble_id)?;
     scalar_attr(&g, injection::REMOVED_SOIL, i.removed_soil)?;
     scalar_attr(&g, injection::LOST, r.lost)?;
-    u64_column(&g, injection::BUBBLE_ID, i.injection_time_s.iter().map(|b| b.0))?;
+    u64_column(
+        sums,
+        &g,
+        injection::BUBBLE_ID,
+        i.injection_time_s.iter().map(|b| b.0),
+    )?;
     f64_column(
+        sums,
         &g,
         injection::BUBBLE_INJECTION_TIME_S,
         i.injection_time_s.iter().map(|b| b.1),
@@ -371,9 +436,10 @@ pub fn read_record(file: &File) -> hdf5::Result<Record> {
 }
 
 /// Reads the record of the sparge checkpoint at `path` to resume it: the
-/// snapshots stay in the file (to be copied into the next checkpoint).
-pub fn read_record_to_resume(file: &File, path: &Path) -> hdf5::Result<Record> {
-    read_record_parts(file, Some(path), false)
+/// snapshots stay in the file (to be copied into the next checkpoint); `sums`
+/// are the file's checksum entries (from reading it).
+pub fn read_record_to_resume(file: &File, path: &Path, sums: &Digests) -> hdf5::Result<Record> {
+    read_record_parts(file, Some((path, sums)), false)
 }
 
 /// The record of a finished run to extend, as an uninterrupted longer run would hold
@@ -383,10 +449,11 @@ pub fn read_record_to_resume(file: &File, path: &Path) -> hdf5::Result<Record> {
 pub fn read_record_to_extend(
     file: &File,
     path: &Path,
+    sums: &Digests,
     extra_counter_row: bool,
     extra_snapshot: bool,
 ) -> hdf5::Result<Record> {
-    let mut record = read_record_parts(file, Some(path), extra_snapshot)?;
+    let mut record = read_record_parts(file, Some((path, sums)), extra_snapshot)?;
     if extra_counter_row {
         record.counters.pop();
     }
@@ -395,7 +462,7 @@ pub fn read_record_to_extend(
 
 fn read_record_parts(
     file: &File,
-    snapshots_left_in: Option<&Path>,
+    snapshots_left_in: Option<(&Path, &Digests)>,
     leave_last_snapshot: bool,
 ) -> hdf5::Result<Record> {
     let g = file.group(exits::GROUP)?;
@@ -457,13 +524,14 @@ fn read_record_parts(
     }
     let mut snapshots = Vec::new();
     let mut earlier_snapshots = None;
-    if let (Some(path), Some(last)) = (snapshots_left_in, names.last()) {
+    if let (Some((path, sums)), Some(last)) = (snapshots_left_in, names.last()) {
         let last_time_s = g.group(last)?.attr(snapshots::TIME_S)?.read_scalar()?;
         earlier_snapshots = Some(SnapshotFile {
             path: path.to_path_buf(),
             count: names.len(),
             last_time_s,
             held: HeldFile(Some(file.clone())),
+            digests: snapshot_digests(sums, names.len()),
         });
         names.clear();
     }
