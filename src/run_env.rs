@@ -119,15 +119,16 @@ pub fn human_bytes(bytes: f64) -> String {
 }
 
 /// Refuses, before allocating, work whose memory estimate exceeds what this
-/// machine has free: the message gives `what`, the estimate and the free memory.
-pub fn check_memory(what: &str, estimate_bytes: f64) -> Result<(), String> {
+/// machine has free: the message gives `what`, the estimate, the free memory and
+/// `remedy` (what would make it smaller).
+pub fn check_memory(what: &str, estimate_bytes: f64, remedy: &str) -> Result<(), String> {
     let Some(available) = available_memory_bytes() else {
         return Ok(());
     };
     if estimate_bytes.is_nan() || estimate_bytes > available {
         return Err(format!(
             "{what} needs about {} of memory, but this machine has {} free; refusing before allocating \
-             (a coarser soil.size, a smaller box or pack.region, or a larger machine)",
+             ({remedy}, or a larger machine)",
             human_bytes(estimate_bytes),
             human_bytes(available)
         ));

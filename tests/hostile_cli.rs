@@ -274,3 +274,24 @@ fn a_pack_larger_than_free_memory_is_refused() {
     )];
     run_table_env(fixtures(), cases, &[("SPARGE_MEMORY_LIMIT_BYTES", "10000")]);
 }
+
+/// With the free memory set low, settle and sparge refuse before building the
+/// engine, with their estimate: 600 B per particle (a settle measured 589 B at 1e6
+/// grains) and, for sparge, the bubbles at once (the run's injections, or as many
+/// as fill the water, whichever is fewer).
+#[test]
+fn a_settle_or_sparge_larger_than_free_memory_is_refused() {
+    let cases: &[Case] = &[
+        (
+            "settle-low-memory",
+            &["settle", "pack.h5", "-o", "{out}"],
+            Fails("settling 2.0000e2 particles needs about 120.0 kB of memory, but this machine has 10.0 kB free"),
+        ),
+        (
+            "sparge-low-memory",
+            &["sparge", "settle.h5", "-o", "{out}"],
+            Fails("bubbles at once (over 2.0100e2 injections) needs about"),
+        ),
+    ];
+    run_table_env(fixtures(), cases, &[("SPARGE_MEMORY_LIMIT_BYTES", "10000")]);
+}

@@ -165,6 +165,48 @@ pub fn warn_if_parent_changed(input_path: &Path, input: &Checkpoint, resume: boo
     }
 }
 
+/// Bytes a particle takes in a running settle or sparge (its state, contacts,
+/// neighbour lists and per-thread shares): 589 B measured as the peak resident
+/// size over the count of a settle of 1e6 grains, rounded up.
+pub const RUN_BYTES_PER_PARTICLE: f64 = 600.0;
+/// Bytes a sparge run records per injected bubble (its injection time and exit row).
+const RECORD_BYTES_PER_BUBBLE: f64 = 48.0;
+
+/// Refuses, before the engine is built, a settle of `particles` that would not fit
+/// this machine's memory (the estimate is in the message).
+pub fn check_settle_memory(particles: usize) -> anyhow::Result<()> {
+    let n = particles as f64;
+    crate::run_env::check_memory(
+        &format!("settling {n:.4e} particles"),
+        n * RUN_BYTES_PER_PARTICLE,
+        "fewer or coarser grains (pack.amount, soil.size)",
+    )
+    .map_err(anyhow::Error::msg)
+}
+
+/// Refuses, before the engine is built, a sparge run whose soil (`soil`
+/// particles) and bubbles would not fit this machine's memory. The bubbles at once
+/// are at most the injections of the whole run (`sparge.max_time_s` over
+/// `sparge.injection_interval_s`) and at most as many as fill the water of the box.
+pub fn check_sparge_memory(config: &Config, soil: usize) -> anyhow::Result<()> {
+    let s = &config.sparge;
+    let injections = (s.max_time_s / s.injection_interval_s).ceil() + 1.0;
+    let b = &config.r#box;
+    let water_m3 = b.x_m * b.y_m * config.water.surface_z_m.unwrap_or(b.z_m).min(b.z_m);
+    let fill = (water_m3 / config.bubble.size.mean_volume_m3()).ceil();
+    let bubbles = injections.min(fill).max(0.0);
+    let estimate = (soil as f64 + bubbles) * RUN_BYTES_PER_PARTICLE + injections * RECORD_BYTES_PER_BUBBLE;
+    crate::run_env::check_memory(
+        &format!(
+            "sparging {:.4e} soil grains with up to {bubbles:.4e} bubbles at once (over {injections:.4e} injections)",
+            soil as f64
+        ),
+        estimate,
+        "a shorter sparge.max_time_s, a longer sparge.injection_interval_s, larger bubbles or a smaller box",
+    )
+    .map_err(anyhow::Error::msg)
+}
+
 /// The command line of this process, for provenance.
 pub fn command_line() -> String {
     std::env::args().collect::<Vec<_>>().join(" ")

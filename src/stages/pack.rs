@@ -264,8 +264,12 @@ pub fn pack(config: &Config) -> Result<PackOutcome, PackError> {
     };
     let estimate =
         grains * PACK_BYTES_PER_GRAIN + PlacementGrid::estimate_bytes(&region, 2.0 * r_max, requested);
-    crate::run_env::check_memory(&format!("packing {grains:.4e} grains"), estimate)
-        .map_err(PackError::TooLarge)?;
+    crate::run_env::check_memory(
+        &format!("packing {grains:.4e} grains"),
+        estimate,
+        "a coarser soil.size, a smaller box or pack.region",
+    )
+    .map_err(PackError::TooLarge)?;
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     rng.set_stream(PACK_STREAM);
     let mut grid = PlacementGrid::new(&region, 2.0 * r_max, requested);

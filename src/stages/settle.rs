@@ -123,6 +123,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     let input =
         checkpoint::read(&options.input).with_context(|| format!("reading {}", options.input.display()))?;
     super::warn_if_parent_changed(&options.input, &input, options.resume);
+    super::check_settle_memory(input.state.particles.len())?;
     let (config, state, history, provenance) = if options.resume {
         if input.stage != Stage::Settle || input.status != Status::Periodic {
             bail!(

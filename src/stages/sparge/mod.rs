@@ -511,6 +511,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         let provenance = child_provenance(config.seed, &options.output, &options.input, &input)?;
         (config, state, ContactState::default(), record, rng, provenance)
     };
+    super::check_sparge_memory(&config, state.particles.count_of(ParticleKind::Soil))?;
     let size = &config.bubble.size;
     let r_min = size.min_radius_m().min(config.soil.size.min_radius_m());
     let scene = Scene::from_config(&config, config.sparge.local_damping, r_min);
