@@ -246,15 +246,16 @@ fn failing_extra_writer_leaves_no_file_and_a_good_one_adds_groups() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("sparge.h5");
     let ckpt = sample("sparge", Some(("settle.h5", "00", "settle")));
-    let err = checkpoint::write_with(&path, &ckpt, false, |_| Err("exits table broken".into())).unwrap_err();
+    let err = checkpoint::write_with(&path, &ckpt, false, |_, _| Err("exits table broken".into())).unwrap_err();
     assert!(err.to_string().contains("exits table broken"), "{err}");
     assert!(files_in(dir.path()).is_empty(), "left {:?}", files_in(dir.path()));
 
-    checkpoint::write_with(&path, &ckpt, false, |file| {
+    checkpoint::write_with(&path, &ckpt, false, |file, digests| {
         let g = file.create_group("exits")?;
-        g.new_dataset_builder()
-            .with_data(&[1.0f64, 2.0, 3.0])
-            .create("time_s")?;
+        let times = [1.0f64, 2.0, 3.0];
+        g.new_dataset_builder().with_data(&times).create("time_s")?;
+        // a stage's own datasets are part of the file's checksum
+        digests.add("/exits/time_s", &[times.len()], &times);
         Ok(())
     })
     .unwrap();
