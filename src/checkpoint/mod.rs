@@ -170,7 +170,7 @@ pub use summary::summary;
 /// Dataset and attribute writers for the stages' extra groups (same conventions:
 /// chunked and compressed when large, a `units` attribute).
 pub(crate) use write::{dataset, scalar_attr, str_attr, vec3_dataset};
-pub use write::{temporary_path, write, write_with};
+pub use write::{write, write_with, write_with_held};
 
 use std::path::{Path, PathBuf};
 

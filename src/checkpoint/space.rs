@@ -4,7 +4,6 @@
 //! the device, the file and the last good checkpoint, never with an HDF5 error
 //! dump or a crash inside the library (issue 15).
 
-use super::CheckpointError;
 use std::path::{Path, PathBuf};
 
 /// Free bytes for an unprivileged writer on the file system holding `dir`.
@@ -66,29 +65,4 @@ pub fn estimate_bytes(path: &Path, particles: usize, contacts: usize) -> u64 {
         .max()
         .unwrap_or(0);
     existing + 160 * particles as u64 + 80 * contacts as u64 + 64 * 1024
-}
-
-/// The error of a failed HDF5 write for the checkpoint `path` outside the
-/// checkpoint's own write (`action`, e.g. the snapshots a sparge run stores): a
-/// full disk as [`CheckpointError::NoSpace`] (one line), anything else as the
-/// HDF5 error.
-pub fn no_space_or(path: &Path, action: &str, cause: hdf5::Error) -> CheckpointError {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    match free_bytes(dir) {
-        Some(free) if free < 64 * 1024 => CheckpointError::NoSpace {
-            path: path.to_path_buf(),
-            device: device_of(dir),
-            free,
-            needed: 64 * 1024,
-            last_good: last_good(path),
-        },
-        _ => CheckpointError::Hdf5 {
-            path: path.to_path_buf(),
-            action: action.to_string(),
-            cause,
-        },
-    }
 }

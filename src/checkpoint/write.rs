@@ -39,7 +39,20 @@ pub fn write_with(
     force: bool,
     extra: impl FnOnce(&hdf5::File, &mut Digests) -> hdf5::Result<()>,
 ) -> Result<(), CheckpointError> {
-    write_inner(path, ckpt, force, extra)
+    write_inner(path, ckpt, force, extra, false).map(|_| ())
+}
+
+/// Like [`write_with`], and returns the written file open for reading: opened before
+/// it took its name, so it is the file this process wrote even if the name is
+/// removed or taken by another file afterwards (a sparge run copies its earlier
+/// snapshots from it, issue 15).
+pub fn write_with_held(
+    path: &Path,
+    ckpt: &Checkpoint,
+    force: bool,
+    extra: impl FnOnce(&hdf5::File, &mut Digests) -> hdf5::Result<()>,
+) -> Result<hdf5::File, CheckpointError> {
+    Ok(write_inner(path, ckpt, force, extra, true)?.expect("held on request"))
 }
 
 fn write_inner(
@@ -47,7 +60,8 @@ fn write_inner(
     ckpt: &Checkpoint,
     force: bool,
     extra: impl FnOnce(&hdf5::File, &mut Digests) -> hdf5::Result<()>,
-) -> Result<(), CheckpointError> {
+    hold: bool,
+) -> Result<Option<hdf5::File>, CheckpointError> {
     validate(ckpt).map_err(|e| e.at(path))?;
     if !force && path.exists() {
         return Err(CheckpointError::Exists {
@@ -100,6 +114,11 @@ fn write_inner(
     std::fs::File::open(&temp.path)
         .and_then(|f| f.sync_all())
         .map_err(io_err(&temp.path, "syncing the temporary file"))?;
+    let held = if hold {
+        Some(hdf5::File::open(&temp.path).map_err(hdf5_err("reopening the written file"))?)
+    } else {
+        None
+    };
     if force {
         std::fs::rename(&temp.path, path).map_err(io_err(path, "renaming the temporary file into place"))?;
     } else {
@@ -130,7 +149,7 @@ fn write_inner(
     std::fs::File::open(dir)
         .and_then(|d| d.sync_all())
         .map_err(io_err(dir, "syncing the directory"))?;
-    Ok(())
+    Ok(held)
 }
 
 /// The directory holding `path` (`.` for a bare file name).
@@ -147,24 +166,18 @@ struct TempFile {
     path: PathBuf,
 }
 
-/// A fresh temporary name `.NAME.tmp-PID-N` beside `target` (removed by a later
-/// run if this process dies with it, `lock::remove_stale_temporaries`).
-pub fn temporary_path(target: &Path) -> Result<PathBuf, CheckpointError> {
-    // Distinguishes concurrent writes from threads of one process.
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let name = target.file_name().ok_or_else(|| CheckpointError::Invalid {
-        path: target.to_path_buf(),
-        what: "the output path has no file name".into(),
-    })?;
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let temp_name = format!(".{}.tmp-{}-{}", name.to_string_lossy(), std::process::id(), n);
-    Ok(parent_dir(target).join(temp_name))
-}
-
 impl TempFile {
     fn new(target: &Path) -> Result<Self, CheckpointError> {
+        // Distinguishes concurrent writes from threads of one process.
+        static COUNTER: AtomicU64 = AtomicU64::new(0);
+        let name = target.file_name().ok_or_else(|| CheckpointError::Invalid {
+            path: target.to_path_buf(),
+            what: "the output path has no file name".into(),
+        })?;
+        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let temp_name = format!(".{}.tmp-{}-{}", name.to_string_lossy(), std::process::id(), n);
         Ok(TempFile {
-            path: temporary_path(target)?,
+            path: parent_dir(target).join(temp_name),
         })
     }
 

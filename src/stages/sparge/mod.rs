@@ -440,8 +440,6 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         let made_with = config::load_str(&input.config_yaml, &source, &[])?;
         let made_with_max_time_s = made_with.sparge.max_time_s;
         let config = super::resumed_config(made_with, options.config.as_ref())?;
-        // The run's snapshot store goes beside the output.
-        create_parent_dir(&options.output)?;
         let file = hdf5::File::open(&options.input).with_context(|| format!("opening {source}"))?;
         let record = if extending {
             let new = &config.sparge;
@@ -458,13 +456,13 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
             let every = Limits::new(new.max_time_s, new.checkpoint_interval_s, input.state.dt_s).checkpoint_every;
             record::read_record_to_extend(
                 &file,
-                &options.output,
+                &options.input,
                 &input_sums,
                 step % new.counters_every_steps != 0,
                 step % every != 0,
             )
         } else {
-            record::read_record_to_resume(&file, &options.output, &input_sums)
+            record::read_record_to_resume(&file, &options.input, &input_sums)
         }
         .with_context(|| format!("reading the sparge record of {source}"))?;
         let rng = input
@@ -672,15 +670,18 @@ impl DynamicStage for Run {
             .checkpoint(Stage::Sparge, status, engine, Some(rng), measurements);
         let (center, size) = (self.nozzle_center_m, self.nozzle_size_m);
         let mode = nozzle_mode_name(self.config.sparge.nozzle_mode);
-        self.record
-            .store_snapshots(path)
-            .map_err(|e| checkpoint::space::no_space_or(path, "storing the snapshots", e))
-            .with_context(|| format!("writing {}", path.display()))?;
-        checkpoint::write_with(path, &ckpt, force, |file, sums| {
-            record::write_record(sums, file, &self.record, center, size, mode)
+        let mut sums = Default::default();
+        let written = checkpoint::write_with_held(path, &ckpt, force, |file, all| {
+            record::write_record(all, file, &self.record, center, size, mode)?;
+            sums = all.clone();
+            Ok(())
         })
         .with_context(|| format!("writing {}", path.display()))?;
         super::write_sidecar(path, status)?;
+        if status == Status::Periodic {
+            // Later checkpoints copy the snapshots written so far from this file.
+            self.record.snapshots_written_to(path, written, &sums);
+        }
         Ok(())
     }
 }

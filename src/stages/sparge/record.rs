@@ -4,13 +4,10 @@
 //! and docs/CHECKPOINT.md). The tables (exits, trajectories, counters) have an
 //! unlimited first dimension: chunked, compressed, appendable with h5py.
 //!
-//! Snapshots are not held in memory: at each checkpoint those taken since go into
-//! the run's private [`SnapshotStore`] (compressed once), and every checkpoint
-//! copies them all from there as stored (compressed chunks, not decoded), so a long
-//! run neither grows in memory nor compresses its whole history again at every
-//! checkpoint. The store is no file anyone else can reach, so a periodic
-//! checkpoint removed, replaced or overwritten in place meanwhile cannot mix
-//! another run's snapshots into the next one (issue 15).
+//! Snapshots already written to a checkpoint are not held in memory: each new
+//! checkpoint copies them from the last one as stored (compressed chunks, not
+//! decoded), so a long run neither grows in memory nor compresses its whole history
+//! again at every checkpoint.
 
 use crate::checkpoint::checksum::{Digests, Element};
 use crate::checkpoint::sparge_layout::{
@@ -21,7 +18,7 @@ use crate::math::Vec3;
 use hdf5::{File, Group};
 use ndarray::{Array1, Array2};
 use std::ffi::CString;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// One vented bubble.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -105,90 +102,42 @@ pub struct Record {
     pub track: Vec<TrackPoint>,
     /// Counter history: (time, counts).
     pub counters: Vec<(f64, Counts)>,
-    /// Bubble snapshots at checkpoints, those taken since the last checkpoint
-    /// (the earlier ones are in `earlier_snapshots`).
+    /// Bubble snapshots at checkpoints, those taken since `earlier_snapshots`.
     pub snapshots: Vec<Snapshot>,
-    /// The snapshots before those, in the run's private store.
-    pub earlier_snapshots: Option<SnapshotStore>,
+    /// The snapshots before those, in a checkpoint file.
+    pub earlier_snapshots: Option<SnapshotFile>,
     /// Injection bookkeeping.
     pub injection: Injection,
     /// Bubbles lost through a wall (a bug or an instability if ever non-zero).
     pub lost: u64,
 }
 
-/// The snapshots of a run taken so far, `/snapshots/0000` on, in a private HDF5
-/// file: created beside the output and unlinked at once, so that no other process
-/// can reach it by name, and gone with the process.
-#[derive(Clone, Debug)]
-pub struct SnapshotStore {
-    /// The open, unlinked file.
-    file: File,
+/// Snapshots held by a checkpoint file, `/snapshots/0000` on.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SnapshotFile {
+    /// The file.
+    pub path: PathBuf,
     /// How many.
     pub count: usize,
     /// Time of the last, s.
     pub last_time_s: f64,
-    /// The checksum entries of their datasets (paths as in a checkpoint), entered
-    /// for the copies, which are not decoded.
-    digests: Digests,
+    /// The file kept open since it was written or read, so that the snapshots
+    /// copied into the next checkpoint are the ones this process wrote even when
+    /// the name was removed or taken by another file meanwhile (issue 15).
+    pub held: HeldFile,
+    /// The checksum entries of those snapshots' datasets, entered for the copies
+    /// (which are not decoded).
+    pub digests: Digests,
 }
 
-/// Equal when they hold the same snapshots (by their checksum entries).
-impl PartialEq for SnapshotStore {
-    fn eq(&self, other: &Self) -> bool {
-        self.count == other.count
-            && self.last_time_s.to_bits() == other.last_time_s.to_bits()
-            && self.digests == other.digests
-    }
-}
+/// An open HDF5 file, or none (then the path is opened when needed). Equal to
+/// any other: it is how the snapshots are reached, not what they are.
+#[derive(Clone, Debug, Default)]
+pub struct HeldFile(pub Option<File>);
 
-impl SnapshotStore {
-    /// An empty store beside the checkpoint `output`.
-    pub fn create(output: &Path) -> hdf5::Result<Self> {
-        let path = crate::checkpoint::temporary_path(output).map_err(|e| e.to_string())?;
-        let file = File::create(&path)?;
-        // Reached through the open handle only from now on.
-        std::fs::remove_file(&path).map_err(|e| format!("unlinking {}: {e}", path.display()))?;
-        file.create_group(snapshots::GROUP)?;
-        Ok(SnapshotStore {
-            file,
-            count: 0,
-            last_time_s: f64::NAN,
-            digests: Digests::default(),
-        })
-    }
-
-    /// Adds a snapshot after the others.
-    fn push(&mut self, s: &Snapshot) -> hdf5::Result<()> {
-        let g = self.file.group(snapshots::GROUP)?;
-        write_snapshot(&mut self.digests, &g, self.count, s)?;
-        self.count += 1;
-        self.last_time_s = s.time_s;
-        Ok(())
-    }
-
-    /// Adds the first `count` snapshots of the checkpoint `from` (read and checked
-    /// already; its checksum entries are `sums`), as stored.
-    fn copy_from(&mut self, from: &File, count: usize, sums: &Digests) -> hdf5::Result<()> {
-        let to = self.file.group(snapshots::GROUP)?;
-        for k in 0..count {
-            let sg = from.group(&format!("{}/{}", snapshots::GROUP, snapshots::name(k)))?;
-            copy_group(from, &sg.name(), &to, &snapshots::name(self.count))?;
-            self.digests.extend(&sums.under(&format!("{}/", sg.name())));
-            self.last_time_s = sg.attr(snapshots::TIME_S)?.read_scalar()?;
-            self.count += 1;
-        }
-        Ok(())
-    }
-
-    /// Copies every snapshot into the `/snapshots` group `to` of a checkpoint being
-    /// written, entering their checksum entries in `sums`.
-    fn copy_into(&self, to: &Group, sums: &mut Digests) -> hdf5::Result<()> {
-        for k in 0..self.count {
-            let name = snapshots::name(k);
-            copy_group(&self.file, &format!("/{}/{name}", snapshots::GROUP), to, &name)?;
-        }
-        sums.extend(&self.digests);
-        Ok(())
+impl PartialEq for HeldFile {
+    fn eq(&self, _: &Self) -> bool {
+        true
     }
 }
 
@@ -201,23 +150,30 @@ impl Record {
             .or(self.earlier_snapshots.as_ref().map(|e| e.last_time_s))
     }
 
-    /// Moves the snapshots taken since the last checkpoint into the store
-    /// (created beside the checkpoint `output` when there is none yet).
-    pub fn store_snapshots(&mut self, output: &Path) -> hdf5::Result<()> {
-        if self.snapshots.is_empty() {
-            return Ok(());
+    /// After a checkpoint with this record was written to `path` (`file`, whose
+    /// checksum entries are `sums`): its snapshots are read from there from now on.
+    pub fn snapshots_written_to(&mut self, path: &Path, file: File, sums: &Digests) {
+        let count = self.earlier_snapshots.as_ref().map_or(0, |e| e.count) + self.snapshots.len();
+        if let Some(last_time_s) = self.last_snapshot_time_s() {
+            self.earlier_snapshots = Some(SnapshotFile {
+                path: path.to_path_buf(),
+                count,
+                last_time_s,
+                held: HeldFile(Some(file)),
+                digests: snapshot_digests(sums, count),
+            });
         }
-        let store = match &mut self.earlier_snapshots {
-            Some(store) => store,
-            None => self.earlier_snapshots.insert(SnapshotStore::create(output)?),
-        };
-        // One at a time: after a failure, what is left in memory is what is not stored.
-        while let Some(s) = self.snapshots.first() {
-            store.push(s)?;
-            self.snapshots.remove(0);
-        }
-        Ok(())
+        self.snapshots.clear();
     }
+}
+
+/// The entries of `sums` of the first `count` snapshots.
+fn snapshot_digests(sums: &Digests, count: usize) -> Digests {
+    let mut out = Digests::default();
+    for k in 0..count {
+        out.extend(&sums.under(&format!("/{}/{}/", snapshots::GROUP, snapshots::name(k))));
+    }
+    out
 }
 
 /// Rows per chunk of the growing tables (exits, trajectories, counters).
@@ -354,11 +310,48 @@ pub fn write_record(
 
     let g = file.create_group(snapshots::GROUP)?;
     let earlier = r.earlier_snapshots.as_ref().map_or(0, |e| e.count);
-    if let Some(store) = &r.earlier_snapshots {
-        store.copy_into(&g, sums)?;
+    if let Some(e) = &r.earlier_snapshots {
+        copy_snapshots(e, &g)?;
+        sums.extend(&e.digests);
     }
     for (k, s) in r.snapshots.iter().enumerate() {
-        write_snapshot(sums, &g, earlier + k, s)?;
+        let sg = g.create_group(&snapshots::name(earlier + k))?;
+        scalar_attr(&sg, snapshots::TIME_S, s.time_s)?;
+        dataset(
+            sums,
+            &sg,
+            snapshots::ID,
+            Array1::from_vec(s.id.clone()).view(),
+            None,
+        )?;
+        dataset(
+            sums,
+            &sg,
+            snapshots::KIND,
+            Array1::from_elem(s.id.len(), 1u8).view(),
+            None,
+        )?;
+        dataset(
+            sums,
+            &sg,
+            snapshots::RADIUS_M,
+            Array1::from_vec(s.radius_m.clone()).view(),
+            Some("m"),
+        )?;
+        vec3_dataset(
+            sums,
+            &sg,
+            snapshots::POSITION_M,
+            s.position_m.iter().copied(),
+            "m",
+        )?;
+        vec3_dataset(
+            sums,
+            &sg,
+            snapshots::VELOCITY_M_S,
+            s.velocity_m_s.iter().copied(),
+            "m/s",
+        )?;
     }
 
     let g = file.create_group(injection::GROUP)?;
@@ -385,69 +378,38 @@ pub fn write_record(
     Ok(())
 }
 
-/// Snapshot `s` as group `index` of the `/snapshots` group `g`.
-fn write_snapshot(sums: &mut Digests, g: &Group, index: usize, s: &Snapshot) -> hdf5::Result<()> {
-    let sg = g.create_group(&snapshots::name(index))?;
-    scalar_attr(&sg, snapshots::TIME_S, s.time_s)?;
-    dataset(
-        sums,
-        &sg,
-        snapshots::ID,
-        Array1::from_vec(s.id.clone()).view(),
-        None,
-    )?;
-    dataset(
-        sums,
-        &sg,
-        snapshots::KIND,
-        Array1::from_elem(s.id.len(), 1u8).view(),
-        None,
-    )?;
-    dataset(
-        sums,
-        &sg,
-        snapshots::RADIUS_M,
-        Array1::from_vec(s.radius_m.clone()).view(),
-        Some("m"),
-    )?;
-    vec3_dataset(
-        sums,
-        &sg,
-        snapshots::POSITION_M,
-        s.position_m.iter().copied(),
-        "m",
-    )?;
-    vec3_dataset(
-        sums,
-        &sg,
-        snapshots::VELOCITY_M_S,
-        s.velocity_m_s.iter().copied(),
-        "m/s",
-    )
-}
-
-/// Copies the group at `src` (full path) of `from` to `dst` in `to`, as stored
-/// (H5Ocopy: chunks are copied without decoding).
-fn copy_group(from: &File, src: &str, to: &Group, dst: &str) -> hdf5::Result<()> {
-    let (src_c, dst_c) = (
-        CString::new(src).expect("no NUL"),
-        CString::new(dst).expect("no NUL"),
-    );
-    let default = hdf5_sys::h5p::H5P_DEFAULT;
-    // SAFETY: both ids are open (held by `from` and `to`), the names are
-    // NUL-terminated and live across the call; the library lock serialises it.
-    let status = hdf5::sync::sync(|| unsafe {
-        hdf5_sys::h5o::H5Ocopy(
-            from.id(),
-            src_c.as_ptr(),
-            to.id(),
-            dst_c.as_ptr(),
-            default,
-            default,
-        )
-    });
-    if status < 0 {
-        return Err(format!("copying the snapshot {src}").into());
+/// Copies the snapshot groups of `from` into `to` as stored (H5Ocopy: chunks are
+/// copied without decoding).
+fn copy_snapshots(from: &SnapshotFile, to: &Group) -> hdf5::Result<()> {
+    let source = match &from.held.0 {
+        Some(file) => file.clone(),
+        None => File::open(&from.path)?,
+    };
+    for k in 0..from.count {
+        let (src, dst) = (
+            format!("{}/{}", snapshots::GROUP, snapshots::name(k)),
+            snapshots::name(k),
+        );
+        let (src_c, dst_c) = (
+            CString::new(src.as_str()).expect("no NUL"),
+            CString::new(dst).expect("no NUL"),
+        );
+        let default = hdf5_sys::h5p::H5P_DEFAULT;
+        // SAFETY: both ids are open (held by `source` and `to`), the names are
+        // NUL-terminated and live across the call; the library lock serialises it.
+        let status = hdf5::sync::sync(|| unsafe {
+            hdf5_sys::h5o::H5Ocopy(
+                source.id(),
+                src_c.as_ptr(),
+                to.id(),
+                dst_c.as_ptr(),
+                default,
+                default,
+            )
+        });
+        if status < 0 {
+            return Err(format!("copying {src} from {}", from.path.display()).into());
+        }
     }
     Ok(())
 }
@@ -473,11 +435,11 @@ pub fn read_record(file: &File) -> hdf5::Result<Record> {
     read_record_parts(file, None, false)
 }
 
-/// Reads the record of a sparge checkpoint (read and checked already, its
-/// checksum entries `sums`) to resume it: the snapshots are copied, as stored,
-/// into a store beside the run's `output`.
-pub fn read_record_to_resume(file: &File, output: &Path, sums: &Digests) -> hdf5::Result<Record> {
-    read_record_parts(file, Some((output, sums)), false)
+/// Reads the record of the sparge checkpoint at `path` to resume it: the
+/// snapshots stay in the file (to be copied into the next checkpoint); `sums`
+/// are the file's checksum entries (from reading it).
+pub fn read_record_to_resume(file: &File, path: &Path, sums: &Digests) -> hdf5::Result<Record> {
+    read_record_parts(file, Some((path, sums)), false)
 }
 
 /// The record of a finished run to extend, as an uninterrupted longer run would hold
@@ -486,12 +448,12 @@ pub fn read_record_to_resume(file: &File, output: &Path, sums: &Digests) -> hdf5
 /// (`extra_counter_row`, `extra_snapshot`).
 pub fn read_record_to_extend(
     file: &File,
-    output: &Path,
+    path: &Path,
     sums: &Digests,
     extra_counter_row: bool,
     extra_snapshot: bool,
 ) -> hdf5::Result<Record> {
-    let mut record = read_record_parts(file, Some((output, sums)), extra_snapshot)?;
+    let mut record = read_record_parts(file, Some((path, sums)), extra_snapshot)?;
     if extra_counter_row {
         record.counters.pop();
     }
@@ -500,7 +462,7 @@ pub fn read_record_to_extend(
 
 fn read_record_parts(
     file: &File,
-    store_beside: Option<(&Path, &Digests)>,
+    snapshots_left_in: Option<(&Path, &Digests)>,
     leave_last_snapshot: bool,
 ) -> hdf5::Result<Record> {
     let g = file.group(exits::GROUP)?;
@@ -562,10 +524,15 @@ fn read_record_parts(
     }
     let mut snapshots = Vec::new();
     let mut earlier_snapshots = None;
-    if let (Some((output, sums)), false) = (store_beside, names.is_empty()) {
-        let mut store = SnapshotStore::create(output)?;
-        store.copy_from(file, names.len(), sums)?;
-        earlier_snapshots = Some(store);
+    if let (Some((path, sums)), Some(last)) = (snapshots_left_in, names.last()) {
+        let last_time_s = g.group(last)?.attr(snapshots::TIME_S)?.read_scalar()?;
+        earlier_snapshots = Some(SnapshotFile {
+            path: path.to_path_buf(),
+            count: names.len(),
+            last_time_s,
+            held: HeldFile(Some(file.clone())),
+            digests: snapshot_digests(sums, names.len()),
+        });
         names.clear();
     }
     for name in names {
