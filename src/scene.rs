@@ -1,5 +1,6 @@
-//! The typed, validated description of what a run simulates: walls, water,
-//! gravity and the contact table. Built once from a `Config`; immutable during a run.
+//! The typed, validated description of what a run simulates: walls, water (with
+//! its drag model), gravity and the contact table (with its contact model). Built
+//! once from a `Config`; immutable during a run.
 //!
 //! Owns `Scene`, `Wall`, `ContactKind` and the mapping from a pair of bodies to its
 //! contact parameters. To add a contact kind: a variant in `ContactKind`, an entry
@@ -8,7 +9,8 @@
 use crate::config::{Config, ContactParams};
 use crate::math::{Aabb, Vec3};
 use crate::particles::ParticleKind;
-use crate::physics::contact_law::ContactMaterial;
+use crate::physics::contact_law::{ContactMaterial, ContactModel};
+use crate::physics::fluid::DragModel;
 use serde::{Deserialize, Serialize};
 
 /// A wall: a fixed body the particles touch with a particle–wall contact.
@@ -143,15 +145,20 @@ impl ContactKind {
     }
 }
 
-/// Contact parameters indexed by [`ContactKind`].
+/// The contact model and its parameters indexed by [`ContactKind`].
 #[derive(Clone, Debug, PartialEq)]
-pub struct ContactTable(pub [ContactMaterial; 5]);
+pub struct ContactTable {
+    /// The law every contact follows.
+    pub model: ContactModel,
+    /// Its parameters, by [`ContactKind::index`].
+    pub materials: [ContactMaterial; 5],
+}
 
 impl ContactTable {
     /// Parameters of a kind.
     #[inline]
     pub fn get(&self, kind: ContactKind) -> &ContactMaterial {
-        &self.0[kind.index()]
+        &self.materials[kind.index()]
     }
 
     /// Whether a particle of `kind` can be made to spin: some contact it can form
@@ -160,7 +167,11 @@ impl ContactTable {
     pub fn can_spin(&self, kind: ParticleKind) -> bool {
         [Some(ParticleKind::Soil), Some(ParticleKind::Bubble), None]
             .into_iter()
-            .any(|other| !self.get(ContactKind::between(kind, other)).is_frictionless())
+            .any(|other| {
+                !self
+                    .model
+                    .is_frictionless(self.get(ContactKind::between(kind, other)))
+            })
     }
 }
 
@@ -184,6 +195,8 @@ pub struct Water {
     pub density_kg_m3: f64,
     /// Dynamic viscosity, Pa s.
     pub viscosity_pa_s: f64,
+    /// The drag law.
+    pub drag: DragModel,
 }
 
 /// Everything about a run that does not change while it runs.
@@ -213,18 +226,22 @@ impl Scene {
         let c = &config.contacts;
         Scene {
             walls: box_walls(config),
-            contacts: ContactTable([
-                material(&c.soil_soil),
-                material(&c.soil_wall),
-                material(&c.soil_bubble),
-                material(&c.bubble_bubble),
-                material(&c.bubble_wall),
-            ]),
+            contacts: ContactTable {
+                model: c.model,
+                materials: [
+                    material(&c.soil_soil),
+                    material(&c.soil_wall),
+                    material(&c.soil_bubble),
+                    material(&c.bubble_bubble),
+                    material(&c.bubble_wall),
+                ],
+            },
             gravity_m_s2: config.gravity_m_s2,
             water: Water {
                 surface_z_m: config.water.surface_z_m.unwrap_or(config.r#box.z_m),
                 density_kg_m3: config.water.density_kg_m3,
                 viscosity_pa_s: config.water.viscosity_pa_s,
+                drag: config.water.drag,
             },
             local_damping,
             skin_m: config.numerics.skin_fraction * smallest_radius_m,

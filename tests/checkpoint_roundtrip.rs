@@ -52,6 +52,7 @@ fn sample(stage: &str, parent: Option<(&str, &str, &str)>) -> Checkpoint {
         stage: Stage::from_name(stage).expect("a stage name"),
         status: Status::Final,
         config_yaml: "seed: 42\nbox:\n  x_m: 0.2  # µ-units ✓\n".to_string(),
+        models: Default::default(),
         state: State {
             particles,
             step: 123_456,
@@ -133,6 +134,7 @@ fn empty_checkpoint_round_trips() {
         stage: Stage::Pack,
         status: Status::Periodic,
         config_yaml: String::new(),
+        models: Default::default(),
         state: State::default(),
         contacts: ContactState::default(),
         walls: vec![],

@@ -62,6 +62,7 @@ fn sample(n: u64, with_parent: bool) -> Checkpoint {
         stage: Stage::Settle,
         status: Status::Periodic,
         config_yaml: "seed: 7\n".into(),
+        models: Default::default(),
         state: State {
             particles,
             step: 10,

@@ -203,6 +203,7 @@ fn single_bubble_through_the_stage_vents_once_at_the_stokes_rise_time() {
         stage: Stage::Settle,
         status: Status::Final,
         config_yaml: sparge_pipe::config::to_yaml(&c),
+        models: sparge_pipe::checkpoint::Models::of(&c),
         state: State {
             particles: Particles::default(),
             step: 0,

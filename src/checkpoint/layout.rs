@@ -17,6 +17,10 @@ pub const TIME_S: &str = "time_s";
 pub const DT_S: &str = "dt_s";
 pub const SEED: &str = "seed";
 pub const CONFIG_YAML: &str = "config_yaml";
+/// The contact model's name (`contacts.model`).
+pub const CONTACT_MODEL: &str = "contact_model";
+/// The drag model's name (`water.drag`).
+pub const DRAG_MODEL: &str = "drag_model";
 
 pub const PARTICLES: &str = "particles";
 pub const ID: &str = "id";

@@ -5,6 +5,8 @@
 //! fsync of the directory), its read, and the file checksum used for provenance.
 
 use crate::engine::{ContactState, State};
+use crate::physics::contact_law::ContactModel;
+use crate::physics::fluid::DragModel;
 use crate::scene::Wall;
 use std::collections::BTreeMap;
 
@@ -131,6 +133,27 @@ pub struct RngState {
     pub word_pos: u128,
 }
 
+/// The models a checkpoint was made with (root attributes `contact_model` and
+/// `drag_model`; files written before they were recorded read as the defaults, the
+/// only models there were). Its contact history has the contact model's layout.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Models {
+    /// `contacts.model`.
+    pub contact: ContactModel,
+    /// `water.drag`.
+    pub drag: DragModel,
+}
+
+impl Models {
+    /// The models of a configuration.
+    pub fn of(config: &crate::config::Config) -> Self {
+        Models {
+            contact: config.contacts.model,
+            drag: config.water.drag,
+        }
+    }
+}
+
 /// A whole checkpoint.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Checkpoint {
@@ -140,6 +163,8 @@ pub struct Checkpoint {
     pub status: Status,
     /// The fully resolved configuration, as YAML.
     pub config_yaml: String,
+    /// The contact and drag models of that configuration.
+    pub models: Models,
     /// Particles, step, time and time step.
     pub state: State,
     /// Contact history of touching contacts.

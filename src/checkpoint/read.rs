@@ -3,7 +3,7 @@
 
 use super::layout as l;
 use super::write::{check_contact_keys, check_sorted};
-use super::{Checkpoint, CheckpointError, Provenance, RngState, Stage, Status, SCHEMA_VERSION};
+use super::{Checkpoint, CheckpointError, Models, Provenance, RngState, Stage, Status, SCHEMA_VERSION};
 use crate::engine::{ContactState, State};
 use crate::math::{Aabb, Vec3};
 use crate::particles::{ParticleKind, Particles};
@@ -37,6 +37,7 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
     let time_s = r.scalar_attr::<f64>(&file, "", l::TIME_S)?;
     let dt_s = r.scalar_attr::<f64>(&file, "", l::DT_S)?;
     let config_yaml = r.str_attr(&file, "", l::CONFIG_YAML)?;
+    let models = read_models(&r, &file)?;
 
     let g = r.group(&file, l::PARTICLES)?;
     let id: Vec<u64> = r.array(&g, l::PARTICLES, l::ID, None)?;
@@ -187,6 +188,7 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
         stage,
         status,
         config_yaml,
+        models,
         state: State {
             particles,
             step,
@@ -213,6 +215,47 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
         )));
     }
     Ok(ckpt)
+}
+
+/// The root attributes naming the models; absent in files written before they
+/// were recorded, which were all made with the defaults.
+fn read_models(r: &Reader<'_>, file: &hdf5::File) -> Result<Models, CheckpointError> {
+    use crate::physics::{contact_law::ContactModel, fluid::DragModel};
+    fn named<M: Copy + std::fmt::Display>(
+        r: &Reader<'_>,
+        file: &hdf5::File,
+        attr: &str,
+        all: &[M],
+        from_name: fn(&str) -> Option<M>,
+    ) -> Result<Option<M>, CheckpointError> {
+        if !file
+            .attr_names()
+            .map_err(|e| r.hdf5("root attributes", e))?
+            .iter()
+            .any(|n| n == attr)
+        {
+            return Ok(None);
+        }
+        let name = r.str_attr(file, "", attr)?;
+        let known = || all.iter().map(|m| m.to_string()).collect::<Vec<_>>().join(", ");
+        from_name(&name).map(Some).ok_or_else(|| {
+            r.invalid(format!(
+                "root attribute `{attr}` is {name:?}, a model this sparge-pipe does not have (it has: {})",
+                known()
+            ))
+        })
+    }
+    Ok(Models {
+        contact: named(
+            r,
+            file,
+            l::CONTACT_MODEL,
+            &ContactModel::ALL,
+            ContactModel::from_name,
+        )?
+        .unwrap_or_default(),
+        drag: named(r, file, l::DRAG_MODEL, &DragModel::ALL, DragModel::from_name)?.unwrap_or_default(),
+    })
 }
 
 /// Opens `path` read-only and checks that it is a checkpoint of [`SCHEMA_VERSION`].

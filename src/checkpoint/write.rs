@@ -411,6 +411,8 @@ fn write_layout(file: &hdf5::File, ckpt: &Checkpoint) -> hdf5::Result<()> {
     scalar_attr(file, l::DT_S, s.dt_s)?;
     scalar_attr(file, l::SEED, pv.seed)?;
     str_attr(file, l::CONFIG_YAML, &ckpt.config_yaml)?;
+    str_attr(file, l::CONTACT_MODEL, ckpt.models.contact.name())?;
+    str_attr(file, l::DRAG_MODEL, ckpt.models.drag.name())?;
 
     let p = &s.particles;
     let g = file.create_group(l::PARTICLES)?;

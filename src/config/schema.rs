@@ -8,6 +8,8 @@
 //! To add a key: add the field with `#[serde(default = ...)]` and a doc line here,
 //! check its range in `validate.rs`, and use it where the scene is built.
 
+use crate::physics::contact_law::ContactModel;
+use crate::physics::fluid::DragModel;
 use serde::{Deserialize, Serialize};
 
 /// Schema version written into every checkpoint; bump on incompatible change.
@@ -122,6 +124,8 @@ pub struct WaterConfig {
     /// Dynamic viscosity, Pa s. Default 1.3e-3 (water at about 10 °C; the source
     /// prints 1.3, see MODEL.md §3).
     pub viscosity_pa_s: f64,
+    /// Drag law: `stokes` (6 π η R v on the immersed part, MODEL.md §3). Default stokes.
+    pub drag: DragModel,
 }
 impl Default for WaterConfig {
     fn default() -> Self {
@@ -129,6 +133,7 @@ impl Default for WaterConfig {
             surface_z_m: None,
             density_kg_m3: 1000.0,
             viscosity_pa_s: 1.3e-3,
+            drag: DragModel::Stokes,
         }
     }
 }
@@ -275,6 +280,9 @@ impl ContactParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ContactTableConfig {
+    /// Contact law of every kind: `rolling_resistance_linear` (MODEL.md §2), whose
+    /// parameters are the ones below. Default rolling_resistance_linear.
+    pub model: ContactModel,
     /// Soil–soil. Default E* = 50 MPa.
     pub soil_soil: ContactParams,
     /// Soil–wall. Default E* = 50 MPa.
@@ -289,6 +297,7 @@ pub struct ContactTableConfig {
 impl Default for ContactTableConfig {
     fn default() -> Self {
         ContactTableConfig {
+            model: ContactModel::RollingResistanceLinear,
             soil_soil: ContactParams::with_modulus(5.0e7),
             soil_wall: ContactParams::with_modulus(5.0e7),
             soil_bubble: ContactParams::with_modulus(1.0e5),

@@ -1,5 +1,8 @@
 //! Contact slots: one per candidate pair, holding its coefficients and its history.
-//! The force law itself is in `physics::contact_law`.
+//! The force law itself is in `physics::contact_law`: every function here that
+//! computes coefficients or forces is generic over its `ContactLaw`, chosen once per
+//! call from the scene's model (`with_contact_law!`), so a contact loop is compiled
+//! once per model and never branches on which one.
 //!
 //! The slots are parallel arrays, not an array of structs: every step reads each
 //! candidate's bodies and touching flag, but the coefficients and history only of
@@ -15,7 +18,7 @@ use super::shares::{Disjoint, Shares};
 use crate::math::Vec3;
 use crate::particles::Particles;
 use crate::physics::contact_law::{
-    normal_force_on_i_n, rolling_resistance_linear, ContactCoefficients, ContactHistory, ContactKinematics,
+    with_contact_law, ContactCoefficients, ContactHistory, ContactKinematics, ContactLaw,
 };
 use crate::scene::{ContactKind, Scene, Wall};
 
@@ -57,16 +60,6 @@ impl NormalTerms {
             damping_n_s_m: c.normal_damping_n_s_m,
         }
     }
-
-    /// Coefficients with these two terms and nothing else, for `normal_force_on_i_n`.
-    #[inline]
-    fn coefficients(&self) -> ContactCoefficients {
-        ContactCoefficients {
-            normal_stiffness_n_m: self.stiffness_n_m,
-            normal_damping_n_s_m: self.damping_n_s_m,
-            ..ContactCoefficients::default()
-        }
-    }
 }
 
 /// Candidate contacts as parallel arrays, entry k of each belonging to slot k.
@@ -76,7 +69,7 @@ struct SlotTable<K> {
     body: Vec<(u32, u32)>,
     key: Vec<K>,
     touching: Vec<bool>,
-    /// `coefficients[k].is_frictionless()`.
+    /// `ContactLaw::is_frictionless(&coefficients[k])`.
     frictionless: Vec<bool>,
     /// The normal terms of `coefficients[k]`.
     normal: Vec<NormalTerms>,
@@ -113,13 +106,14 @@ impl<K: Copy> SlotTable<K> {
         body: (u32, u32),
         key: K,
         touching: bool,
+        frictionless: bool,
         coefficients: ContactCoefficients,
         history: ContactHistory,
     ) {
         self.body.push(body);
         self.key.push(key);
         self.touching.push(touching);
-        self.frictionless.push(coefficients.is_frictionless());
+        self.frictionless.push(frictionless);
         self.normal.push(NormalTerms::of(&coefficients));
         self.coefficients.push(coefficients);
         self.history.push(history);
@@ -261,7 +255,7 @@ pub struct ContactSlots {
 /// a candidate already in `old` keeps its history and touching flag, and its
 /// coefficients when `reuse_coefficients`; a new one gets `fresh` coefficients and
 /// no history. One merge walk.
-fn merge_slots<K: Ord + Copy>(
+fn merge_slots<L: ContactLaw, K: Ord + Copy>(
     old: &SlotTable<K>,
     out: &mut SlotTable<K>,
     bodies: impl Iterator<Item = (u32, u32)>,
@@ -282,9 +276,11 @@ fn merge_slots<K: Ord + Copy>(
             } else {
                 fresh(b)
             };
-            out.push(b, k, old.touching[o], coefficients, old.history[o]);
+            let frictionless = L::is_frictionless(&coefficients);
+            out.push(b, k, old.touching[o], frictionless, coefficients, old.history[o]);
         } else {
-            out.push(b, k, false, fresh(b), ContactHistory::default());
+            let c = fresh(b);
+            out.push(b, k, false, L::is_frictionless(&c), c, ContactHistory::default());
         }
     }
 }
@@ -364,7 +360,7 @@ impl<K: Copy + Default> SlotTable<K> {
 /// the step reads its normal terms, its history is zero and exported as such), so
 /// that a merge moves 42 bytes of such a slot, not 146. Two halves on two threads
 /// when there are (each writes its own slots: the same slots).
-fn merge_slots_by_body<K: Copy + Default + Send + Sync>(
+fn merge_slots_by_body<L: ContactLaw, K: Copy + Default + Send + Sync>(
     old: &SlotTable<K>,
     out: &mut SlotTable<K>,
     bodies: &[(u32, u32)],
@@ -374,21 +370,21 @@ fn merge_slots_by_body<K: Copy + Default + Send + Sync>(
 ) {
     let out = out.resized(bodies.len());
     if rayon::current_num_threads() < 2 || bodies.len() < 4 * super::shares::MIN_CHUNK {
-        merge_range(old, 0, bodies, out, &order, &key, &fresh);
+        merge_range::<L, K>(old, 0, bodies, out, &order, &key, &fresh);
         return;
     }
     let mid = bodies.len() / 2;
     let old_mid = old.body.partition_point(|&b| order(b) < order(bodies[mid]));
     let (first, second) = out.split_at(mid);
     rayon::join(
-        || merge_range(old, 0, &bodies[..mid], first, &order, &key, &fresh),
-        || merge_range(old, old_mid, &bodies[mid..], second, &order, &key, &fresh),
+        || merge_range::<L, K>(old, 0, &bodies[..mid], first, &order, &key, &fresh),
+        || merge_range::<L, K>(old, old_mid, &bodies[mid..], second, &order, &key, &fresh),
     );
 }
 
 /// One stretch of [`merge_slots_by_body`]: `bodies` into `out` (as long), the old
 /// slots searched from `o`, the first whose order is not below `bodies[0]`'s.
-fn merge_range<K: Copy>(
+fn merge_range<L: ContactLaw, K: Copy>(
     old: &SlotTable<K>,
     mut o: usize,
     bodies: &[(u32, u32)],
@@ -419,7 +415,7 @@ fn merge_range<K: Copy>(
             out.key[k] = key(b);
             out.touching[k] = false;
             out.normal[k] = NormalTerms::of(&c);
-            out.frictionless[k] = c.is_frictionless();
+            out.frictionless[k] = L::is_frictionless(&c);
             out.coefficients[k] = c;
             out.history[k] = ContactHistory::default();
         }
@@ -439,27 +435,29 @@ impl ContactSlots {
         for (key, h) in pairs {
             slots
                 .pairs
-                .push((0, 0), key, true, ContactCoefficients::default(), h);
+                .push((0, 0), key, true, false, ContactCoefficients::default(), h);
         }
         for (key, h) in history.walls {
             slots
                 .walls
-                .push((0, 0), key, true, ContactCoefficients::default(), h);
+                .push((0, 0), key, true, false, ContactCoefficients::default(), h);
         }
         // Placeholder coefficients, not a frictionless contact: the history is kept.
-        slots.pairs.frictionless.fill(false);
-        slots.walls.frictionless.fill(false);
         slots
     }
 
     /// Slots for the refreshed neighbour lists: a pair already listed keeps its slot
     /// (history, and coefficients unless only restored history was held).
     pub fn rebuild(&mut self, list: &NeighbourList, particles: &Particles, scene: &Scene) {
+        with_contact_law!(scene.contacts.model, L => self.rebuild_with::<L>(list, particles, scene))
+    }
+
+    fn rebuild_with<L: ContactLaw>(&mut self, list: &NeighbourList, particles: &Particles, scene: &Scene) {
         let p = particles;
         let pair_key = |(i, j): (u32, u32)| [p.id[j as usize], p.id[i as usize]];
         let wall_key = |(i, w): (u32, u32)| (p.id[i as usize], w as u16);
-        let pair_fresh = |(i, j): (u32, u32)| pair_coefficients(i, j, p, scene);
-        let wall_fresh = |(i, _): (u32, u32)| wall_coefficients(i, p, scene);
+        let pair_fresh = |(i, j): (u32, u32)| pair_coefficients::<L>(i, j, p, scene);
+        let wall_fresh = |(i, _): (u32, u32)| wall_coefficients::<L>(i, p, scene);
         self.wall_bodies_scratch.clear();
         self.wall_bodies_scratch
             .extend(list.wall_pairs.iter().map(|&(i, w)| (i, w as u32)));
@@ -468,7 +466,7 @@ impl ContactSlots {
         if self.coefficients_current {
             let pair_order = |(i, j): (u32, u32)| ((j as u64) << 32) | i as u64;
             let wall_order = |(i, w): (u32, u32)| ((i as u64) << 32) | w as u64;
-            merge_slots_by_body(
+            merge_slots_by_body::<L, _>(
                 &self.spare_pairs,
                 &mut self.pairs,
                 &list.pairs,
@@ -476,7 +474,7 @@ impl ContactSlots {
                 pair_key,
                 pair_fresh,
             );
-            merge_slots_by_body(
+            merge_slots_by_body::<L, _>(
                 &self.spare_walls,
                 &mut self.walls,
                 &self.wall_bodies_scratch,
@@ -485,7 +483,7 @@ impl ContactSlots {
                 wall_fresh,
             );
         } else {
-            merge_slots(
+            merge_slots::<L, _>(
                 &self.spare_pairs,
                 &mut self.pairs,
                 list.pairs.iter().copied(),
@@ -493,7 +491,7 @@ impl ContactSlots {
                 pair_key,
                 pair_fresh,
             );
-            merge_slots(
+            merge_slots::<L, _>(
                 &self.spare_walls,
                 &mut self.walls,
                 self.wall_bodies_scratch.iter().copied(),
@@ -515,24 +513,41 @@ impl ContactSlots {
         particles: &Particles,
         scene: &Scene,
     ) {
+        with_contact_law!(scene.contacts.model, L => {
+            self.append_with::<L>(list, pairs_from, walls_from, particles, scene)
+        })
+    }
+
+    fn append_with<L: ContactLaw>(
+        &mut self,
+        list: &NeighbourList,
+        pairs_from: usize,
+        walls_from: usize,
+        particles: &Particles,
+        scene: &Scene,
+    ) {
         let p = particles;
         for &(i, j) in &list.pairs[pairs_from..] {
             let key = [p.id[j as usize], p.id[i as usize]];
+            let c = pair_coefficients::<L>(i, j, p, scene);
             self.pairs.push(
                 (i, j),
                 key,
                 false,
-                pair_coefficients(i, j, p, scene),
+                L::is_frictionless(&c),
+                c,
                 ContactHistory::default(),
             );
         }
         for &(i, w) in &list.wall_pairs[walls_from..] {
             let key = (p.id[i as usize], w);
+            let c = wall_coefficients::<L>(i, p, scene);
             self.walls.push(
                 (i, w as u32),
                 key,
                 false,
-                wall_coefficients(i, p, scene),
+                L::is_frictionless(&c),
+                c,
                 ContactHistory::default(),
             );
         }
@@ -574,6 +589,21 @@ impl ContactSlots {
         with_magnitudes: bool,
         shares: &Shares,
     ) {
+        with_contact_law!(scene.contacts.model, L => {
+            self.step_with::<L>(particles, scene, dt_s, sums, with_magnitudes, shares)
+        })
+    }
+
+    /// [`ContactSlots::step`] for the law `L`.
+    fn step_with<L: ContactLaw>(
+        &mut self,
+        particles: &Particles,
+        scene: &Scene,
+        dt_s: f64,
+        sums: &mut ContactSums,
+        with_magnitudes: bool,
+        shares: &Shares,
+    ) {
         let p = particles;
         let first_moving = shares.first_moving();
         let magnitude = |f: &SlotForce| with_magnitudes.then(|| f.force_on_i_n.norm());
@@ -607,7 +637,7 @@ impl ContactSlots {
             own.zero();
             owed.clear();
             for (k, slot) in slots.enumerate() {
-                let Some(f) = pair_force(
+                let Some(f) = pair_force::<L>(
                     p,
                     body[slot],
                     terms.at(slot),
@@ -664,7 +694,7 @@ impl ContactSlots {
                 own.add(o.particle as usize, o.force_n, o.torque_n_m, o.magnitude_n);
             }
             for (k, slot) in slots.enumerate() {
-                let Some(f) = wall_force(
+                let Some(f) = wall_force::<L>(
                     p,
                     &scene.walls,
                     body[slot],
@@ -758,10 +788,10 @@ struct Terms<'a> {
     coefficients: &'a ContactCoefficients,
 }
 
-/// The rolling-resistance linear law on pair (i, j) this step: `None` when apart
-/// (see [`separate`]), else the force on both bodies.
+/// The law `L` on pair (i, j) this step: `None` when apart (see [`separate`]),
+/// else the force on both bodies.
 #[inline]
-fn pair_force(
+fn pair_force<L: ContactLaw>(
     p: &Particles,
     (i, j): (u32, u32),
     terms: Terms<'_>,
@@ -789,8 +819,9 @@ fn pair_force(
     if terms.frictionless {
         // No shear, rolling or torque: the history stays zero and the spin is not read.
         let normal_speed = (p.velocity_m_s[j] - p.velocity_m_s[i]).dot(n);
+        let (k_n, c_n) = (terms.normal.stiffness_n_m, terms.normal.damping_n_s_m);
         return Some(SlotForce {
-            force_on_i_n: normal_force_on_i_n(&terms.normal.coefficients(), n, overlap, normal_speed).0,
+            force_on_i_n: L::normal_force_on_i_n(k_n, c_n, n, overlap, normal_speed),
             ..SlotForce::default()
         });
     }
@@ -805,7 +836,7 @@ fn pair_force(
         relative_velocity_m_s: v_j - v_i,
         relative_angular_velocity_rad_s: p.angular_velocity_rad_s[i] - p.angular_velocity_rad_s[j],
     };
-    let out = rolling_resistance_linear(coefficients, &kin, dt_s, history);
+    let out = L::force(coefficients, &kin, dt_s, history);
     Some(SlotForce {
         force_on_i_n: out.force_on_i_n,
         torque_on_i_n_m: arm_i.cross(out.tangential_force_on_i_n) + out.rolling_moment_on_i_n_m,
@@ -815,7 +846,7 @@ fn pair_force(
 
 /// The law on particle i against wall w this step, as [`pair_force`].
 #[inline]
-fn wall_force(
+fn wall_force<L: ContactLaw>(
     p: &Particles,
     walls: &[Wall],
     (i, w): (u32, u32),
@@ -836,8 +867,9 @@ fn wall_force(
     *touching = true;
     if terms.frictionless {
         let normal_speed = (-p.velocity_m_s[i]).dot(n);
+        let (k_n, c_n) = (terms.normal.stiffness_n_m, terms.normal.damping_n_s_m);
         return Some(SlotForce {
-            force_on_i_n: normal_force_on_i_n(&terms.normal.coefficients(), n, overlap, normal_speed).0,
+            force_on_i_n: L::normal_force_on_i_n(k_n, c_n, n, overlap, normal_speed),
             ..SlotForce::default()
         });
     }
@@ -850,7 +882,7 @@ fn wall_force(
         relative_velocity_m_s: -v_i,
         relative_angular_velocity_rad_s: p.angular_velocity_rad_s[i],
     };
-    let out = rolling_resistance_linear(coefficients, &kin, dt_s, history);
+    let out = L::force(coefficients, &kin, dt_s, history);
     Some(SlotForce {
         force_on_i_n: out.force_on_i_n,
         torque_on_i_n_m: arm_i.cross(out.tangential_force_on_i_n) + out.rolling_moment_on_i_n_m,
@@ -859,7 +891,7 @@ fn wall_force(
 }
 
 /// The coefficients of a new pair (i, j), i < j.
-fn pair_coefficients(i: u32, j: u32, p: &Particles, scene: &Scene) -> ContactCoefficients {
+fn pair_coefficients<L: ContactLaw>(i: u32, j: u32, p: &Particles, scene: &Scene) -> ContactCoefficients {
     let (iu, ju) = (i as usize, j as usize);
     let kind = ContactKind::between(p.kind[iu], Some(p.kind[ju]));
     let mass_if_moving = |k: usize| if p.fixed[k] { None } else { Some(p.mass_kg[k]) };
@@ -869,7 +901,7 @@ fn pair_coefficients(i: u32, j: u32, p: &Particles, scene: &Scene) -> ContactCoe
         (None, Some(mj)) => (mj, None),
         (None, None) => unreachable!("fixed–fixed pairs are never listed"),
     };
-    ContactCoefficients::new(
+    L::coefficients(
         scene.contacts.get(kind),
         p.radius_m[iu],
         Some(p.radius_m[ju]),
@@ -879,10 +911,10 @@ fn pair_coefficients(i: u32, j: u32, p: &Particles, scene: &Scene) -> ContactCoe
 }
 
 /// The coefficients of a new contact of particle i with a wall.
-fn wall_coefficients(i: u32, p: &Particles, scene: &Scene) -> ContactCoefficients {
+fn wall_coefficients<L: ContactLaw>(i: u32, p: &Particles, scene: &Scene) -> ContactCoefficients {
     let iu = i as usize;
     let kind = ContactKind::between(p.kind[iu], None);
-    ContactCoefficients::new(
+    L::coefficients(
         scene.contacts.get(kind),
         p.radius_m[iu],
         None,
@@ -908,6 +940,7 @@ mod tests {
     use crate::config::Config;
     use crate::math::Vec3;
     use crate::particles::ParticleKind;
+    use crate::physics::contact_law::RollingResistanceLinear;
     use rand::{Rng, SeedableRng};
 
     /// Fixed grains (the first 200, R 4 mm) under a crowd of moving 1 mm bubbles,
@@ -976,7 +1009,7 @@ mod tests {
         let pairs = &mut slots.pairs;
         for k in 0..pairs.len() {
             let (i, j) = pairs.body[k];
-            if let Some(s) = pair_force(
+            if let Some(s) = pair_force::<RollingResistanceLinear>(
                 &p,
                 (i, j),
                 SlotTerms {
@@ -1007,7 +1040,7 @@ mod tests {
         let walls = &mut slots.walls;
         for k in 0..walls.len() {
             let (i, w) = walls.body[k];
-            if let Some(s) = wall_force(
+            if let Some(s) = wall_force::<RollingResistanceLinear>(
                 &p,
                 &scene.walls,
                 (i, w),

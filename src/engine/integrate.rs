@@ -10,10 +10,7 @@ use super::shares::{Disjoint, Shares};
 use super::{ForceBalance, Instability, State};
 use crate::math::Vec3;
 use crate::particles::ParticleKind;
-use crate::physics::fluid::{
-    fully_immersed, gravity_and_buoyancy_n, sphere_inertia_kg_m2, stokes_drag_coefficient_n_s_m,
-    LinearDragStep,
-};
+use crate::physics::fluid::{fully_immersed, gravity_and_buoyancy_n, sphere_inertia_kg_m2, LinearDragStep};
 use crate::scene::Scene;
 
 /// Per-step buffers, reused.
@@ -74,7 +71,9 @@ struct BodyTerms {
 impl BodyTerms {
     fn new(mass_kg: f64, radius_m: f64, z_m: f64, scene: &Scene, dt_s: f64) -> Self {
         let water = &scene.water;
-        let drag = stokes_drag_coefficient_n_s_m(water.viscosity_pa_s, radius_m, z_m, water.surface_z_m);
+        let drag = water
+            .drag
+            .coefficient_n_s_m(water.viscosity_pa_s, radius_m, z_m, water.surface_z_m);
         BodyTerms {
             mass_kg,
             radius_m,

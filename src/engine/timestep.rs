@@ -1,7 +1,8 @@
 //! The critical time step of a scene.
 //!
 //! Owns the stability bound of the explicit update (`integrate`): leapfrog for the
-//! contact springs, with linear Stokes drag integrated exactly over the step. For one
+//! contact springs (at the contact model's critical stiffness), with linear drag
+//! (the drag model's coefficient) integrated exactly over the step. For one
 //! spring `k` on a contact mass `m_c` with drag coefficient `c_c` the update
 //! `v' = a v + (1 − a) F/c_c`, `x' = x + v' dt`, `F = −k x`, `a = e^{−c_c dt/m_c}` is
 //! stable while `k dt / c_c < 2 coth(c_c dt / (2 m_c))` ([`stable_step_limit_s`]): the
@@ -16,8 +17,7 @@
 
 use crate::config::TimeStepConfig;
 use crate::particles::{ParticleKind, Particles};
-use crate::physics::contact_law::{contact_mass_kg, normal_stiffness_n_m};
-use crate::physics::fluid::stokes_drag_coefficient_n_s_m;
+use crate::physics::contact_law::contact_mass_kg;
 use crate::scene::{ContactKind, Scene};
 
 /// The critical step of one contact: `max(sqrt(m_c / k), c_c / k)`, s, half the
@@ -79,7 +79,10 @@ fn reliable_drag_n_s_m(kind: ParticleKind, radius_m: f64, scene: &Scene) -> f64 
     if kind != ParticleKind::Bubble || scene.contacts.can_spin(kind) {
         return 0.0;
     }
-    stokes_drag_coefficient_n_s_m(scene.water.viscosity_pa_s, radius_m, 0.0, f64::INFINITY)
+    scene
+        .water
+        .drag
+        .coefficient_n_s_m(scene.water.viscosity_pa_s, radius_m, 0.0, f64::INFINITY)
 }
 
 /// `min` over the contacts a scene can form of [`contact_critical_time_step_s`]: each
@@ -98,6 +101,7 @@ pub fn critical_time_step_s(particles: &Particles, scene: &Scene) -> Option<f64>
             Some((m0, r0, r1, f0)) => (m0.min(m), r0.min(r), r1.max(r), f0 && fixed),
         });
     }
+    let model = scene.contacts.model;
     let mut best: Option<f64> = None;
     let mut consider = |t: f64| best = Some(best.map_or(t, |b: f64| b.min(t)));
     for i in 0..particles.len() {
@@ -107,7 +111,7 @@ pub fn critical_time_step_s(particles: &Particles, scene: &Scene) -> Option<f64>
         let (kind, m, r) = (particles.kind[i], particles.mass_kg[i], particles.radius_m[i]);
         let drag = reliable_drag_n_s_m(kind, r, scene);
         let wall = scene.contacts.get(ContactKind::between(kind, None));
-        let k_wall = normal_stiffness_n_m(wall.effective_modulus_pa, r, None);
+        let k_wall = model.critical_stiffness_n_m(wall, r, None);
         consider(contact_critical_time_step_s(m, drag, k_wall));
         for (k, e) in extremes.iter().enumerate() {
             let Some((m_other, r_min, r_max, all_fixed)) = *e else {
@@ -133,7 +137,7 @@ pub fn critical_time_step_s(particles: &Particles, scene: &Scene) -> Option<f64>
                     0.0
                 }
             };
-            let k_n = normal_stiffness_n_m(material.effective_modulus_pa, r, Some(r_other));
+            let k_n = model.critical_stiffness_n_m(material, r, Some(r_other));
             consider(contact_critical_time_step_s(m_c, drag_c, k_n));
         }
     }

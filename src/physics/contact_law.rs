@@ -1,24 +1,224 @@
-//! The rolling-resistance linear contact law (MODEL.md §2), as pure functions.
+//! The contact models (MODEL.md §2), as data and pure functions.
 //!
-//! Owns the stiffness rule (PFC deformability method), the dashpot coefficients and
-//! the force/moment update of one contact for one step. The engine supplies plain
-//! geometry and kinematics and stores the history this returns.
+//! Owns [`ContactModel`], the enum a configuration (`contacts.model`) and a
+//! checkpoint (attribute `contact_model`) name a model by, the [`ContactLaw`]
+//! trait each model implements (coefficients, history layout, critical stiffness,
+//! frictionless shortcut, force kernel), and today's one model, PFC's
+//! rolling-resistance linear law ([`RollingResistanceLinear`]): the stiffness rule
+//! (deformability method), the dashpot coefficients and the force/moment update of
+//! one contact for one step. The engine supplies plain geometry and kinematics and
+//! stores the history this returns; it runs the contact loop once per step for the
+//! scene's model type ([`with_contact_law!`]), never asking per contact which one.
 //!
 //! Sign convention: the normal `n` points from body i to body j; every force and
 //! moment returned is the one acting on body i (body j gets the opposite force).
-//! To add a contact model, add a function of the same shape beside
-//! [`rolling_resistance_linear`] and a variant in [`ContactModel`].
+//!
+//! To add a contact model: a variant in [`ContactModel`] (its YAML and checkpoint
+//! name is the variant in snake_case), a zero-sized type implementing
+//! [`ContactLaw`] with its kernel beside [`rolling_resistance_linear`], and its arm
+//! in [`with_contact_law!`]; the engine loop is untouched (docs/MODEL.md, "Adding a
+//! contact model").
 
 use crate::math::Vec3;
 use serde::{Deserialize, Serialize};
 
-/// Which contact law a scene uses. One variant today; a new law is a new variant.
+/// Runs `$body` with `$law` the [`ContactLaw`] type of the [`ContactModel`]
+/// `$model`: the one place a model value becomes a model type (one arm per model).
+macro_rules! with_contact_law {
+    ($model:expr, $law:ident => $body:expr) => {
+        match $model {
+            $crate::physics::contact_law::ContactModel::RollingResistanceLinear => {
+                #[allow(unused_imports)]
+                use $crate::physics::contact_law::ContactLaw as _;
+                type $law = $crate::physics::contact_law::RollingResistanceLinear;
+                $body
+            }
+        }
+    };
+}
+pub(crate) use with_contact_law;
+
+/// Which contact law a scene uses (`contacts.model`; recorded in every checkpoint
+/// as the attribute `contact_model`). A new law is a new variant.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ContactModel {
     /// PFC's rolling-resistance linear model (MODEL.md §2).
     #[default]
     RollingResistanceLinear,
+}
+
+impl ContactModel {
+    /// Every model, in declaration order.
+    pub const ALL: [ContactModel; 1] = [ContactModel::RollingResistanceLinear];
+
+    /// The name in configurations and checkpoints.
+    pub fn name(self) -> &'static str {
+        with_contact_law!(self, L => L::NAME)
+    }
+
+    /// Inverse of [`ContactModel::name`].
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// The history one contact carries from step to step (what a checkpoint holds).
+    pub fn history(self) -> &'static [HistoryField] {
+        with_contact_law!(self, L => L::HISTORY)
+    }
+
+    /// The largest normal stiffness a contact of `material` between bodies of these
+    /// radii (`radius_j_m = None` for a wall) can reach, N/m: what the time step is
+    /// chosen from.
+    pub fn critical_stiffness_n_m(
+        self,
+        material: &ContactMaterial,
+        radius_i_m: f64,
+        radius_j_m: Option<f64>,
+    ) -> f64 {
+        with_contact_law!(self, L => L::critical_stiffness_n_m(material, radius_i_m, radius_j_m))
+    }
+
+    /// Whether a contact of `material` exerts no torque and keeps no history (the
+    /// engine then computes its normal force alone, and does not spin its bodies).
+    pub fn is_frictionless(self, material: &ContactMaterial) -> bool {
+        with_contact_law!(self, L => L::material_is_frictionless(material))
+    }
+}
+
+impl std::fmt::Display for ContactModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// One vector a contact law keeps per contact between steps, as a checkpoint
+/// stores it (`/contacts/pair_{name}` and `/contacts/wall_{name}`, docs/CHECKPOINT.md).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct HistoryField {
+    /// Dataset name after the `pair_` / `wall_` prefix.
+    pub name: &'static str,
+    /// Its unit.
+    pub unit: &'static str,
+}
+
+/// A contact model: its coefficients, history layout, critical stiffness,
+/// frictionless shortcut and force kernel. Implemented by a zero-sized type per
+/// [`ContactModel`] variant; the engine's contact loop is generic over it, so each
+/// model's kernel is inlined into its own copy of the loop.
+pub trait ContactLaw {
+    /// Its variant.
+    const MODEL: ContactModel;
+    /// Its name in configurations and checkpoints (the variant in snake_case).
+    const NAME: &'static str;
+    /// The history it keeps per contact, in [`ContactHistory`]'s field order.
+    const HISTORY: &'static [HistoryField];
+
+    /// Coefficients of a contact between body i and body j (`None` for a wall;
+    /// `mass_j_kg = None` also for a fixed body, which acts as infinitely heavy).
+    fn coefficients(
+        material: &ContactMaterial,
+        radius_i_m: f64,
+        radius_j_m: Option<f64>,
+        mass_i_kg: f64,
+        mass_j_kg: Option<f64>,
+    ) -> ContactCoefficients;
+
+    /// The largest normal stiffness such a contact reaches, N/m (for the time step).
+    fn critical_stiffness_n_m(material: &ContactMaterial, radius_i_m: f64, radius_j_m: Option<f64>) -> f64;
+
+    /// A material whose contacts exert only a normal force.
+    fn material_is_frictionless(material: &ContactMaterial) -> bool;
+
+    /// Contacts with these coefficients exert only a normal force and keep no
+    /// history: the engine calls [`ContactLaw::normal_force_on_i_n`] alone.
+    fn is_frictionless(coefficients: &ContactCoefficients) -> bool;
+
+    /// The normal force on body i of a frictionless contact, from its normal
+    /// stiffness and damping alone (the other coefficients read as zero).
+    fn normal_force_on_i_n(
+        normal_stiffness_n_m: f64,
+        normal_damping_n_s_m: f64,
+        normal: Vec3,
+        overlap_m: f64,
+        normal_speed_m_s: f64,
+    ) -> Vec3;
+
+    /// One step of the law for a touching contact, updating its history.
+    fn force(
+        coefficients: &ContactCoefficients,
+        kinematics: &ContactKinematics,
+        dt_s: f64,
+        history: &mut ContactHistory,
+    ) -> ContactOutcome;
+}
+
+/// PFC's rolling-resistance linear law (MODEL.md §2): [`rolling_resistance_linear`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RollingResistanceLinear;
+
+impl ContactLaw for RollingResistanceLinear {
+    const MODEL: ContactModel = ContactModel::RollingResistanceLinear;
+    const NAME: &'static str = "rolling_resistance_linear";
+    const HISTORY: &'static [HistoryField] = &[
+        HistoryField {
+            name: "shear_force_n",
+            unit: "N",
+        },
+        HistoryField {
+            name: "rolling_moment_n_m",
+            unit: "N m",
+        },
+    ];
+
+    fn coefficients(
+        material: &ContactMaterial,
+        radius_i_m: f64,
+        radius_j_m: Option<f64>,
+        mass_i_kg: f64,
+        mass_j_kg: Option<f64>,
+    ) -> ContactCoefficients {
+        ContactCoefficients::new(material, radius_i_m, radius_j_m, mass_i_kg, mass_j_kg)
+    }
+
+    fn critical_stiffness_n_m(material: &ContactMaterial, radius_i_m: f64, radius_j_m: Option<f64>) -> f64 {
+        normal_stiffness_n_m(material.effective_modulus_pa, radius_i_m, radius_j_m)
+    }
+
+    fn material_is_frictionless(material: &ContactMaterial) -> bool {
+        material.is_frictionless()
+    }
+
+    #[inline(always)]
+    fn is_frictionless(coefficients: &ContactCoefficients) -> bool {
+        coefficients.is_frictionless()
+    }
+
+    #[inline(always)]
+    fn normal_force_on_i_n(
+        normal_stiffness_n_m: f64,
+        normal_damping_n_s_m: f64,
+        normal: Vec3,
+        overlap_m: f64,
+        normal_speed_m_s: f64,
+    ) -> Vec3 {
+        let c = ContactCoefficients {
+            normal_stiffness_n_m,
+            normal_damping_n_s_m,
+            ..ContactCoefficients::default()
+        };
+        normal_force_on_i_n(&c, normal, overlap_m, normal_speed_m_s).0
+    }
+
+    #[inline(always)]
+    fn force(
+        coefficients: &ContactCoefficients,
+        kinematics: &ContactKinematics,
+        dt_s: f64,
+        history: &mut ContactHistory,
+    ) -> ContactOutcome {
+        rolling_resistance_linear(coefficients, kinematics, dt_s, history)
+    }
 }
 
 /// Coefficients of one contact, fixed while the two bodies keep their radii.

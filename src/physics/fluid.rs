@@ -1,7 +1,8 @@
 //! Body forces from gravity and still water (MODEL.md §3), as pure functions.
 //!
-//! Owns gravity, buoyancy of the immersed cap and the Stokes drag coefficient, and
-//! the exact one-step integration of linear drag. The water is at rest and
+//! Owns gravity, buoyancy of the immersed cap, the drag models ([`DragModel`],
+//! `water.drag` in a configuration, attribute `drag_model` in a checkpoint) and the
+//! exact one-step integration of linear drag. The water is at rest and
 //! hydrostatic below `z_w`; above it a particle feels neither buoyancy nor drag.
 //!
 //! Partially immersed spheres: buoyancy uses the exact immersed cap volume, and the
@@ -9,7 +10,53 @@
 //! zero continuously as a sphere leaves the water.
 
 use crate::math::Vec3;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
+
+/// Which drag law the water exerts (`water.drag`). A drag model gives each particle
+/// a linear coefficient `c` (`F_drag = −c v`), which the integrator applies exactly
+/// over the step ([`LinearDragStep`]) and the time step accounts for. To add one: a
+/// variant here and its arms in [`DragModel::name`] and
+/// [`DragModel::coefficient_n_s_m`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DragModel {
+    /// Stokes drag on the immersed part of each sphere (MODEL.md §3).
+    #[default]
+    Stokes,
+}
+
+impl DragModel {
+    /// Every model, in declaration order.
+    pub const ALL: [DragModel; 1] = [DragModel::Stokes];
+
+    /// The name in configurations and checkpoints.
+    pub fn name(self) -> &'static str {
+        match self {
+            DragModel::Stokes => "stokes",
+        }
+    }
+
+    /// Inverse of [`DragModel::name`].
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// The linear drag coefficient of a sphere of `radius_m` centred at `z_m`
+    /// below a surface at `surface_z_m`, N s/m.
+    #[inline]
+    pub fn coefficient_n_s_m(self, viscosity_pa_s: f64, radius_m: f64, z_m: f64, surface_z_m: f64) -> f64 {
+        match self {
+            DragModel::Stokes => stokes_drag_coefficient_n_s_m(viscosity_pa_s, radius_m, z_m, surface_z_m),
+        }
+    }
+}
+
+impl std::fmt::Display for DragModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// Volume of a sphere, m³.
 ///

@@ -17,7 +17,7 @@
 //! To add a dynamic stage, implement the trait and call [`drive`].
 
 use super::{periodic_path, progress, remove_periodic, StageOptions};
-use crate::checkpoint::{Checkpoint, Provenance, RngState, Stage, Status};
+use crate::checkpoint::{Checkpoint, Models, Provenance, RngState, Stage, Status};
 use crate::engine::{Engine, ForceBalance};
 use crate::scene::Wall;
 use anyhow::bail;
@@ -105,6 +105,8 @@ pub trait DynamicStage {
 pub struct MadeWith {
     /// The resolved configuration (`config::to_yaml`).
     pub config_yaml: String,
+    /// Its models ([`Models::of`]).
+    pub models: Models,
     /// The scene's walls.
     pub walls: Vec<Wall>,
     /// The run's provenance.
@@ -125,6 +127,7 @@ impl MadeWith {
             stage,
             status,
             config_yaml: self.config_yaml.clone(),
+            models: self.models,
             state: engine.state.clone(),
             contacts: engine.contact_state(),
             walls: self.walls.clone(),

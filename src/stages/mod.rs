@@ -114,6 +114,32 @@ pub fn resumed_config(stored: Config, given: Option<&Config>) -> anyhow::Result<
     Ok(given.clone())
 }
 
+/// Refuses to go on from `input` with other models than made it: its contact
+/// history has its contact model's layout, and a resumed run (`resuming`) must give
+/// the bits of one uninterrupted run, so there the drag model must match too. A new
+/// stage may change the contact model only when `input` holds no contact history.
+pub fn check_models(input: &Checkpoint, source: &str, config: &Config, resuming: bool) -> anyhow::Result<()> {
+    let (made, given) = (input.models, checkpoint::Models::of(config));
+    let has_history = !input.contacts.pairs.is_empty() || !input.contacts.walls.is_empty();
+    if made.contact != given.contact && (resuming || has_history) {
+        bail!(
+            "{source} was made with contacts.model = {}, but the configuration asks for {}: a run cannot \
+             change its contact model (its contact history is that model's)",
+            made.contact,
+            given.contact
+        );
+    }
+    if resuming && made.drag != given.drag {
+        bail!(
+            "{source} was made with water.drag = {}, but the configuration asks for {}: a resumed run \
+             cannot change its drag model",
+            made.drag,
+            given.drag
+        );
+    }
+    Ok(())
+}
+
 /// The provenance of a resumed run: its own, plus this invocation (its line in
 /// `resumed_by`, its host and threads, its wall time added to the stored one).
 pub fn resumed_provenance(stored: &Provenance) -> Provenance {

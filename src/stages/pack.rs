@@ -333,6 +333,7 @@ pub fn pack_to_file(config: &Config, output: &Path, force: bool) -> anyhow::Resu
         stage: Stage::Pack,
         status: Status::Final,
         config_yaml: crate::config::to_yaml(config),
+        models: crate::checkpoint::Models::of(config),
         state: State {
             particles: outcome.particles.clone(),
             step: 0,

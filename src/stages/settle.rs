@@ -76,7 +76,7 @@ fn scene_for(config: &Config, phase: Phase, smallest_radius_m: f64) -> Scene {
     scene.walls.extend(kept_free_nozzle(config));
     if let (Phase::Preparation, Some(prep)) = (phase, &config.settle.preparation) {
         for kind in [ContactKind::SoilSoil, ContactKind::SoilWall] {
-            let m = &mut scene.contacts.0[kind.index()];
+            let m = &mut scene.contacts.materials[kind.index()];
             m.friction = prep.friction;
             m.rolling_friction = prep.rolling_friction;
         }
@@ -130,7 +130,9 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
                 input.stage
             );
         }
-        let stored = config::load_str(&input.config_yaml, &options.input.display().to_string(), &[])?;
+        let source = options.input.display().to_string();
+        let stored = config::load_str(&input.config_yaml, &source, &[])?;
+        super::check_models(&input, &source, options.config.as_ref().unwrap_or(&stored), true)?;
         let config = super::resumed_config(stored, options.config.as_ref())?;
         (
             config,
@@ -144,6 +146,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
             Some(c) => c.clone(),
             None => config::load_str(&input.config_yaml, &options.input.display().to_string(), &[])?,
         };
+        super::check_models(&input, &options.input.display().to_string(), &config, false)?;
         // A target porosity: trials of this stage, each without one (`stages::target`).
         if config.settle.target_porosity.is_some() {
             return super::target::settle_to_target(options, &config);
@@ -189,6 +192,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     }
     let made_with = MadeWith {
         config_yaml: config::to_yaml(&config),
+        models: checkpoint::Models::of(&config),
         walls: scene.walls.clone(),
         provenance,
     };

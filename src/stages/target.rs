@@ -177,6 +177,7 @@ fn finish(
         .expect("checked by the caller");
     let mut c = checkpoint::read(trial).with_context(|| format!("reading {}", trial.display()))?;
     c.config_yaml = config::to_yaml(config);
+    c.models = crate::checkpoint::Models::of(config);
     let extra = [
         (TARGET_KEY, target.porosity),
         ("target_tolerance", target.tolerance),

@@ -438,6 +438,12 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         }
         let made_with = config::load_str(&input.config_yaml, &source, &[])?;
         let made_with_max_time_s = made_with.sparge.max_time_s;
+        super::check_models(
+            &input,
+            &source,
+            options.config.as_ref().unwrap_or(&made_with),
+            true,
+        )?;
         let config = super::resumed_config(made_with, options.config.as_ref())?;
         let file = hdf5::File::open(&options.input).with_context(|| format!("opening {source}"))?;
         let record = if extending {
@@ -486,6 +492,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
             Some(c) => c.clone(),
             None => config::load_str(&input.config_yaml, &source, &[])?,
         };
+        super::check_models(&input, &source, &config, false)?;
         if config.sparge.nozzle_mode == NozzleMode::KeptFree {
             check_kept_free(&config, &input, &source)?;
         }
@@ -526,6 +533,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     let b = &config.r#box;
     let made_with = MadeWith {
         config_yaml: config::to_yaml(&config),
+        models: checkpoint::Models::of(&config),
         walls: scene.walls.clone(),
         provenance,
     };
