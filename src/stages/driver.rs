@@ -1,7 +1,9 @@
 //! The loop of the dynamic stages (`settle`, `sparge`): one driver owns what they
 //! share, a stage supplies what is its own.
 //!
-//! The driver owns the step limit, the progress bar and log, pausing (at a step,
+//! The driver owns the start of a run ([`start`]: the bed-in-box check, the time
+//! step of a new run, the engine and what every checkpoint is made with), the step
+//! limit, the progress bar and log, pausing (at a step,
 //! after a wall-time limit, or on a signal) with a fresh periodic checkpoint, the
 //! periodic checkpoints at the stage's interval, the instability message (naming
 //! the last good checkpoint; nothing is written for a bad state), the final write
@@ -14,12 +16,14 @@
 //! of the loop, in order: `before_step` → `Engine::step` → `after_step` → `record`
 //! → progress → pause check → `on_interval` and a periodic checkpoint (every
 //! `checkpoint_every` steps; on a pause, the checkpoint alone).
-//! To add a dynamic stage, implement the trait and call [`drive`].
+//! To add a dynamic stage, implement the trait and call [`start`] and [`drive`].
 
 use super::{periodic_path, progress, remove_periodic, StageOptions};
 use crate::checkpoint::{Checkpoint, Models, Provenance, RngState, Stage, Status};
-use crate::engine::{Engine, ForceBalance};
-use crate::scene::Wall;
+use crate::config::Config;
+use crate::engine::{ContactState, Engine, ForceBalance, State};
+use crate::particles::Particles;
+use crate::scene::{Scene, Wall};
 use anyhow::bail;
 use indicatif::ProgressBar;
 use std::collections::BTreeMap;
@@ -136,6 +140,40 @@ impl MadeWith {
             measurements,
         }
     }
+}
+
+/// What every dynamic stage does before its first step: refuse a bed that the
+/// scene's box walls would cut, take the time step `time_step_s` chooses for a new
+/// run (a resumed one keeps its own: the bits of one run), create the output's
+/// directory, and note what every checkpoint of the run is made with.
+#[allow(clippy::too_many_arguments)] // the pieces of a run the stage has gathered
+pub fn start(
+    options: &StageOptions,
+    config: &Config,
+    scene: Scene,
+    mut state: State,
+    history: ContactState,
+    provenance: Provenance,
+    time_step_s: impl FnOnce(&Config, &Particles, &Scene) -> anyhow::Result<f64>,
+) -> anyhow::Result<(Engine, MadeWith)> {
+    crate::checkpoint::validate::check_bed_in_box(
+        &state.particles,
+        &scene.walls,
+        &config.r#box,
+        &options.input.display().to_string(),
+    )?;
+    if !options.resume {
+        state.dt_s = time_step_s(config, &state.particles, &scene)?;
+    }
+    let made_with = MadeWith {
+        config_yaml: crate::config::to_yaml(config),
+        models: Models::of(config),
+        walls: scene.walls.clone(),
+        provenance,
+    };
+    let engine = Engine::new(scene, state, history);
+    super::create_parent_dir(&options.output)?;
+    Ok((engine, made_with))
 }
 
 /// How a driven run ended, with what the driver measured of it.

@@ -8,7 +8,7 @@
 //! `--resume` ends in the same particle state, bit for bit, as one run.
 
 use super::driver::{self, DynamicStage, Flow, Limits, MadeWith};
-use super::{child_provenance, create_parent_dir, refuse_overwrite_run, StageEnd, StageOptions};
+use super::{child_provenance, refuse_overwrite_run, StageEnd, StageOptions};
 use crate::checkpoint::{self, Stage, Status};
 use crate::config::{self, Config};
 use crate::engine::{Engine, ForceBalance, PhaseTimers};
@@ -180,24 +180,15 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         None
     };
     let scene = scene_for(&config, phase, r_min);
-    checkpoint::validate::check_bed_in_box(
-        &state.particles,
-        &scene.walls,
-        &config.r#box,
-        &options.input.display().to_string(),
-    )?;
-    let mut state = state;
-    if !options.resume {
-        state.dt_s = super::time_step_s(&config, &state.particles, &scene)?;
-    }
-    let made_with = MadeWith {
-        config_yaml: config::to_yaml(&config),
-        models: checkpoint::Models::of(&config),
-        walls: scene.walls.clone(),
+    let (mut engine, made_with) = driver::start(
+        options,
+        &config,
+        scene,
+        state,
+        history,
         provenance,
-    };
-    let mut engine = Engine::new(scene, state, history);
-    create_parent_dir(&options.output)?;
+        super::time_step_s,
+    )?;
 
     let dt = engine.state.dt_s;
     let limits = Limits::new(config.settle.max_time_s, config.settle.checkpoint_interval_s, dt);

@@ -21,7 +21,7 @@ pub mod record;
 
 use super::driver::{self, DynamicStage, Flow, Limits, MadeWith};
 pub use super::periodic_path;
-use super::{child_provenance, create_parent_dir, refuse_overwrite_run, StageEnd, StageOptions};
+use super::{child_provenance, refuse_overwrite_run, StageEnd, StageOptions};
 use crate::checkpoint::{self, Checkpoint, RngState, Stage, Status};
 use crate::config::{self, Config, FullNozzle, NozzleMode, SizeDistribution, SoilMotion};
 use crate::engine::{ContactState, Engine, ForceBalance, PhaseTimers, State};
@@ -517,26 +517,19 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     let size = &config.bubble.size;
     let r_min = size.min_radius_m().min(config.soil.size.min_radius_m());
     let scene = Scene::from_config(&config, config.sparge.local_damping, r_min);
-    checkpoint::validate::check_bed_in_box(
-        &state.particles,
-        &scene.walls,
-        &config.r#box,
-        &options.input.display().to_string(),
+    let (mut engine, made_with) = driver::start(
+        options,
+        &config,
+        scene,
+        state,
+        contacts,
+        provenance,
+        sparge_time_step_s,
     )?;
-    let mut state = state;
-    if !options.resume {
-        state.dt_s = sparge_time_step_s(&config, &state.particles, &scene)?;
-    }
     let mut rng = ChaCha8Rng::seed_from_u64(rng_state.seed);
     rng.set_stream(rng_state.stream);
     rng.set_word_pos(rng_state.word_pos);
     let b = &config.r#box;
-    let made_with = MadeWith {
-        config_yaml: config::to_yaml(&config),
-        models: checkpoint::Models::of(&config),
-        walls: scene.walls.clone(),
-        provenance,
-    };
     let nozzle_center_m = Vec3::new(
         config.sparge.nozzle_center_xy_m[0],
         config.sparge.nozzle_center_xy_m[1],
@@ -546,7 +539,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         nozzle: nozzle_box(&config),
         nozzle_center_m,
         nozzle_size_m: Vec3::from_array(config.sparge.nozzle_size_m),
-        surface_z_m: scene.water.surface_z_m,
+        surface_z_m: engine.scene.water.surface_z_m,
         interior: Aabb {
             min_m: Vec3::new(-b.x_m / 2.0, -b.y_m / 2.0, 0.0),
             max_m: Vec3::new(b.x_m / 2.0, b.y_m / 2.0, b.z_m),
@@ -561,8 +554,6 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         made_with,
         bubble_steps: 0,
     };
-    let mut engine = Engine::new(scene, state, contacts);
-    create_parent_dir(&options.output)?;
     if !options.resume {
         // A last good checkpoint exists from the first step on.
         let periodic = periodic_path(&options.output);
