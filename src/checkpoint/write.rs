@@ -422,6 +422,8 @@ fn write_layout(file: &hdf5::File, ckpt: &Checkpoint, sums: &mut Digests) -> hdf
     scalar_attr(file, l::DT_S, s.dt_s)?;
     scalar_attr(file, l::SEED, pv.seed)?;
     str_attr(file, l::CONFIG_YAML, &ckpt.config_yaml)?;
+    str_attr(file, l::CONTACT_MODEL, ckpt.models.contact.name())?;
+    str_attr(file, l::DRAG_MODEL, ckpt.models.drag.name())?;
 
     let p = &s.particles;
     let g = file.create_group(l::PARTICLES)?;

@@ -8,7 +8,7 @@
 //! `--resume` ends in the same particle state, bit for bit, as one run.
 
 use super::driver::{self, DynamicStage, Flow, Limits, MadeWith};
-use super::{child_provenance, create_parent_dir, refuse_overwrite_run, StageEnd, StageOptions};
+use super::{child_provenance, refuse_overwrite_run, StageEnd, StageOptions};
 use crate::checkpoint::{self, Stage, Status};
 use crate::config::{self, Config};
 use crate::engine::{Engine, ForceBalance, PhaseTimers};
@@ -76,7 +76,7 @@ fn scene_for(config: &Config, phase: Phase, smallest_radius_m: f64) -> Scene {
     scene.walls.extend(kept_free_nozzle(config));
     if let (Phase::Preparation, Some(prep)) = (phase, &config.settle.preparation) {
         for kind in [ContactKind::SoilSoil, ContactKind::SoilWall] {
-            let m = &mut scene.contacts.0[kind.index()];
+            let m = &mut scene.contacts.materials[kind.index()];
             m.friction = prep.friction;
             m.rolling_friction = prep.rolling_friction;
         }
@@ -132,7 +132,9 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
                 input.stage
             );
         }
-        let stored = config::load_str(&input.config_yaml, &options.input.display().to_string(), &[])?;
+        let source = options.input.display().to_string();
+        let stored = config::load_str(&input.config_yaml, &source, &[])?;
+        super::check_models(&input, &source, options.config.as_ref().unwrap_or(&stored), true)?;
         let config = super::resumed_config(stored, options.config.as_ref())?;
         (
             config,
@@ -146,6 +148,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
             Some(c) => c.clone(),
             None => config::load_str(&input.config_yaml, &options.input.display().to_string(), &[])?,
         };
+        super::check_models(&input, &options.input.display().to_string(), &config, false)?;
         // A target porosity: trials of this stage, each without one (`stages::target`).
         if config.settle.target_porosity.is_some() {
             return super::target::settle_to_target(options, &config);
@@ -179,23 +182,15 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         None
     };
     let scene = scene_for(&config, phase, r_min);
-    checkpoint::validate::check_bed_in_box(
-        &state.particles,
-        &scene.walls,
-        &config.r#box,
-        &options.input.display().to_string(),
-    )?;
-    let mut state = state;
-    if !options.resume {
-        state.dt_s = super::time_step_s(&config, &state.particles, &scene)?;
-    }
-    let made_with = MadeWith {
-        config_yaml: config::to_yaml(&config),
-        walls: scene.walls.clone(),
+    let (mut engine, made_with) = driver::start(
+        options,
+        &config,
+        scene,
+        state,
+        history,
         provenance,
-    };
-    let mut engine = Engine::new(scene, state, history);
-    create_parent_dir(&options.output)?;
+        super::time_step_s,
+    )?;
 
     let dt = engine.state.dt_s;
     let limits = Limits::new(config.settle.max_time_s, config.settle.checkpoint_interval_s, dt);

@@ -21,7 +21,7 @@ pub mod record;
 
 use super::driver::{self, DynamicStage, Flow, Limits, MadeWith};
 pub use super::periodic_path;
-use super::{child_provenance, create_parent_dir, refuse_overwrite_run, StageEnd, StageOptions};
+use super::{child_provenance, refuse_overwrite_run, StageEnd, StageOptions};
 use crate::checkpoint::{self, Checkpoint, RngState, Stage, Status};
 use crate::config::{self, Config, FullNozzle, NozzleMode, SizeDistribution, SoilMotion};
 use crate::engine::{ContactState, Engine, ForceBalance, PhaseTimers, State};
@@ -439,6 +439,12 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         }
         let made_with = config::load_str(&input.config_yaml, &source, &[])?;
         let made_with_max_time_s = made_with.sparge.max_time_s;
+        super::check_models(
+            &input,
+            &source,
+            options.config.as_ref().unwrap_or(&made_with),
+            true,
+        )?;
         let config = super::resumed_config(made_with, options.config.as_ref())?;
         let file = hdf5::File::open(&options.input).with_context(|| format!("opening {source}"))?;
         let record = if extending {
@@ -488,6 +494,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
             Some(c) => c.clone(),
             None => config::load_str(&input.config_yaml, &source, &[])?,
         };
+        super::check_models(&input, &source, &config, false)?;
         if config.sparge.nozzle_mode == NozzleMode::KeptFree {
             check_kept_free(&config, &input, &source)?;
         }
@@ -513,25 +520,19 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     let size = &config.bubble.size;
     let r_min = size.min_radius_m().min(config.soil.size.min_radius_m());
     let scene = Scene::from_config(&config, config.sparge.local_damping, r_min);
-    checkpoint::validate::check_bed_in_box(
-        &state.particles,
-        &scene.walls,
-        &config.r#box,
-        &options.input.display().to_string(),
+    let (mut engine, made_with) = driver::start(
+        options,
+        &config,
+        scene,
+        state,
+        contacts,
+        provenance,
+        sparge_time_step_s,
     )?;
-    let mut state = state;
-    if !options.resume {
-        state.dt_s = sparge_time_step_s(&config, &state.particles, &scene)?;
-    }
     let mut rng = ChaCha8Rng::seed_from_u64(rng_state.seed);
     rng.set_stream(rng_state.stream);
     rng.set_word_pos(rng_state.word_pos);
     let b = &config.r#box;
-    let made_with = MadeWith {
-        config_yaml: config::to_yaml(&config),
-        walls: scene.walls.clone(),
-        provenance,
-    };
     let nozzle_center_m = Vec3::new(
         config.sparge.nozzle_center_xy_m[0],
         config.sparge.nozzle_center_xy_m[1],
@@ -541,7 +542,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         nozzle: nozzle_box(&config),
         nozzle_center_m,
         nozzle_size_m: Vec3::from_array(config.sparge.nozzle_size_m),
-        surface_z_m: scene.water.surface_z_m,
+        surface_z_m: engine.scene.water.surface_z_m,
         interior: Aabb {
             min_m: Vec3::new(-b.x_m / 2.0, -b.y_m / 2.0, 0.0),
             max_m: Vec3::new(b.x_m / 2.0, b.y_m / 2.0, b.z_m),
@@ -556,8 +557,6 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         made_with,
         bubble_steps: 0,
     };
-    let mut engine = Engine::new(scene, state, contacts);
-    create_parent_dir(&options.output)?;
     if !options.resume {
         // A last good checkpoint exists from the first step on.
         let periodic = periodic_path(&options.output);
