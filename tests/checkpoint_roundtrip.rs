@@ -248,7 +248,8 @@ fn failing_extra_writer_leaves_no_file_and_a_good_one_adds_groups() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("sparge.h5");
     let ckpt = sample("sparge", Some(("settle.h5", "00", "settle")));
-    let err = checkpoint::write_with(&path, &ckpt, false, |_, _| Err("exits table broken".into())).unwrap_err();
+    let err =
+        checkpoint::write_with(&path, &ckpt, false, |_, _| Err("exits table broken".into())).unwrap_err();
     assert!(err.to_string().contains("exits table broken"), "{err}");
     assert!(files_in(dir.path()).is_empty(), "left {:?}", files_in(dir.path()));
 
