@@ -156,10 +156,20 @@ fn random_bytes(p: &Path) {
     )
     .unwrap()
 }
+/// Flips bytes inside the raw data of one dataset (bit rot the checksum must see).
+/// Not in the file's metadata: libhdf5 itself can crash on corrupted attribute
+/// messages (a segfault in H5Aiterate, found by fuzzing; issue 15).
 fn flip_byte(p: &Path) {
+    let (offset, len) = {
+        let file = hdf5::File::open(p).unwrap();
+        let d = file.dataset("particles/position_m").unwrap();
+        (
+            d.offset().expect("contiguous") as usize,
+            d.storage_size() as usize,
+        )
+    };
     let mut b = std::fs::read(p).unwrap();
-    let half = b.len() / 2;
-    for k in (half..b.len()).step_by(97) {
+    for k in (offset..offset + len).step_by(97) {
         b[k] ^= 0xff;
     }
     std::fs::write(p, b).unwrap();
