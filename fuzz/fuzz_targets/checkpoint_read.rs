@@ -1,0 +1,22 @@
+//! The checkpoint reader on arbitrary bytes (written to a file of this process,
+//! since HDF5 reads files): every input must end in a `Checkpoint` or a
+//! `CheckpointError`, never a panic.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+fn path() -> &'static PathBuf {
+    static PATH: OnceLock<PathBuf> = OnceLock::new();
+    PATH.get_or_init(|| {
+        std::env::set_var("HDF5_USE_FILE_LOCKING", "FALSE");
+        std::env::temp_dir().join(format!("sparge-pipe-fuzz-{}.h5", std::process::id()))
+    })
+}
+
+fuzz_target!(|data: &[u8]| {
+    let path = path();
+    std::fs::write(path, data).expect("writing the input file");
+    let _ = sparge_pipe::checkpoint::read(path);
+});
