@@ -432,6 +432,7 @@ impl ContactSlots {
             .map(|([lo, hi], h)| ([hi, lo], h))
             .collect();
         pairs.sort_unstable_by_key(|&(key, _)| key);
+        // Placeholder coefficients, not a frictionless contact: the history is kept.
         for (key, h) in pairs {
             slots
                 .pairs
@@ -442,7 +443,6 @@ impl ContactSlots {
                 .walls
                 .push((0, 0), key, true, false, ContactCoefficients::default(), h);
         }
-        // Placeholder coefficients, not a frictionless contact: the history is kept.
         slots
     }
 

@@ -107,8 +107,6 @@ pub struct HistoryField {
 /// [`ContactModel`] variant; the engine's contact loop is generic over it, so each
 /// model's kernel is inlined into its own copy of the loop.
 pub trait ContactLaw {
-    /// Its variant.
-    const MODEL: ContactModel;
     /// Its name in configurations and checkpoints (the variant in snake_case).
     const NAME: &'static str;
     /// The history it keeps per contact, in [`ContactHistory`]'s field order.
@@ -158,7 +156,6 @@ pub trait ContactLaw {
 pub struct RollingResistanceLinear;
 
 impl ContactLaw for RollingResistanceLinear {
-    const MODEL: ContactModel = ContactModel::RollingResistanceLinear;
     const NAME: &'static str = "rolling_resistance_linear";
     const HISTORY: &'static [HistoryField] = &[
         HistoryField {
