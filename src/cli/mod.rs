@@ -242,11 +242,12 @@ pub fn describe_phases(t: &sparge_pipe::engine::PhaseTimers, wall_s: f64) -> Str
     );
     let pct = |x: f64| 100.0 * x / wall_s;
     format!(
-        "neighbour {n:.2} s ({:.1} %, {} builds, {} re-listings), contacts {c:.2} s ({:.1} %; {} candidate pairs, {} touching), \
+        "neighbour {n:.2} s ({:.1} %, {} builds, {} re-listings, skin {:.3} mm at the end), contacts {c:.2} s ({:.1} %; {} candidate pairs, {} touching), \
          integration {i:.2} s ({:.1} %); threads at work: up to {}",
         pct(n),
         t.neighbour_builds,
         t.neighbour_relists,
+        1e3 * t.skin_m,
         pct(c),
         t.candidate_pairs,
         t.touching_pairs,

@@ -349,8 +349,10 @@ impl Default for TimeStepConfig {
 pub struct NumericsConfig {
     /// Time step choice. Default auto with safety 0.05.
     pub time_step: TimeStepConfig,
-    /// Verlet skin as a fraction of the smallest radius. Default 0.4. Changes the
-    /// speed, never the results, so a resume may change it.
+    /// Narrowest Verlet skin, as a fraction of the smallest radius. Default 0.4. The
+    /// lists widen it (up to 3×) while particles leave it within a few steps and
+    /// narrow it back when they slow down. Changes the speed, never the results, so a
+    /// resume may change it.
     pub skin_fraction: f64,
     /// Largest displacement in one step, as a fraction of the particle's radius,
     /// before the run is stopped as unstable. Default 0.5.

@@ -65,6 +65,8 @@ pub struct PhaseTimers {
     pub touching_pairs: usize,
     /// Most shares (threads at work) in one step.
     pub most_shares: usize,
+    /// The neighbour lists' (adapted) Verlet skin when the timers were read, m.
+    pub skin_m: f64,
 }
 
 /// A run that went unstable: which step, which particle, and what was seen.
@@ -232,6 +234,7 @@ impl Engine {
         PhaseTimers {
             candidate_pairs,
             touching_pairs,
+            skin_m: self.neighbours.skin_m(),
             ..self.timers
         }
     }

@@ -10,6 +10,11 @@
 //! moving particle not re-listed or appended since is within a quarter skin of
 //! where it was binned; the others ("loose") are checked one by one.
 //!
+//! The skin adapts to the motion (bounded below by the configured one): a rebuild
+//! that comes fewer than `GROW_BELOW_STEPS` steps after the last one widens it, one
+//! that comes after more than `SHRINK_ABOVE_STEPS` narrows it. Candidates that never
+//! touch add a zero force, so the skin changes the work of a step, never its result.
+//!
 //! Fixed particles cost nothing they need not: they sit in a static grid built
 //! once (again only if the fixed set changes), sized for the moving–fixed reach;
 //! moving particles sit in their own grid sized for themselves (bubbles are ten
@@ -45,6 +50,23 @@ const LOOSE_LIMIT: usize = 2048;
 /// left may then drift a skin between them before the next re-listing (at half,
 /// two just below it would trigger one every step).
 const RELIST_FRACTION: f64 = 0.25;
+
+/// A rebuild this few steps after the last widens the skin (by `SKIN_GROWTH`). Free
+/// bubbles at several m/s in a 4.5 µs step left a skin of 0.4 R every 6 steps; at
+/// about 20 steps a rebuild's grid search and a step's extra candidates cost about
+/// the same (BENCHMARKS.md, "The adaptive skin").
+const GROW_BELOW_STEPS: u32 = 20;
+
+/// A rebuild this many steps after the last narrows the skin (down to the configured
+/// one): four times the growth threshold, so that the skin does not oscillate.
+const SHRINK_ABOVE_STEPS: u32 = 80;
+
+/// Factor of one widening (its inverse narrows).
+const SKIN_GROWTH: f64 = 1.25;
+
+/// Widest skin, in configured skins: candidates grow as the cube of the reach, so the
+/// lists' memory stays within a few times that of the configured skin.
+const MAX_SKIN_FACTOR: f64 = 3.0;
 
 /// What `NeighbourList::refresh` did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -209,7 +231,14 @@ pub struct NeighbourList {
     moving: Vec<u32>,
     fixed: Vec<u32>,
     chunk_pairs: Vec<Vec<(u32, u32)>>,
+    /// The skin the lists were built with, m (adapted, at least `min_skin_m`).
     skin_m: f64,
+    /// The configured skin, m: the narrowest the adaptation goes.
+    min_skin_m: f64,
+    /// The skin the static grid's cells were sized for, m.
+    static_skin_m: f64,
+    /// Checks (`refresh` calls) since the last rebuild.
+    steps_since_build: u32,
     /// Largest fixed radius at the last build, m.
     fixed_radius_max_m: f64,
     /// Largest radius in the moving grid (moving at the last build), m.
@@ -248,18 +277,26 @@ impl NeighbourList {
     /// moving particles from [`NeighbourList::reference_positions`] at the current
     /// positions (found by the integration as it moved them, which spares the step a
     /// pass and a wait for the threads); otherwise they are found here.
+    ///
+    /// `min_skin_m` is the configured skin; the lists' own (`skin_m`) adapts above it.
     pub fn refresh(
         &mut self,
         particles: &Particles,
         walls: &[Wall],
-        skin_m: f64,
+        min_skin_m: f64,
         known_top_sq: Option<[f64; 2]>,
     ) -> Refresh {
         let p = particles;
-        if self.reference_positions_m.len() != p.len() || self.builds == 0 || skin_m != self.skin_m {
-            self.rebuild(p, walls, skin_m);
+        if min_skin_m != self.min_skin_m {
+            self.rebuild(p, walls, min_skin_m);
             return Refresh::Rebuilt;
         }
+        if self.reference_positions_m.len() != p.len() || self.builds == 0 {
+            self.build(p, walls);
+            return Refresh::Rebuilt;
+        }
+        self.steps_since_build += 1;
+        let skin_m = self.skin_m;
         let start = p.fixed_prefix_len();
         let displacement_sq = |i: usize| {
             if p.fixed[i] {
@@ -292,7 +329,8 @@ impl NeighbourList {
                 .map(|i| i as u32),
         );
         if self.relisted.len() > RELIST_LIMIT || self.loose.len() + self.relisted.len() > LOOSE_LIMIT {
-            self.rebuild(p, walls, skin_m);
+            self.adapt_skin();
+            self.build(p, walls);
             return Refresh::Rebuilt;
         }
         self.relist(p, walls);
@@ -387,18 +425,38 @@ impl NeighbourList {
         self.relists += 1;
     }
 
+    /// Widens the skin after a rebuild that came soon, narrows it after one that came
+    /// late (the module's doc).
+    fn adapt_skin(&mut self) {
+        let n = self.steps_since_build;
+        self.skin_m = if n < GROW_BELOW_STEPS {
+            (self.skin_m * SKIN_GROWTH).min(MAX_SKIN_FACTOR * self.min_skin_m)
+        } else if n > SHRINK_ABOVE_STEPS {
+            (self.skin_m / SKIN_GROWTH).max(self.min_skin_m)
+        } else {
+            self.skin_m
+        };
+    }
+
+    /// The skin the current lists were built with, m.
+    pub fn skin_m(&self) -> f64 {
+        self.skin_m
+    }
+
     /// Adds the candidates of the particle just appended (the last index) without a
     /// rebuild. Moving partners are taken within R_i + R_j + 2·skin of their current
     /// positions: until the next rebuild the two displacements from the references
     /// sum to at most a skin, and the partner may already be a skin from its
     /// reference, so the pair closes by at most 2·skin from now and no future
-    /// contact is missed. Fixed partners: R_i + R_j + skin. Returns false (nothing done) when the lists are stale.
-    pub fn append_last(&mut self, particles: &Particles, walls: &[Wall], skin_m: f64) -> bool {
+    /// contact is missed. Fixed partners: R_i + R_j + skin. Returns false (nothing done)
+    /// when the lists are stale or were built for another configured skin.
+    pub fn append_last(&mut self, particles: &Particles, walls: &[Wall], min_skin_m: f64) -> bool {
         let p = particles;
         let n = p.len();
-        if self.builds == 0 || self.reference_positions_m.len() + 1 != n || skin_m != self.skin_m {
+        if self.builds == 0 || self.reference_positions_m.len() + 1 != n || min_skin_m != self.min_skin_m {
             return false;
         }
+        let skin_m = self.skin_m;
         let j = n - 1;
         let (pj, rj) = (p.position_m[j], p.radius_m[j]);
         let start = self.pairs.len();
@@ -485,10 +543,19 @@ impl NeighbourList {
         self.builds = 0;
     }
 
-    /// Rebuilds both lists for the current positions.
-    pub fn rebuild(&mut self, particles: &Particles, walls: &[Wall], skin_m: f64) {
+    /// Rebuilds both lists for the current positions with the configured skin
+    /// `min_skin_m` (the adaptation starts again from it).
+    pub fn rebuild(&mut self, particles: &Particles, walls: &[Wall], min_skin_m: f64) {
+        self.min_skin_m = min_skin_m;
+        self.skin_m = min_skin_m;
+        self.build(particles, walls);
+    }
+
+    /// Rebuilds both lists for the current positions with the current skin.
+    fn build(&mut self, particles: &Particles, walls: &[Wall]) {
         let p = particles;
-        self.skin_m = skin_m;
+        let skin_m = self.skin_m;
+        self.steps_since_build = 0;
         let n = p.len();
         self.moving.clear();
         self.fixed.clear();
@@ -508,6 +575,7 @@ impl NeighbourList {
         self.loose_mark.clear();
         self.loose_mark.resize(n, false);
         let static_same = self.static_builds > 0
+            && self.static_skin_m == skin_m
             && self.static_ids.len() == self.fixed.len()
             && self
                 .fixed
@@ -524,6 +592,7 @@ impl NeighbourList {
                 r_moving + r_fixed
             };
             self.static_grid.build(&p.position_m, &self.fixed, reach + skin_m);
+            self.static_skin_m = skin_m;
             self.static_ids.clear();
             self.static_ids
                 .extend(self.fixed.iter().map(|&i| p.id[i as usize]));
@@ -723,7 +792,52 @@ mod tests {
             Refresh::Rebuilt,
             "more than RELIST_LIMIT particles past a quarter of the skin: a full rebuild"
         );
-        assert_eq!(list.pairs, brute(&p, skin));
+        assert_eq!(
+            list.skin_m(),
+            SKIN_GROWTH * skin,
+            "a rebuild 4 steps after the last widens the skin"
+        );
+        assert_eq!(list.pairs, brute(&p, list.skin_m()));
+    }
+
+    #[test]
+    fn the_skin_widens_for_fast_particles_up_to_its_bound_and_narrows_back_for_slow_ones() {
+        let skin = 0.001;
+        let n = 50 + RELIST_LIMIT as u64 + 100;
+        let mut p = scene(n, |id| id < 50, |_, _| 0.004);
+        let mut list = NeighbourList::default();
+        list.rebuild(&p, &[], skin);
+        let mut drift = |p: &mut Particles, list: &mut NeighbourList, step_m: f64, steps: usize| {
+            for _ in 0..steps {
+                for i in 50..n as usize {
+                    p.position_m[i].z += step_m;
+                }
+                list.refresh(p, &[], skin, None);
+                assert_eq!(
+                    list.reference_positions_m.len(),
+                    p.len(),
+                    "the lists follow the particles"
+                );
+            }
+        };
+        // Everything moves a tenth of the configured skin per step: a rebuild every
+        // few steps, each one widening the skin, until the bound.
+        drift(&mut p, &mut list, 0.1 * skin, 200);
+        assert!(
+            (list.skin_m() - MAX_SKIN_FACTOR * skin).abs() < 1e-12,
+            "widened to its bound: {} m",
+            list.skin_m()
+        );
+        // Almost at rest: rebuilds come late and narrow it, back to the configured skin.
+        drift(&mut p, &mut list, 1e-3 * skin, 10_000);
+        assert_eq!(list.skin_m(), skin, "narrowed back to the configured skin");
+        let before = list.builds;
+        drift(&mut p, &mut list, 0.0, 1000);
+        assert_eq!(list.builds, before, "at rest: no rebuild at all");
+        // The lists are exact at every skin: a rebuild now finds the brute-force pairs.
+        list.invalidate();
+        list.refresh(&p, &[], skin, None);
+        assert_eq!(list.pairs, brute(&p, list.skin_m()));
     }
 
     #[test]
