@@ -129,8 +129,12 @@ impl<K: Copy> SlotTable<K> {
                 self.touching[kept] = self.touching[k];
                 self.frictionless[kept] = self.frictionless[k];
                 self.normal[kept] = self.normal[k];
-                self.coefficients[kept] = self.coefficients[k];
-                self.history[kept] = self.history[k];
+                // A frictionless slot's coefficients and history are never read (as in
+                // the merge): moving them would be most of the bytes moved.
+                if !self.frictionless[k] {
+                    self.coefficients[kept] = self.coefficients[k];
+                    self.history[kept] = self.history[k];
+                }
                 kept += 1;
             }
         }
@@ -1176,5 +1180,71 @@ mod tests {
                 .collect()
         };
         assert_eq!(ea.pairs, zero_if_frictionless(&eb));
+    }
+
+    /// Removing particles (vented bubbles) keeps every other slot's history and
+    /// coefficients: the next step has the bits of slots built afresh from the
+    /// exported history, for frictional (soil–bubble) and frictionless slots alike.
+    #[test]
+    fn removal_keeps_the_history_and_coefficients_of_the_other_slots() {
+        let mut config = Config::default();
+        config.contacts.bubble_bubble.friction = 0.0;
+        config.contacts.bubble_bubble.rolling_friction = 0.0;
+        let scene = Scene::from_config(&config, 0.0, 0.001);
+        let (mut p, _) = crowd(3000, 9, |rng| {
+            Vec3::new(rng.random::<f64>() - 0.5, 0.0, rng.random::<f64>() - 0.5)
+        });
+        let mut list = NeighbourList::default();
+        list.rebuild(&p, &scene.walls, scene.skin_m);
+        let mut slots = ContactSlots::default();
+        slots.rebuild(&list, &p, &scene);
+        let step = |slots: &mut ContactSlots, p: &Particles| {
+            let mut shares = Shares::default();
+            shares.plan_with(
+                p.fixed_prefix_len(),
+                p.len(),
+                slots.pair_bodies(),
+                slots.wall_bodies(),
+                1,
+                1,
+            );
+            let mut sums = ContactSums::default();
+            sums.resize(p.len());
+            slots.step(p, &scene, 1e-6, &mut sums, false, &shares);
+            sums.force_n[p.fixed_prefix_len()..]
+                .iter()
+                .chain(&sums.torque_n_m[p.fixed_prefix_len()..])
+                .flat_map(|x| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()])
+                .collect::<Vec<_>>()
+        };
+        for _ in 0..3 {
+            step(&mut slots, &p);
+        }
+        let keep: Vec<bool> = (0..p.len()).map(|i| i < 200 || i % 7 != 3).collect();
+        let mut next = 0u32;
+        let new_index: Vec<u32> = keep
+            .iter()
+            .map(|&k| {
+                next += k as u32;
+                next - k as u32
+            })
+            .collect();
+        let gone: Vec<u64> = (0..p.len()).filter(|&i| !keep[i]).map(|i| p.id[i]).collect();
+        let before = slots.export();
+        p.retain_mask(&keep);
+        assert!(list.remove(&keep, &new_index));
+        slots.remove(&keep, &new_index);
+        let after = slots.export();
+        let expected: Vec<_> = before
+            .pairs
+            .iter()
+            .filter(|(ids, _)| ids.iter().all(|id| !gone.contains(id)))
+            .copied()
+            .collect();
+        assert_eq!(after.pairs, expected, "the other pairs' history, in order");
+        assert!(after.pairs.iter().any(|(_, h)| *h != ContactHistory::default()));
+        let mut fresh = ContactSlots::from_history(after);
+        fresh.rebuild(&list, &p, &scene);
+        assert_eq!(step(&mut slots, &p), step(&mut fresh, &p), "the next step's bits");
     }
 }

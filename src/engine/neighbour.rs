@@ -807,7 +807,7 @@ mod tests {
         let mut p = scene(n, |id| id < 50, |_, _| 0.004);
         let mut list = NeighbourList::default();
         list.rebuild(&p, &[], skin);
-        let mut drift = |p: &mut Particles, list: &mut NeighbourList, step_m: f64, steps: usize| {
+        let drift = |p: &mut Particles, list: &mut NeighbourList, step_m: f64, steps: usize| {
             for _ in 0..steps {
                 for i in 50..n as usize {
                     p.position_m[i].z += step_m;
