@@ -9,8 +9,8 @@
 #
 # Each sample is several settle runs (trials), each a few minutes at 1 thread at
 # this size (a 4,616-6,074-grain bed settles in 2-17 min): not run on the
-# development machine yet; whether 0.38 is reachable in this box (walls
-# loosen the bed) is to be measured (the range was measured on a 400-grain sample).
+# development machine yet as a study; each row's first sample was made with
+# scripts/calibrate samples mNNN (docs/STUDY.md): 0.38 is reachable in this box.
 base: porosity-sample.yaml
 output_dir: out/porosity-measured-study
 
@@ -36,3 +36,6 @@ axes:
   - zip:
       - {key: settle.target_porosity.porosity, name: phi, values: [0.38, 0.41, 0.44, 0.47]}
       - {key: pack.amount.count, name: "", values: [6394, 6085, 5775, 5466]}
+      # 6,394 grains fill 31 % of the usual pack region, past what random sequential
+      # addition places in its tries: the 0.38 row packs in a taller one
+      - {key: pack.region.z_max_m, name: "", values: [1.4, 1.2, 1.2, 1.2]}
