@@ -19,8 +19,8 @@
 //! | `/trajectories/position_m` | f64 (T, 3) | the positions |
 //! | `/counters/{time_s, injected, vented, in_box}` | f64 / integer (C) | running counts |
 
-use super::yaml::Yaml;
 use crate::checkpoint::sparge_layout::{counters, exits, trajectories, NOZZLE_CENTER_M, NOZZLE_SIZE_M};
+use crate::config::Node;
 use anyhow::{anyhow, bail, Context, Result};
 use hdf5::types::{VarLenAscii, VarLenUnicode};
 use std::path::{Path, PathBuf};
@@ -84,7 +84,7 @@ pub struct SpargeResult {
     /// The resolved configuration text.
     pub config_yaml: String,
     /// The configuration, parsed generically (for `--sweep-key`).
-    pub config: Yaml,
+    pub config: Node,
     /// Simulated time at the end of the run, s.
     pub time_s: f64,
     /// Box edge lengths x, y, z, m (x and y centred on 0, z up from the floor).
@@ -129,7 +129,7 @@ fn read(path: &Path) -> Result<SpargeResult> {
         bail!("attribute `stage` is {stage:?}, expected \"sparge\" (analyze reads sparge results)");
     }
     let config_yaml = str_attr(&file, "config_yaml")?;
-    let config = Yaml::parse(&config_yaml).context("parsing attribute `config_yaml`")?;
+    let config = Node::parse(&config_yaml).context("parsing attribute `config_yaml`")?;
     let time_s = f64_attr(&file, "time_s")?;
     let box_m = [
         config_number(&config, "box.x_m")?,
@@ -139,7 +139,7 @@ fn read(path: &Path) -> Result<SpargeResult> {
     if box_m.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
         bail!("config box {box_m:?} m is not a positive size");
     }
-    let surface_z_m = match config.get("water.surface_z_m").and_then(Yaml::as_f64) {
+    let surface_z_m = match config.get("water.surface_z_m").and_then(Node::as_f64) {
         Some(z) => z,
         None => box_m[2],
     };
@@ -286,10 +286,10 @@ fn vec3_attr(file: &hdf5::File, name: &str) -> Result<[f64; 3]> {
     }
 }
 
-fn config_number(config: &Yaml, key: &str) -> Result<f64> {
+fn config_number(config: &Node, key: &str) -> Result<f64> {
     config
         .get(key)
-        .and_then(Yaml::as_f64)
+        .and_then(Node::as_f64)
         .ok_or_else(|| anyhow!("config_yaml has no number at `{key}`"))
 }
 

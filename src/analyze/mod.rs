@@ -4,8 +4,9 @@
 //! outputs (tables, HDF5, figures) and the sweep over several results. Submodules:
 //! `input` (the result schema), `timing` (rates, rise times, steady-state window),
 //! `angle` (α), `roi` (radius of influence), `stats` (tests and fits), `output`
-//! (CSV, HDF5, terminal summary), `plot` (figures), `sweep` (several results),
-//! `yaml` (generic config lookup). To add a measure: a module computing a plain
+//! (CSV, HDF5, terminal summary), `plot` (figures), `sweep` (several results); keys
+//! of a result's configuration are read through the configuration's own generic tree
+//! (`config::Node`). To add a measure: a module computing a plain
 //! result struct from [`SpargeResult`] and the window, a field in [`Analysis`], and
 //! its rows in `output` (and a figure in `plot`). Definitions: `docs/ANALYZE.md`.
 
@@ -18,7 +19,6 @@ pub mod roi;
 pub mod stats;
 pub mod sweep;
 pub mod timing;
-pub mod yaml;
 
 pub use input::SpargeResult;
 

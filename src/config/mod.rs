@@ -18,5 +18,6 @@ pub(crate) use load::parse_typed;
 pub use load::{key_error, load, load_str, load_with_source, to_yaml, ConfigSource};
 pub use overrides::TAG_KEYS;
 pub use schema::*;
-pub(crate) use tree::{node_yaml, Node, Value};
+pub use tree::Node;
+pub(crate) use tree::{node_yaml, Value};
 pub use validate::validate;

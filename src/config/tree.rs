@@ -62,9 +62,10 @@ pub(crate) fn parse_tree(text: &str) -> Result<Node, serde_saphyr::Error> {
 }
 
 /// A YAML node with its position (line 0: made by an override). Also read by
-/// `crate::study` for the lines of a study file's values.
+/// `crate::study` for the lines of a study file's values, and by `crate::analyze` for
+/// keys of a result's `config_yaml` whatever the schema version that wrote it.
 #[derive(Clone, Debug)]
-pub(crate) struct Node {
+pub struct Node {
     pub(crate) value: Value,
     pub(crate) line: u64,
     pub(crate) col: u64,
@@ -101,6 +102,48 @@ struct Hit {
 }
 
 impl Node {
+    /// Parses YAML text (non-finite floats pass, as in [`parse_tree`]).
+    pub fn parse(text: &str) -> anyhow::Result<Node> {
+        Ok(parse_tree(text)?)
+    }
+
+    /// The value at a dotted key (`a.b.c`; a sequence index is a number, `a.0.b`).
+    pub fn get(&self, path: &str) -> Option<&Node> {
+        let mut node = self;
+        for part in path.split('.') {
+            node = match &node.value {
+                Value::Map(entries) => &entries.iter().find(|e| e.key == part)?.value,
+                Value::Seq(items) => items.get(part.parse::<usize>().ok()?)?,
+                _ => return None,
+            };
+        }
+        Some(node)
+    }
+
+    /// The value as a number, if it is one (a numeric string counts).
+    pub fn as_f64(&self) -> Option<f64> {
+        match &self.value {
+            Value::Int(i) => Some(*i as f64),
+            Value::UInt(u) => Some(*u as f64),
+            Value::Float(f) => Some(*f),
+            Value::Str(s) => s.trim().parse().ok(),
+            _ => None,
+        }
+    }
+
+    /// A short rendering for labels and messages: a scalar as written, a sequence
+    /// as `[a, b]`, a mapping as `{…}`.
+    pub fn render(&self) -> String {
+        match &self.value {
+            Value::Seq(items) => format!(
+                "[{}]",
+                items.iter().map(Node::render).collect::<Vec<_>>().join(", ")
+            ),
+            Value::Map(_) => "{…}".into(),
+            _ => self.scalar_text().unwrap_or_default(),
+        }
+    }
+
     /// The entry at a dotted key path.
     pub(crate) fn find(&self, path: &str) -> Option<&Entry> {
         let mut segments = path.split('.');
@@ -270,5 +313,35 @@ impl Serialize for Node {
                 map.end()
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dotted_lookup_through_maps_and_sequences() {
+        let y = Node::parse(
+            "box: {x_m: 0.6, y_m: 0.12}\npack:\n  amount:\n    porosity: 0.4\nwater:\n  surface_z_m: null\n\
+             nozzle: [0.01, 0.02]\nname: '0.5'\n",
+        )
+        .unwrap();
+        assert_eq!(y.get("box.x_m").and_then(Node::as_f64), Some(0.6));
+        assert_eq!(y.get("pack.amount.porosity").and_then(Node::as_f64), Some(0.4));
+        assert!(matches!(
+            y.get("water.surface_z_m").map(|n| &n.value),
+            Some(Value::Null)
+        ));
+        assert_eq!(y.get("nozzle.1").and_then(Node::as_f64), Some(0.02));
+        assert_eq!(y.get("nozzle").map(Node::render).as_deref(), Some("[0.01, 0.02]"));
+        assert_eq!(
+            y.get("name").and_then(Node::as_f64),
+            Some(0.5),
+            "a numeric string counts"
+        );
+        assert!(y.get("box").and_then(Node::as_f64).is_none());
+        assert!(y.get("nope.x").is_none());
+        assert!(y.get("nozzle.7").is_none());
     }
 }
