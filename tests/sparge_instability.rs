@@ -148,3 +148,43 @@ fn the_same_step_is_refused_when_checked() {
         "nothing is written"
     );
 }
+
+/// A bubble fired out of an injection overlap (the source's full rate forced with
+/// overlaps up to 0.9 R, a step near the critical one) is named as such: the message
+/// says how many steps before it was injected, into what overlap, and which two
+/// settings bound its first displacement. Reference: released from an overlap δ a
+/// bubble leaves at about δ·sqrt(k_n/m), so its displacement per step grows with the
+/// step (docs/MODEL.md, "Time step"; BENCHMARKS.md "Numerical stability": 3 mm bubbles
+/// into a crowded nozzle stop at half the critical step).
+#[test]
+fn a_bubble_fired_out_of_an_injection_overlap_is_named_as_such() {
+    let dir = tempfile::tempdir().unwrap();
+    let settled = make_settled(dir.path(), &scene_config());
+    let mut c = scene_config();
+    for law in [
+        &mut c.contacts.bubble_bubble,
+        &mut c.contacts.soil_bubble,
+        &mut c.contacts.bubble_wall,
+    ] {
+        law.friction = 0.0;
+        law.rolling_friction = 0.0;
+    }
+    c.bubble.size = sparge_pipe::config::SizeDistribution::Monosize { radius_m: 3e-3 };
+    c.sparge.max_injection_overlap_fraction = 0.9;
+    c.sparge.injection_interval_s = 5e-6;
+    c.numerics.time_step = TimeStepConfig::Auto { safety: 0.9 };
+    let out = dir.path().join("sparge.h5");
+    let err = match sparge(&options(&settled, &out, Some(checked(c)))) {
+        Err(e) => format!("{e:#}"),
+        Ok(_) => panic!("3 mm bubbles into a crowded nozzle at 0.9 of the critical step ran"),
+    };
+    println!("{err}");
+    let (_, particle) = parse_instability(&err);
+    assert!(
+        err.contains(&format!("bubble {particle} was injected "))
+            && err.contains("up to 0.9 of its radius (sparge.max_injection_overlap_fraction)")
+            && err.contains("numerics.time_step.safety"),
+        "the message names the injection overlap and the settings that bound it: {err}"
+    );
+    assert!(!out.exists(), "no result may be written for an unstable run");
+}

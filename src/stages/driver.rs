@@ -101,6 +101,12 @@ pub trait DynamicStage {
 
     /// Before the result is written: what the end of a run adds.
     fn finish(&mut self, _engine: &Engine) {}
+
+    /// What the stage knows of why particle `particle_id` went unstable (a line for
+    /// the instability message), if anything.
+    fn instability_context(&self, _engine: &Engine, _particle_id: u64) -> Option<String> {
+        None
+    }
 }
 
 /// What every checkpoint of a run records besides its state: the configuration,
@@ -228,8 +234,12 @@ pub fn drive<S: DynamicStage>(
                 } else {
                     &options.input
                 };
+                let context = stage
+                    .instability_context(engine, instability.particle_id)
+                    .map(|c| format!("\n{c}"))
+                    .unwrap_or_default();
                 bail!(
-                    "{instability}\nnothing was written for this state; the last good checkpoint is {}",
+                    "{instability}{context}\nnothing was written for this state; the last good checkpoint is {}",
                     last_good.display()
                 );
             }

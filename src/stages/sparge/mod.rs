@@ -586,6 +586,27 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
 impl DynamicStage for Run {
     const NAME: &'static str = "sparge";
 
+    /// A bubble that goes unstable within a few steps of its injection was most likely
+    /// fired out of an injection overlap: say so, and what bounds it.
+    fn instability_context(&self, engine: &Engine, particle_id: u64) -> Option<String> {
+        /// Steps after its injection within which a bubble's blow-up is blamed on it.
+        const RECENT_STEPS: f64 = 100.0;
+        let fraction = self.config.sparge.max_injection_overlap_fraction;
+        let ledger = &self.record.injection.injection_time_s;
+        let k = ledger.binary_search_by_key(&particle_id, |b| b.0).ok()?;
+        let steps_ago = ((engine.state.time_s - ledger[k].1) / engine.state.dt_s).round();
+        let steps = if steps_ago == 1.0 { "step" } else { "steps" };
+        (fraction > 0.0 && steps_ago <= RECENT_STEPS).then(|| {
+            format!(
+                "bubble {particle_id} was injected {steps_ago:.0} {steps} before, where it may overlap its \
+                 neighbours by up to {fraction} of its radius (sparge.max_injection_overlap_fraction): released \
+                 from an overlap δ a bubble leaves at about δ·sqrt(k_n/m), and the distance it moves in a step \
+                 grows with the step: lower numerics.time_step.safety (docs/MODEL.md, \"Time step\") or the \
+                 overlap fraction"
+            )
+        })
+    }
+
     fn before_step(&mut self, engine: &mut Engine) {
         self.inject(engine);
         // The ledger holds one entry per bubble in the box: no scan of the particles.
