@@ -120,7 +120,7 @@ pub fn remove_stale_temporaries(output: &Path) -> Vec<PathBuf> {
     let Some(name) = output.file_name().map(|n| n.to_string_lossy().into_owned()) else {
         return Vec::new();
     };
-    let periodic = crate::stages::periodic_path(output);
+    let periodic = super::periodic_path(output);
     let mut names = vec![name.clone()];
     if let Some(p) = periodic.file_name() {
         names.push(p.to_string_lossy().into_owned());
@@ -170,7 +170,7 @@ pub fn refuse_output_is_input(input: &Path, output: &Path, resume: bool) -> anyh
             output.display()
         );
     }
-    if !resume && same(input, &crate::stages::periodic_path(output)) {
+    if !resume && same(input, &super::periodic_path(output)) {
         bail!(
             "{} is the periodic checkpoint of -o {}: continue it with --resume, or give another output",
             input.display(),

@@ -199,6 +199,15 @@ pub use write::{write, write_with, write_with_held};
 
 use std::path::{Path, PathBuf};
 
+/// Path of the periodic checkpoint written beside `output` (`NAME.periodic.h5`).
+pub fn periodic_path(output: &Path) -> PathBuf {
+    let stem = output
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    output.with_file_name(format!("{stem}.periodic.h5"))
+}
+
 impl Status {
     /// The string stored in the `status` attribute.
     pub fn as_str(self) -> &'static str {

@@ -47,7 +47,7 @@ pub fn last_good(path: &Path) -> String {
     if path.is_file() {
         return format!("{} (unchanged)", path.display());
     }
-    let periodic = crate::stages::periodic_path(path);
+    let periodic = super::periodic_path(path);
     if periodic.is_file() {
         return periodic.display().to_string();
     }
@@ -58,7 +58,7 @@ pub fn last_good(path: &Path) -> String {
 /// larger of the files it replaces or extends (the sparge record and snapshots
 /// grow with the run; the last version is the best guess of the next).
 pub fn estimate_bytes(path: &Path, particles: usize, contacts: usize) -> u64 {
-    let existing = [path.to_path_buf(), crate::stages::periodic_path(path)]
+    let existing = [path.to_path_buf(), super::periodic_path(path)]
         .iter()
         .filter_map(|p| std::fs::metadata(p).ok())
         .map(|m| m.len())

@@ -72,14 +72,8 @@ pub const EXIT_PAUSED: u8 = 75;
 #[error("{0}")]
 pub struct Paused(pub String);
 
-/// Path of the periodic checkpoint written beside `output` (`NAME.periodic.h5`).
-pub fn periodic_path(output: &Path) -> PathBuf {
-    let stem = output
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    output.with_file_name(format!("{stem}.periodic.h5"))
-}
+/// The periodic checkpoint's naming is the checkpoint layer's; the stages name it too.
+pub use crate::checkpoint::periodic_path;
 
 /// The program version recorded in checkpoints, with the git commit it was built
 /// from (see `build.rs`).
