@@ -46,6 +46,9 @@ const RELIST_LIMIT: usize = 1024;
 /// the last rebuild) before a rebuild: each re-listing checks them all.
 const LOOSE_LIMIT: usize = 2048;
 
+/// Re-listed particles per parallel chunk of a re-listing's search.
+const RELIST_CHUNK: usize = 32;
+
 /// Particles that moved more than this fraction of the skin are re-listed. Those
 /// left may then drift a skin between them before the next re-listing (at half,
 /// two just below it would trigger one every step).
@@ -347,45 +350,61 @@ impl NeighbourList {
         for &f in &self.relisted {
             mark[f as usize] = true;
         }
-        let new = &mut self.new_pairs;
-        new.clear();
-        for &f in &self.relisted {
-            let (pf, rf) = (p.position_m[f as usize], p.radius_m[f as usize]);
-            self.static_grid
-                .for_each_near(pf, rf + self.fixed_radius_max_m + skin, |i| {
-                    let reach = rf + p.radius_m[i as usize] + skin;
-                    if (p.position_m[i as usize] - pf).norm_sq() < reach * reach {
-                        new.push((i.min(f), i.max(f)));
-                    }
-                });
-        }
+        let mark = &self.relisted_mark;
         // Moving partners: the binned ones (not loose) drifted at most a quarter skin
         // from where the moving grid put them, so the cells within that much more
         // reach hold them all; the loose ones are checked one by one; pairs of two
-        // re-listed particles are found once, from the larger index.
+        // re-listed particles are found once, from the larger index. Each chunk of
+        // re-listed particles searches on its own thread; the pairs are sorted after,
+        // so the lists do not depend on the threads.
         let loose_mark = &self.loose_mark;
         let within = |i: u32, f: u32| {
             let reach = p.radius_m[i as usize] + p.radius_m[f as usize] + 2.0 * skin;
             (p.position_m[i as usize] - p.position_m[f as usize]).norm_sq() < reach * reach
         };
         let grid_reach = self.moving_radius_max_m + (2.0 + RELIST_FRACTION) * skin;
-        for (k, &f) in self.relisted.iter().enumerate() {
-            let (pf, rf) = (p.position_m[f as usize], p.radius_m[f as usize]);
-            self.moving_grid.for_each_near(pf, rf + grid_reach, |j| {
-                if !mark[j as usize] && !loose_mark[j as usize] && within(j, f) {
-                    new.push((j.min(f), j.max(f)));
+        let fixed_reach = self.fixed_radius_max_m + skin;
+        let (static_grid, moving_grid, loose, relisted) =
+            (&self.static_grid, &self.moving_grid, &self.loose, &self.relisted);
+        let n_chunks = relisted.len().div_ceil(RELIST_CHUNK);
+        if self.chunk_pairs.len() < n_chunks {
+            self.chunk_pairs.resize_with(n_chunks, Vec::new);
+        }
+        self.chunk_pairs[..n_chunks]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(chunk, out)| {
+                out.clear();
+                for k in chunk * RELIST_CHUNK..((chunk + 1) * RELIST_CHUNK).min(relisted.len()) {
+                    let f = relisted[k];
+                    let (pf, rf) = (p.position_m[f as usize], p.radius_m[f as usize]);
+                    static_grid.for_each_near(pf, rf + fixed_reach, |i| {
+                        let reach = rf + p.radius_m[i as usize] + skin;
+                        if (p.position_m[i as usize] - pf).norm_sq() < reach * reach {
+                            out.push((i.min(f), i.max(f)));
+                        }
+                    });
+                    moving_grid.for_each_near(pf, rf + grid_reach, |j| {
+                        if !mark[j as usize] && !loose_mark[j as usize] && within(j, f) {
+                            out.push((j.min(f), j.max(f)));
+                        }
+                    });
+                    for &j in loose {
+                        if !mark[j as usize] && within(j, f) {
+                            out.push((j.min(f), j.max(f)));
+                        }
+                    }
+                    for &g in &relisted[..k] {
+                        if within(g, f) {
+                            out.push((g, f));
+                        }
+                    }
                 }
             });
-            for &j in &self.loose {
-                if !mark[j as usize] && within(j, f) {
-                    new.push((j.min(f), j.max(f)));
-                }
-            }
-            for &g in &self.relisted[..k] {
-                if within(g, f) {
-                    new.push((g, f));
-                }
-            }
+        let new = &mut self.new_pairs;
+        new.clear();
+        for chunk in &self.chunk_pairs[..n_chunks] {
+            new.extend_from_slice(chunk);
         }
         new.sort_unstable_by_key(|&(i, j)| (j, i));
         let kept = self
@@ -416,7 +435,7 @@ impl NeighbourList {
         self.wall_pairs.sort_unstable();
         for &f in &self.relisted {
             self.reference_positions_m[f as usize] = p.position_m[f as usize];
-            mark[f as usize] = false;
+            self.relisted_mark[f as usize] = false;
             if !self.loose_mark[f as usize] {
                 self.loose_mark[f as usize] = true;
                 self.loose.push(f);
