@@ -244,6 +244,13 @@ impl Engine {
         (self.neighbours.pairs.len(), self.neighbours.wall_pairs.len())
     }
 
+    /// Appends to `out` the moving particles that may lie within `reach_m` of the box
+    /// `region`, from the neighbour grid (a superset: test each).
+    pub fn moving_near(&self, region: &crate::math::Aabb, reach_m: f64, out: &mut Vec<usize>) {
+        self.neighbours
+            .moving_near(&self.state.particles, region, reach_m, out);
+    }
+
     /// How many times the neighbour lists were built.
     pub fn neighbour_builds(&self) -> u64 {
         self.neighbours.builds

@@ -25,7 +25,7 @@
 //! canonical. This is workspace: never checkpointed, rebuilt after a restore.
 
 use super::shares::MIN_CHUNK;
-use crate::math::Vec3;
+use crate::math::{Aabb, Vec3};
 use crate::particles::Particles;
 use crate::scene::Wall;
 use rayon::prelude::*;
@@ -179,6 +179,26 @@ impl CellGrid {
         }
         *self.cell_start.last_mut().expect("one more start than cells") = out as u32;
         self.cell_particles.truncate(out);
+    }
+
+    /// Calls `f(j)` for every member binned in a cell that meets the box `lo..hi`.
+    fn for_each_in_box(&self, lo: Vec3, hi: Vec3, mut f: impl FnMut(u32)) {
+        if self.cell_particles.is_empty() {
+            return;
+        }
+        let (a, b) = (self.cell_coords(lo), self.cell_coords(hi));
+        for z in a[2]..=b[2] {
+            for y in a[1]..=b[1] {
+                let row = self.linear([0, y, z]);
+                let (start, end) = (
+                    self.cell_start[row + a[0]] as usize,
+                    self.cell_start[row + b[0] + 1] as usize,
+                );
+                for &j in &self.cell_particles[start..end] {
+                    f(j);
+                }
+            }
+        }
     }
 
     /// Calls `f(j)` for every member in the cells within `reach_m` of `p`'s cell.
@@ -442,6 +462,29 @@ impl NeighbourList {
             }
         }
         self.relists += 1;
+    }
+
+    /// Appends to `out` every moving particle that may lie within `reach_m` of the box
+    /// `region` (a superset, in no particular order: the caller tests each). Between
+    /// rebuilds a particle binned by the moving grid is at most a skin from its
+    /// reference position and one step (at most its radius) beyond it; the loose ones
+    /// (re-listed or appended since) are all taken. With stale lists, every moving
+    /// particle.
+    pub fn moving_near(&self, p: &Particles, region: &Aabb, reach_m: f64, out: &mut Vec<usize>) {
+        if self.builds == 0 || self.reference_positions_m.len() != p.len() {
+            out.extend((p.fixed_prefix_len()..p.len()).filter(|&i| !p.fixed[i]));
+            return;
+        }
+        let e = reach_m + 2.0 * self.moving_radius_max_m + self.skin_m;
+        let grow = Vec3::new(e, e, e);
+        let loose_mark = &self.loose_mark;
+        self.moving_grid
+            .for_each_in_box(region.min_m - grow, region.max_m + grow, |j| {
+                if !loose_mark[j as usize] {
+                    out.push(j as usize);
+                }
+            });
+        out.extend(self.loose.iter().map(|&j| j as usize));
     }
 
     /// Widens the skin after a rebuild that came soon, narrows it after one that came
@@ -983,6 +1026,63 @@ mod tests {
             "the test exercises re-listing with loose particles ({relisted_with_loose}), appending \
              ({appended}) and removal ({removed}) between rebuilds ({} in all)",
             list.builds
+        );
+    }
+
+    /// The particles near a box, from the grid, hold every moving particle within
+    /// reach of it, while particles drift, are re-listed and appended between rebuilds
+    /// (the sparge asks for those near its nozzle before every injection).
+    #[test]
+    fn the_particles_near_a_box_hold_every_one_within_reach_between_rebuilds() {
+        let skin = 0.0004;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+        let mut p = scene(1500, |id| id < 200, |id, _| if id < 200 { 0.003 } else { 0.001 });
+        let mut list = NeighbourList::default();
+        list.rebuild(&p, &[], skin);
+        let region = Aabb {
+            min_m: Vec3::new(0.13, 0.03, 0.08),
+            max_m: Vec3::new(0.17, 0.07, 0.12),
+        };
+        let reach = 0.002;
+        let (mut checked, mut out) = (0, Vec::new());
+        for step in 0..200 {
+            for i in 200..p.len() {
+                let d = random_direction(&mut rng);
+                p.position_m[i] += d * if i % 31 == 0 { 0.3 * skin } else { 0.01 * skin };
+            }
+            if step % 5 == 0 {
+                let id = p.next_id();
+                let u = Vec3::new(rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>());
+                let (lo, hi) = (region.min_m, region.max_m);
+                let pos = Vec3::new(
+                    lo.x + (hi.x - lo.x) * u.x,
+                    lo.y + (hi.y - lo.y) * u.y,
+                    lo.z + (hi.z - lo.z) * u.z,
+                );
+                p.push(id, ParticleKind::Bubble, 0.001, 1.0, pos, Vec3::ZERO, false);
+                list.append_last(&p, &[], skin);
+            }
+            list.refresh(&p, &[], skin, None);
+            // one more step of motion after the check, as before an injection
+            for i in (200..p.len()).filter(|i| i % 31 == 0) {
+                p.position_m[i].z += 0.3 * skin;
+            }
+            out.clear();
+            list.moving_near(&p, &region, reach, &mut out);
+            for i in 200..p.len() {
+                if region.distance_m(p.position_m[i]) < p.radius_m[i] + reach {
+                    checked += 1;
+                    assert!(
+                        out.contains(&i),
+                        "step {step}: particle {i} near the box was not listed"
+                    );
+                }
+            }
+        }
+        assert!(
+            checked > 500 && list.relists > 10,
+            "exercised: {checked} checks, {} re-listings",
+            list.relists
         );
     }
 
