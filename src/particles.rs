@@ -71,7 +71,7 @@ impl Particles {
         self.id.is_empty()
     }
     /// Appends a particle at rest in rotation. Its id must exceed every existing id.
-    #[allow(clippy::too_many_arguments)] // one argument per stored field
+    #[allow(clippy::too_many_arguments, reason = "one argument per stored field")]
     pub fn push(
         &mut self,
         id: u64,

@@ -56,27 +56,6 @@ pub fn threads() -> u64 {
     rayon::current_num_threads() as u64
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use std::time::Duration;
-
-    #[test]
-    fn dates_in_utc() {
-        let at = |s: u64| utc_iso8601(UNIX_EPOCH + Duration::from_secs(s));
-        assert_eq!(at(0), "1970-01-01T00:00:00Z");
-        // 2000-02-29 (a leap day of a century leap year) 12:34:56.
-        assert_eq!(at(951_827_696), "2000-02-29T12:34:56Z");
-        assert_eq!(at(1_781_544_011), "2026-06-15T17:20:11Z");
-        assert_eq!(at(4_107_542_399), "2100-02-28T23:59:59Z");
-    }
-
-    #[test]
-    fn a_host_name_is_never_empty() {
-        assert!(!host_name().is_empty());
-    }
-}
-
 /// Environment variable that replaces the machine's free memory in
 /// [`available_memory_bytes`] (bytes; tests, or to leave room for other jobs).
 pub const MEMORY_LIMIT_ENV: &str = "SPARGE_MEMORY_LIMIT_BYTES";
@@ -134,4 +113,25 @@ pub fn check_memory(what: &str, estimate_bytes: f64, remedy: &str) -> Result<(),
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    #[test]
+    fn dates_in_utc() {
+        let at = |s: u64| utc_iso8601(UNIX_EPOCH + Duration::from_secs(s));
+        assert_eq!(at(0), "1970-01-01T00:00:00Z");
+        // 2000-02-29 (a leap day of a century leap year) 12:34:56.
+        assert_eq!(at(951_827_696), "2000-02-29T12:34:56Z");
+        assert_eq!(at(1_781_544_011), "2026-06-15T17:20:11Z");
+        assert_eq!(at(4_107_542_399), "2100-02-28T23:59:59Z");
+    }
+
+    #[test]
+    fn a_host_name_is_never_empty() {
+        assert!(!host_name().is_empty());
+    }
 }

@@ -460,7 +460,7 @@ fn a_full_disk_ends_each_stage_with_one_line_and_resumes_after() {
     });
     let free = sparge_free(&small);
     let _ = std::fs::write(
-        &filler_path(&small),
+        filler_path(&small),
         vec![1u8; free.saturating_sub(4 * 1024) as usize],
     );
     let status = child.wait().unwrap();

@@ -3,9 +3,10 @@
 //!
 //! Reference: the exact one-step solution of linear drag combined with an explicit
 //! contact spring, `v' = a v + (1 − a) F/c`, `x' = x + v' dt`, `F = −k x`,
-//! `a = e^{−c dt/m}`, has the characteristic polynomial `λ² − (1 + a − (1 − a) k dt/c) λ
-//! + a`, stable while `k dt/c < 2 coth(c dt/(2m))` (`engine::stable_step_limit_s`):
-//! `2 sqrt(m/k)` without drag, `2 c/k` when drag dominates. With the source's
+//! `a = e^{−c dt/m}`, has the characteristic polynomial
+//! `λ² − (1 + a − (1 − a) k dt/c) λ + a`, stable while `k dt/c < 2 coth(c dt/(2m))`
+//! (`engine::stable_step_limit_s`): `2 sqrt(m/k)` without drag, `2 c/k` when drag
+//! dominates. With the source's
 //! viscosity as printed (η = 1.3 Pa s) a 1 mm bubble has `c = 6πηR = 0.0245 N s/m`
 //! and `m/c = 0.26 µs`, so its step may be `c/k`, 17 times the inertial
 //! `sqrt(m_c/k)` against a wall. Tolerances: the static overlap and the Stokes

@@ -22,7 +22,8 @@ pub fn check(r: &SpargeResult, opt: &AnalyzeOptions) -> Result<()> {
     let file = r.path.display();
     let lx = r.box_m[0];
     let bins = lx / opt.roi.bin_width_m;
-    if !(bins <= MAX_BINS) {
+    // A NaN count (a NaN width) is refused too.
+    if bins.is_nan() || bins > MAX_BINS {
         bail!(
             "--bin-width-m {}: {bins:.3e} bins across the box width {lx} m of {file}; at most {MAX_BINS:.0} \
              (use a width of at least {:.3e} m)",

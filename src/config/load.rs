@@ -225,8 +225,10 @@ impl ConfigSource {
 }
 
 #[cfg(test)]
-// One field changed per case reads clearer than a struct literal per case.
-#[allow(clippy::field_reassign_with_default)]
+#[allow(
+    clippy::field_reassign_with_default,
+    reason = "one field changed per case reads clearer than a struct literal per case"
+)]
 mod tests {
     use super::*;
     use crate::config::{PackAmount, SizeDistribution, StageName, TimeStepConfig};

@@ -492,8 +492,10 @@ fn damping(key: &str, v: f64) -> Check {
 }
 
 #[cfg(test)]
-// One field changed per case reads clearer than a struct literal per case.
-#[allow(clippy::field_reassign_with_default)]
+#[allow(
+    clippy::field_reassign_with_default,
+    reason = "one field changed per case reads clearer than a struct literal per case"
+)]
 mod tests {
     use super::*;
 

@@ -248,7 +248,7 @@ impl Engine {
 
     /// Appends a particle (its id above every other) and lists its candidate
     /// contacts without a full rebuild of the neighbour lists.
-    #[allow(clippy::too_many_arguments)] // one argument per stored field
+    #[allow(clippy::too_many_arguments, reason = "one argument per stored field")]
     pub fn push_particle(
         &mut self,
         id: u64,

@@ -176,7 +176,10 @@ impl<'a, T> Disjoint<'a, T> {
     /// # Safety
     /// No two ranges borrowed at the same time may overlap: each share takes only
     /// its own particles, slots or entry.
-    #[allow(clippy::mut_from_ref)] // the point of the type; see the safety contract
+    #[allow(
+        clippy::mut_from_ref,
+        reason = "the point of the type; see the safety contract"
+    )]
     pub unsafe fn range(&self, range: Range<usize>) -> &mut [T] {
         assert!(
             range.start <= range.end && range.end <= self.len,

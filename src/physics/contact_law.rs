@@ -28,7 +28,7 @@ macro_rules! with_contact_law {
     ($model:expr, $law:ident => $body:expr) => {
         match $model {
             $crate::physics::contact_law::ContactModel::RollingResistanceLinear => {
-                #[allow(unused_imports)]
+                #[allow(unused_imports, reason = "a body that calls no trait method")]
                 use $crate::physics::contact_law::ContactLaw as _;
                 type $law = $crate::physics::contact_law::RollingResistanceLinear;
                 $body

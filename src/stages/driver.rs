@@ -146,7 +146,10 @@ impl MadeWith {
 /// scene's box walls would cut, take the time step `time_step_s` chooses for a new
 /// run (a resumed one keeps its own: the bits of one run), create the output's
 /// directory, and note what every checkpoint of the run is made with.
-#[allow(clippy::too_many_arguments)] // the pieces of a run the stage has gathered
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the pieces of a run the stage has gathered"
+)]
 pub fn start(
     options: &StageOptions,
     config: &Config,
@@ -240,7 +243,7 @@ pub fn drive<S: DynamicStage>(
         let t_out = Instant::now();
         stage.record(engine, &bar);
         let step = engine.state.step;
-        if step % 256 == 0 {
+        if step.is_multiple_of(256) {
             bar.set_position(step);
             log.tick(
                 S::NAME,
@@ -256,7 +259,7 @@ pub fn drive<S: DynamicStage>(
                 .wall_time_limit
                 .is_some_and(|limit| started.elapsed() >= limit)
             || super::interrupt::stop_requested();
-        let on_interval = step % limits.checkpoint_every == 0;
+        let on_interval = step.is_multiple_of(limits.checkpoint_every);
         if on_interval {
             stage.on_interval(engine);
         }

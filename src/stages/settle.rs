@@ -252,7 +252,7 @@ impl DynamicStage for Settling {
     const NAME: &'static str = "settle";
 
     fn measure_balance(&self, step: u64) -> bool {
-        step % self.config.settle.ratio_interval_steps == 0
+        step.is_multiple_of(self.config.settle.ratio_interval_steps)
     }
 
     fn after_step(&mut self, engine: &mut Engine, balance: Option<ForceBalance>, bar: &ProgressBar) -> Flow {

@@ -7,8 +7,7 @@
 //! (`safety × critical_time_step_s` with the safety of `TimeStepConfig::default()`),
 //! [`dt_with_safety`] the same with another safety factor.
 
-// Each test binary uses a different subset of these helpers.
-#![allow(dead_code)]
+#![allow(dead_code, reason = "each test binary uses a different part of the helpers")]
 
 use sparge_pipe::config::{Config, ContactParams, TimeStepConfig};
 use sparge_pipe::engine::{critical_time_step_s, ContactState, Engine, State};

@@ -6,7 +6,7 @@
 //! Every case must end deliberately: exit status 0 (done), 1 (refused, one line
 //! `error: …`), 2 (command line refused by clap) or 75 (paused), never a signal,
 //! and stderr never holds `panicked` or an HDF5 error dump (`HDF5-DIAG`).
-#![allow(dead_code)] // each catalogue file uses a different part of the harness
+#![allow(dead_code, reason = "each test binary uses a different part of the helpers")]
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -12,7 +12,7 @@
 //! with a safety of 0.25 (instead of 0.05): these tests check bookkeeping, walls,
 //! determinism and instability handling, not restitution, and five times fewer
 //! steps keep them fast.
-#![allow(dead_code)] // each test file uses a different part of the helper
+#![allow(dead_code, reason = "each test binary uses a different part of the helpers")]
 
 use sparge_pipe::checkpoint::{self, Checkpoint};
 use sparge_pipe::config::{self, Config, PackAmount, SizeDistribution, TimeStepConfig};

@@ -6,8 +6,7 @@
 //! Every child process gets `HDF5_USE_FILE_LOCKING=FALSE`: HDF5 file locks
 //! otherwise leak between the test process and the binaries it starts.
 
-// Each test binary uses a different subset of these helpers.
-#![allow(dead_code)]
+#![allow(dead_code, reason = "each test binary uses a different part of the helpers")]
 
 use sparge_pipe::checkpoint::{self, Checkpoint};
 use sparge_pipe::engine::ContactState;

@@ -156,7 +156,10 @@ fn largest_overlap_m(c: Vec3, r: f64, p: &Particles, near: &[usize], walls: &[Wa
 
 /// A random position inside `nozzle` for a bubble of radius `r` where it overlaps
 /// the `near` particles and the walls by at most `cap_m`, in at most `attempts` tries.
-#[allow(clippy::too_many_arguments)] // the nozzle's geometry and what is near it
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the nozzle's geometry and what is near it"
+)]
 fn find_room(
     rng: &mut ChaCha8Rng,
     nozzle: &Aabb,
@@ -344,7 +347,7 @@ impl Run {
                     time_s: t,
                     injection_time_s: injected_at,
                 });
-                if (id - first) % every == 0 {
+                if (id - first).is_multiple_of(every) {
                     self.record.track.push(TrackPoint {
                         id,
                         time_s: t,
@@ -375,7 +378,7 @@ impl Run {
             self.record.injection.first_bubble_id,
         );
         for i in 0..p.len() {
-            if p.kind[i] == ParticleKind::Bubble && (p.id[i] - first) % every == 0 {
+            if p.kind[i] == ParticleKind::Bubble && (p.id[i] - first).is_multiple_of(every) {
                 self.record.track.push(TrackPoint {
                     id: p.id[i],
                     time_s: engine.state.time_s,
@@ -605,10 +608,10 @@ impl DynamicStage for Run {
     fn record(&mut self, engine: &Engine, bar: &ProgressBar) {
         let step = engine.state.step;
         let s = &self.config.sparge;
-        if step % s.trajectory_every_steps == 0 {
+        if step.is_multiple_of(s.trajectory_every_steps) {
             self.track(engine);
         }
-        if step % self.config.sparge.counters_every_steps == 0 {
+        if step.is_multiple_of(self.config.sparge.counters_every_steps) {
             let c = self.counts(engine);
             self.record.counters.push((engine.state.time_s, c));
             bar.set_message(format!(
