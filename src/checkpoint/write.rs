@@ -42,17 +42,19 @@ pub fn write_with(
     write_inner(path, ckpt, force, extra, false).map(|_| ())
 }
 
-/// Like [`write_with`], and returns the written file open for reading: opened before
-/// it took its name, so it is the file this process wrote even if the name is
-/// removed or taken by another file afterwards (a sparge run copies its earlier
-/// snapshots from it, issue 15).
+/// Like [`write_with`], and returns the written file open for reading, with the
+/// checksum entries of its datasets: opened before it took its name, so it is the
+/// file this process wrote even if the name is removed or taken by another file
+/// afterwards (a sparge run copies its earlier snapshots from it, issue 15, and
+/// checks them against these entries).
 pub fn write_with_held(
     path: &Path,
     ckpt: &Checkpoint,
     force: bool,
     extra: impl FnOnce(&hdf5::File, &mut Digests) -> hdf5::Result<()>,
-) -> Result<hdf5::File, CheckpointError> {
-    Ok(write_inner(path, ckpt, force, extra, true)?.expect("held on request"))
+) -> Result<(hdf5::File, Digests), CheckpointError> {
+    let (held, sums) = write_inner(path, ckpt, force, extra, true)?;
+    Ok((held.expect("held on request"), sums))
 }
 
 fn write_inner(
@@ -61,7 +63,7 @@ fn write_inner(
     force: bool,
     extra: impl FnOnce(&hdf5::File, &mut Digests) -> hdf5::Result<()>,
     hold: bool,
-) -> Result<Option<hdf5::File>, CheckpointError> {
+) -> Result<(Option<hdf5::File>, Digests), CheckpointError> {
     validate(ckpt).map_err(|e| e.at(path))?;
     if !force && path.exists() {
         return Err(CheckpointError::Exists {
@@ -92,10 +94,10 @@ fn write_inner(
             },
         }
     };
+    // The checksum comes from the values as written: the file is not read back.
+    let mut sums = Digests::default();
     {
         let file = hdf5::File::create(&temp.path).map_err(hdf5_err("creating the file"))?;
-        // The checksum comes from the values as written: the file is not read back.
-        let mut sums = Digests::default();
         write_layout(&file, ckpt, &mut sums).map_err(hdf5_err("writing the checkpoint layout"))?;
         extra(&file, &mut sums).map_err(hdf5_err("writing the stage's extra groups"))?;
         str_attr(&file, super::checksum::CHECKSUM_ATTR, &sums.checksum())
@@ -149,7 +151,7 @@ fn write_inner(
     std::fs::File::open(dir)
         .and_then(|d| d.sync_all())
         .map_err(io_err(dir, "syncing the directory"))?;
-    Ok(held)
+    Ok((held, sums))
 }
 
 /// The directory holding `path` (`.` for a bare file name).

@@ -62,6 +62,29 @@ impl NormalTerms {
     }
 }
 
+/// The coefficients of a new slot as the slot table keeps them: all of them, their
+/// normal terms, and whether the law's frictionless shortcut applies. Made by
+/// [`SlotCoefficients::of`], the one place a law decides its shortcut.
+#[derive(Clone, Copy, Debug)]
+struct SlotCoefficients {
+    all: ContactCoefficients,
+    normal: NormalTerms,
+    /// `ContactLaw::is_frictionless(&all)`.
+    frictionless: bool,
+}
+
+impl SlotCoefficients {
+    /// The coefficients `all` of a contact of the law `L`.
+    #[inline]
+    fn of<L: ContactLaw>(all: ContactCoefficients) -> Self {
+        SlotCoefficients {
+            all,
+            normal: NormalTerms::of(&all),
+            frictionless: L::is_frictionless(&all),
+        }
+    }
+}
+
 /// Candidate contacts as parallel arrays, entry k of each belonging to slot k.
 #[derive(Debug, Default)]
 struct SlotTable<K> {
@@ -101,21 +124,13 @@ impl<K: Copy> SlotTable<K> {
     }
 
     #[inline]
-    fn push(
-        &mut self,
-        body: (u32, u32),
-        key: K,
-        touching: bool,
-        frictionless: bool,
-        coefficients: ContactCoefficients,
-        history: ContactHistory,
-    ) {
+    fn push(&mut self, body: (u32, u32), key: K, touching: bool, c: SlotCoefficients, history: ContactHistory) {
         self.body.push(body);
         self.key.push(key);
         self.touching.push(touching);
-        self.frictionless.push(frictionless);
-        self.normal.push(NormalTerms::of(&coefficients));
-        self.coefficients.push(coefficients);
+        self.frictionless.push(c.frictionless);
+        self.normal.push(c.normal);
+        self.coefficients.push(c.all);
         self.history.push(history);
     }
 
@@ -251,17 +266,15 @@ pub struct ContactSlots {
     wall_bodies_scratch: Vec<(u32, u32)>,
 }
 
-/// Fills `out` with one slot per candidate `bodies` (sorted by key, as `old` is):
-/// a candidate already in `old` keeps its history and touching flag, and its
-/// coefficients when `reuse_coefficients`; a new one gets `fresh` coefficients and
-/// no history. One merge walk.
-fn merge_slots<L: ContactLaw, K: Ord + Copy>(
+/// Fills `out` with one slot per candidate `bodies` (sorted by key, as `old` is),
+/// each with `fresh` coefficients: a candidate already in `old` keeps its history
+/// and touching flag, a new one has no history. One merge walk.
+fn merge_slots<K: Ord + Copy>(
     old: &SlotTable<K>,
     out: &mut SlotTable<K>,
     bodies: impl Iterator<Item = (u32, u32)>,
-    reuse_coefficients: bool,
     key: impl Fn((u32, u32)) -> K,
-    fresh: impl Fn((u32, u32)) -> ContactCoefficients,
+    fresh: impl Fn((u32, u32)) -> SlotCoefficients,
 ) {
     out.clear();
     let mut o = 0;
@@ -271,16 +284,9 @@ fn merge_slots<L: ContactLaw, K: Ord + Copy>(
             o += 1;
         }
         if o < old.len() && old.key[o] == k {
-            let coefficients = if reuse_coefficients {
-                old.coefficients[o]
-            } else {
-                fresh(b)
-            };
-            let frictionless = L::is_frictionless(&coefficients);
-            out.push(b, k, old.touching[o], frictionless, coefficients, old.history[o]);
+            out.push(b, k, old.touching[o], fresh(b), old.history[o]);
         } else {
-            let c = fresh(b);
-            out.push(b, k, false, L::is_frictionless(&c), c, ContactHistory::default());
+            out.push(b, k, false, fresh(b), ContactHistory::default());
         }
     }
 }
@@ -360,38 +366,38 @@ impl<K: Copy + Default> SlotTable<K> {
 /// the step reads its normal terms, its history is zero and exported as such), so
 /// that a merge moves 42 bytes of such a slot, not 146. Two halves on two threads
 /// when there are (each writes its own slots: the same slots).
-fn merge_slots_by_body<L: ContactLaw, K: Copy + Default + Send + Sync>(
+fn merge_slots_by_body<K: Copy + Default + Send + Sync>(
     old: &SlotTable<K>,
     out: &mut SlotTable<K>,
     bodies: &[(u32, u32)],
     order: impl Fn((u32, u32)) -> u64 + Sync,
     key: impl Fn((u32, u32)) -> K + Sync,
-    fresh: impl Fn((u32, u32)) -> ContactCoefficients + Sync,
+    fresh: impl Fn((u32, u32)) -> SlotCoefficients + Sync,
 ) {
     let out = out.resized(bodies.len());
     if rayon::current_num_threads() < 2 || bodies.len() < 4 * super::shares::MIN_CHUNK {
-        merge_range::<L, K>(old, 0, bodies, out, &order, &key, &fresh);
+        merge_range::<K>(old, 0, bodies, out, &order, &key, &fresh);
         return;
     }
     let mid = bodies.len() / 2;
     let old_mid = old.body.partition_point(|&b| order(b) < order(bodies[mid]));
     let (first, second) = out.split_at(mid);
     rayon::join(
-        || merge_range::<L, K>(old, 0, &bodies[..mid], first, &order, &key, &fresh),
-        || merge_range::<L, K>(old, old_mid, &bodies[mid..], second, &order, &key, &fresh),
+        || merge_range::<K>(old, 0, &bodies[..mid], first, &order, &key, &fresh),
+        || merge_range::<K>(old, old_mid, &bodies[mid..], second, &order, &key, &fresh),
     );
 }
 
 /// One stretch of [`merge_slots_by_body`]: `bodies` into `out` (as long), the old
 /// slots searched from `o`, the first whose order is not below `bodies[0]`'s.
-fn merge_range<L: ContactLaw, K: Copy>(
+fn merge_range<K: Copy>(
     old: &SlotTable<K>,
     mut o: usize,
     bodies: &[(u32, u32)],
     out: SlotsOut<'_, K>,
     order: &impl Fn((u32, u32)) -> u64,
     key: &impl Fn((u32, u32)) -> K,
-    fresh: &impl Fn((u32, u32)) -> ContactCoefficients,
+    fresh: &impl Fn((u32, u32)) -> SlotCoefficients,
 ) {
     for (k, &b) in bodies.iter().enumerate() {
         let rank = order(b);
@@ -414,9 +420,9 @@ fn merge_range<L: ContactLaw, K: Copy>(
             let c = fresh(b);
             out.key[k] = key(b);
             out.touching[k] = false;
-            out.normal[k] = NormalTerms::of(&c);
-            out.frictionless[k] = L::is_frictionless(&c);
-            out.coefficients[k] = c;
+            out.normal[k] = c.normal;
+            out.frictionless[k] = c.frictionless;
+            out.coefficients[k] = c.all;
             out.history[k] = ContactHistory::default();
         }
     }
@@ -433,15 +439,16 @@ impl ContactSlots {
             .collect();
         pairs.sort_unstable_by_key(|&(key, _)| key);
         // Placeholder coefficients, not a frictionless contact: the history is kept.
+        let placeholder = SlotCoefficients {
+            all: ContactCoefficients::default(),
+            normal: NormalTerms::default(),
+            frictionless: false,
+        };
         for (key, h) in pairs {
-            slots
-                .pairs
-                .push((0, 0), key, true, false, ContactCoefficients::default(), h);
+            slots.pairs.push((0, 0), key, true, placeholder, h);
         }
         for (key, h) in history.walls {
-            slots
-                .walls
-                .push((0, 0), key, true, false, ContactCoefficients::default(), h);
+            slots.walls.push((0, 0), key, true, placeholder, h);
         }
         slots
     }
@@ -456,8 +463,8 @@ impl ContactSlots {
         let p = particles;
         let pair_key = |(i, j): (u32, u32)| [p.id[j as usize], p.id[i as usize]];
         let wall_key = |(i, w): (u32, u32)| (p.id[i as usize], w as u16);
-        let pair_fresh = |(i, j): (u32, u32)| pair_coefficients::<L>(i, j, p, scene);
-        let wall_fresh = |(i, _): (u32, u32)| wall_coefficients::<L>(i, p, scene);
+        let pair_fresh = |(i, j): (u32, u32)| SlotCoefficients::of::<L>(pair_coefficients::<L>(i, j, p, scene));
+        let wall_fresh = |(i, _): (u32, u32)| SlotCoefficients::of::<L>(wall_coefficients::<L>(i, p, scene));
         self.wall_bodies_scratch.clear();
         self.wall_bodies_scratch
             .extend(list.wall_pairs.iter().map(|&(i, w)| (i, w as u32)));
@@ -466,7 +473,7 @@ impl ContactSlots {
         if self.coefficients_current {
             let pair_order = |(i, j): (u32, u32)| ((j as u64) << 32) | i as u64;
             let wall_order = |(i, w): (u32, u32)| ((i as u64) << 32) | w as u64;
-            merge_slots_by_body::<L, _>(
+            merge_slots_by_body(
                 &self.spare_pairs,
                 &mut self.pairs,
                 &list.pairs,
@@ -474,7 +481,7 @@ impl ContactSlots {
                 pair_key,
                 pair_fresh,
             );
-            merge_slots_by_body::<L, _>(
+            merge_slots_by_body(
                 &self.spare_walls,
                 &mut self.walls,
                 &self.wall_bodies_scratch,
@@ -483,19 +490,17 @@ impl ContactSlots {
                 wall_fresh,
             );
         } else {
-            merge_slots::<L, _>(
+            merge_slots(
                 &self.spare_pairs,
                 &mut self.pairs,
                 list.pairs.iter().copied(),
-                false,
                 pair_key,
                 pair_fresh,
             );
-            merge_slots::<L, _>(
+            merge_slots(
                 &self.spare_walls,
                 &mut self.walls,
                 self.wall_bodies_scratch.iter().copied(),
-                false,
                 wall_key,
                 wall_fresh,
             );
@@ -529,27 +534,13 @@ impl ContactSlots {
         let p = particles;
         for &(i, j) in &list.pairs[pairs_from..] {
             let key = [p.id[j as usize], p.id[i as usize]];
-            let c = pair_coefficients::<L>(i, j, p, scene);
-            self.pairs.push(
-                (i, j),
-                key,
-                false,
-                L::is_frictionless(&c),
-                c,
-                ContactHistory::default(),
-            );
+            let c = SlotCoefficients::of::<L>(pair_coefficients::<L>(i, j, p, scene));
+            self.pairs.push((i, j), key, false, c, ContactHistory::default());
         }
         for &(i, w) in &list.wall_pairs[walls_from..] {
             let key = (p.id[i as usize], w);
-            let c = wall_coefficients::<L>(i, p, scene);
-            self.walls.push(
-                (i, w as u32),
-                key,
-                false,
-                L::is_frictionless(&c),
-                c,
-                ContactHistory::default(),
-            );
+            let c = SlotCoefficients::of::<L>(wall_coefficients::<L>(i, p, scene));
+            self.walls.push((i, w as u32), key, false, c, ContactHistory::default());
         }
     }
 

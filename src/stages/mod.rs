@@ -114,6 +114,26 @@ pub fn resumed_config(stored: Config, given: Option<&Config>) -> anyhow::Result<
     Ok(given.clone())
 }
 
+/// The configuration a stage runs with, decided once where the stage reads its
+/// input `input` (named `source` in messages): on resume the checkpoint's own (with
+/// at most the changes [`resumed_config`] allows), else the one given or, without
+/// one, the input's; either way refused by [`check_models`] when its models cannot
+/// go on from the input.
+pub fn input_config(input: &Checkpoint, options: &StageOptions, source: &str) -> anyhow::Result<Config> {
+    if options.resume {
+        let stored = crate::config::load_str(&input.config_yaml, source, &[])?;
+        check_models(input, source, options.config.as_ref().unwrap_or(&stored), true)?;
+        resumed_config(stored, options.config.as_ref())
+    } else {
+        let config = match &options.config {
+            Some(c) => c.clone(),
+            None => crate::config::load_str(&input.config_yaml, source, &[])?,
+        };
+        check_models(input, source, &config, false)?;
+        Ok(config)
+    }
+}
+
 /// Refuses to go on from `input` with other models than made it: its contact
 /// history has its contact model's layout, and a resumed run (`resuming`) must give
 /// the bits of one uninterrupted run, so there the drag model must match too. A new

@@ -10,7 +10,7 @@
 use super::driver::{self, DynamicStage, Flow, Limits, MadeWith};
 use super::{child_provenance, refuse_overwrite_run, StageEnd, StageOptions};
 use crate::checkpoint::{self, Stage, Status};
-use crate::config::{self, Config};
+use crate::config::Config;
 use crate::engine::{Engine, ForceBalance, PhaseTimers};
 use crate::math::{Aabb, Vec3};
 use crate::measure;
@@ -124,31 +124,21 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         checkpoint::read(&options.input).with_context(|| format!("reading {}", options.input.display()))?;
     super::warn_if_parent_changed(&options.input, &input, options.resume);
     super::check_settle_memory(input.state.particles.len())?;
-    let (config, state, history, provenance) = if options.resume {
+    let source = options.input.display().to_string();
+    if options.resume {
         if input.stage != Stage::Settle || input.status != Status::Periodic {
             bail!(
-                "{} is not a periodic settle checkpoint (stage {}), so it cannot be resumed",
-                options.input.display(),
+                "{source} is not a periodic settle checkpoint (stage {}), so it cannot be resumed",
                 input.stage
             );
         }
-        let source = options.input.display().to_string();
-        let stored = config::load_str(&input.config_yaml, &source, &[])?;
-        super::check_models(&input, &source, options.config.as_ref().unwrap_or(&stored), true)?;
-        let config = super::resumed_config(stored, options.config.as_ref())?;
-        (
-            config,
-            input.state.clone(),
-            input.contacts.clone(),
-            super::resumed_provenance(&input.provenance),
-        )
     } else {
         checkpoint::validate::expect_stage(&input, &options.input, "settle", &["pack", "settle"])?;
-        let config = match &options.config {
-            Some(c) => c.clone(),
-            None => config::load_str(&input.config_yaml, &options.input.display().to_string(), &[])?,
-        };
-        super::check_models(&input, &options.input.display().to_string(), &config, false)?;
+    }
+    let config = super::input_config(&input, options, &source)?;
+    let (state, provenance) = if options.resume {
+        (input.state.clone(), super::resumed_provenance(&input.provenance))
+    } else {
         // A target porosity: trials of this stage, each without one (`stages::target`).
         if config.settle.target_porosity.is_some() {
             return super::target::settle_to_target(options, &config);
@@ -157,8 +147,9 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         state.step = 0;
         state.time_s = 0.0;
         let provenance = child_provenance(config.seed, &options.output, &options.input, &input)?;
-        (config, state, input.contacts.clone(), provenance)
+        (state, provenance)
     };
+    let history = input.contacts.clone();
     if state.particles.count_of(ParticleKind::Soil) == 0 {
         bail!("{} holds no soil grains to settle", options.input.display());
     }

@@ -431,29 +431,31 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         .with_context(|| format!("reading {}", options.input.display()))?;
     super::warn_if_parent_changed(&options.input, &input, options.resume);
     let source = options.input.display().to_string();
-    let (config, state, contacts, record, rng_state, provenance) = if options.resume {
-        // A finished run resumed is extended: it continues as a longer run would have.
-        let extending = input.status == Status::Final;
+    if options.resume {
         if input.stage != Stage::Sparge {
             bail!(
                 "{source} is not a sparge checkpoint (stage {}), so it cannot be resumed",
                 input.stage
             );
         }
-        let made_with = config::load_str(&input.config_yaml, &source, &[])?;
-        let made_with_max_time_s = made_with.sparge.max_time_s;
-        super::check_models(
-            &input,
-            &source,
-            options.config.as_ref().unwrap_or(&made_with),
-            true,
-        )?;
-        let config = super::resumed_config(made_with, options.config.as_ref())?;
+    } else if input.stage != Stage::Settle || input.status != Status::Final {
+        bail!(
+            "{source} is not a settled sample (stage {}, {}): sparge starts from the result of settle",
+            input.stage,
+            input.status.as_str()
+        );
+    }
+    let config = super::input_config(&input, options, &source)?;
+    let (state, contacts, record, rng_state, provenance) = if options.resume {
+        // A finished run resumed is extended: it continues as a longer run would have.
+        let extending = input.status == Status::Final;
         let file = hdf5::File::open(&options.input).with_context(|| format!("opening {source}"))?;
         let record = if extending {
             let new = &config.sparge;
             let vented = input.measurements.get("vented").copied().unwrap_or(0.0) as u64;
             if !(new.max_time_s > input.state.time_s || new.max_vented.is_some_and(|n| n > vented)) {
+                // The configuration it was made with (read again only for this message).
+                let made_with_max_time_s = config::load_str(&input.config_yaml, &source, &[])?.sparge.max_time_s;
                 bail!(
                     "{source} is a finished run (t = {} s, {vented} vented, made with sparge.max_time_s = {}): \
                      to extend it, set a later sparge.max_time_s or a larger sparge.max_vented",
@@ -478,7 +480,6 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
             .rng
             .with_context(|| format!("{source} has no generator state"))?;
         (
-            config,
             input.state.clone(),
             input.contacts.clone(),
             record,
@@ -486,18 +487,6 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
             super::resumed_provenance(&input.provenance),
         )
     } else {
-        if input.stage != Stage::Settle || input.status != Status::Final {
-            bail!(
-                "{source} is not a settled sample (stage {}, {}): sparge starts from the result of settle",
-                input.stage,
-                input.status.as_str()
-            );
-        }
-        let config = match &options.config {
-            Some(c) => c.clone(),
-            None => config::load_str(&input.config_yaml, &source, &[])?,
-        };
-        super::check_models(&input, &source, &config, false)?;
         if config.sparge.nozzle_mode == NozzleMode::KeptFree {
             check_kept_free(&config, &input, &source)?;
         }
@@ -517,7 +506,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
             word_pos: 0,
         };
         let provenance = child_provenance(config.seed, &options.output, &options.input, &input)?;
-        (config, state, ContactState::default(), record, rng, provenance)
+        (state, ContactState::default(), record, rng, provenance)
     };
     super::check_sparge_memory(&config, state.particles.count_of(ParticleKind::Soil))?;
     let size = &config.bubble.size;
@@ -672,11 +661,8 @@ impl DynamicStage for Run {
             .checkpoint(Stage::Sparge, status, engine, Some(rng), measurements);
         let (center, size) = (self.nozzle_center_m, self.nozzle_size_m);
         let mode = nozzle_mode_name(self.config.sparge.nozzle_mode);
-        let mut sums = Default::default();
-        let written = checkpoint::write_with_held(path, &ckpt, force, |file, all| {
-            record::write_record(all, file, &self.record, center, size, mode)?;
-            sums = all.clone();
-            Ok(())
+        let (written, sums) = checkpoint::write_with_held(path, &ckpt, force, |file, all| {
+            record::write_record(all, file, &self.record, center, size, mode)
         })
         .with_context(|| format!("writing {}", path.display()))?;
         super::write_sidecar(path, status)?;
