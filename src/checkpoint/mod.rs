@@ -183,6 +183,7 @@ pub mod checksum;
 mod layout;
 pub mod lock;
 mod read;
+pub mod settle_state;
 pub mod space;
 pub mod sparge_layout;
 mod summary;
@@ -191,6 +192,7 @@ pub mod verify;
 mod write;
 
 pub use read::{read, read_with_digests};
+pub use settle_state::{SettlePhase, SettleProgress};
 pub use summary::summary;
 /// Dataset and attribute writers for the stages' extra groups (same conventions:
 /// chunked and compressed when large, a `units` attribute).

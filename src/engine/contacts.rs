@@ -1,4 +1,7 @@
 //! Contact slots: one per candidate pair, holding its coefficients and its history.
+//! History restored from a checkpoint (or kept across a change of the particles or
+//! the scene) waits as pending data, by ids, until the next rebuild makes the
+//! slots; it is then attached to them, so every slot is a real contact.
 //! The force law itself is in `physics::contact_law`: every function here that
 //! computes coefficients or forces is generic over its `ContactLaw`, chosen once per
 //! call from the scene's model (`with_contact_law!`), so a contact loop is compiled
@@ -111,16 +114,6 @@ impl<K: Copy> SlotTable<K> {
     /// Indices of the touching slots.
     fn touching_slots(&self) -> impl Iterator<Item = usize> + '_ {
         (0..self.len()).filter(|&k| self.touching[k])
-    }
-
-    fn clear(&mut self) {
-        self.body.clear();
-        self.key.clear();
-        self.touching.clear();
-        self.frictionless.clear();
-        self.normal.clear();
-        self.coefficients.clear();
-        self.history.clear();
     }
 
     #[inline]
@@ -258,35 +251,62 @@ pub struct ContactSlots {
     walls: SlotTable<(u64, u16)>,
     spare_pairs: SlotTable<[u64; 2]>,
     spare_walls: SlotTable<(u64, u16)>,
-    /// False while the slots hold only restored history (no coefficients yet).
-    coefficients_current: bool,
+    /// Contact history waiting for its slots (there are none meanwhile): attached
+    /// by the next rebuild.
+    pending: Option<PendingHistory>,
     /// Per share, the forces it owes to earlier shares this step.
     owed: Vec<Vec<Owed>>,
     /// The wall candidates as slot bodies (workspace of `rebuild`).
     wall_bodies_scratch: Vec<(u32, u32)>,
 }
 
-/// Fills `out` with one slot per candidate `bodies` (sorted by key, as `old` is),
-/// each with `fresh` coefficients: a candidate already in `old` keeps its history
-/// and touching flag, a new one has no history. One merge walk.
-fn merge_slots<K: Ord + Copy>(
-    old: &SlotTable<K>,
-    out: &mut SlotTable<K>,
-    bodies: impl Iterator<Item = (u32, u32)>,
-    key: impl Fn((u32, u32)) -> K,
-    fresh: impl Fn((u32, u32)) -> SlotCoefficients,
-) {
-    out.clear();
-    let mut o = 0;
-    for b in bodies {
-        let k = key(b);
-        while o < old.len() && old.key[o] < k {
-            o += 1;
+/// Contact history restored from a checkpoint, or kept across a change of the
+/// particle set or of the scene, while there are no slots to hold it: by ids, in
+/// the slots' key order, until the next rebuild makes the slots of the refreshed
+/// lists (with fresh coefficients) and attaches each history to its contact's slot.
+#[derive(Debug, Default)]
+struct PendingHistory {
+    /// Keyed [id_j, id_i], as the pair slots are.
+    pairs: Vec<([u64; 2], ContactHistory)>,
+    walls: Vec<((u64, u16), ContactHistory)>,
+}
+
+impl PendingHistory {
+    fn new(history: ContactState) -> Self {
+        let mut pairs: Vec<_> = history
+            .pairs
+            .into_iter()
+            .map(|([lo, hi], h)| ([hi, lo], h))
+            .collect();
+        pairs.sort_unstable_by_key(|&(key, _)| key);
+        let mut walls = history.walls;
+        walls.sort_unstable_by_key(|&(key, _)| key);
+        PendingHistory { pairs, walls }
+    }
+
+    /// Back to a [`ContactState`] (what it was made from, sorted).
+    fn export(&self) -> ContactState {
+        ContactState {
+            pairs: self.pairs.iter().map(|&([hi, lo], h)| ([lo, hi], h)).collect(),
+            walls: self.walls.clone(),
         }
-        if o < old.len() && old.key[o] == k {
-            out.push(b, k, old.touching[o], fresh(b), old.history[o]);
-        } else {
-            out.push(b, k, false, fresh(b), ContactHistory::default());
+    }
+}
+
+/// Gives each slot of `table` whose key has a `pending` history (both sorted by
+/// key) that history: it touches, as it did when the history was taken. One
+/// merge walk.
+fn attach<K: Ord + Copy>(table: &mut SlotTable<K>, pending: &[(K, ContactHistory)]) {
+    let mut p = 0;
+    for k in 0..table.len() {
+        let key = table.key[k];
+        while p < pending.len() && pending[p].0 < key {
+            p += 1;
+        }
+        if p < pending.len() && pending[p].0 == key {
+            table.touching[k] = true;
+            table.history[k] = pending[p].1;
+            p += 1;
         }
     }
 }
@@ -429,32 +449,17 @@ fn merge_range<K: Copy>(
 }
 
 impl ContactSlots {
-    /// Slots holding only the given history, to be matched at the first rebuild.
+    /// No slots yet, and `history` pending until the first rebuild.
     pub fn from_history(history: ContactState) -> Self {
-        let mut slots = ContactSlots::default();
-        let mut pairs: Vec<_> = history
-            .pairs
-            .into_iter()
-            .map(|([lo, hi], h)| ([hi, lo], h))
-            .collect();
-        pairs.sort_unstable_by_key(|&(key, _)| key);
-        // Placeholder coefficients, not a frictionless contact: the history is kept.
-        let placeholder = SlotCoefficients {
-            all: ContactCoefficients::default(),
-            normal: NormalTerms::default(),
-            frictionless: false,
-        };
-        for (key, h) in pairs {
-            slots.pairs.push((0, 0), key, true, placeholder, h);
+        ContactSlots {
+            pending: Some(PendingHistory::new(history)),
+            ..ContactSlots::default()
         }
-        for (key, h) in history.walls {
-            slots.walls.push((0, 0), key, true, placeholder, h);
-        }
-        slots
     }
 
     /// Slots for the refreshed neighbour lists: a pair already listed keeps its slot
-    /// (history, and coefficients unless only restored history was held).
+    /// (coefficients and history); a new one gets fresh coefficients, and the
+    /// pending history of its contact if there is one.
     pub fn rebuild(&mut self, list: &NeighbourList, particles: &Particles, scene: &Scene) {
         with_contact_law!(scene.contacts.model, L => self.rebuild_with::<L>(list, particles, scene))
     }
@@ -470,42 +475,29 @@ impl ContactSlots {
             .extend(list.wall_pairs.iter().map(|&(i, w)| (i, w as u32)));
         std::mem::swap(&mut self.pairs, &mut self.spare_pairs);
         std::mem::swap(&mut self.walls, &mut self.spare_walls);
-        if self.coefficients_current {
-            let pair_order = |(i, j): (u32, u32)| ((j as u64) << 32) | i as u64;
-            let wall_order = |(i, w): (u32, u32)| ((i as u64) << 32) | w as u64;
-            merge_slots_by_body(
-                &self.spare_pairs,
-                &mut self.pairs,
-                &list.pairs,
-                pair_order,
-                pair_key,
-                pair_fresh,
-            );
-            merge_slots_by_body(
-                &self.spare_walls,
-                &mut self.walls,
-                &self.wall_bodies_scratch,
-                wall_order,
-                wall_key,
-                wall_fresh,
-            );
-        } else {
-            merge_slots(
-                &self.spare_pairs,
-                &mut self.pairs,
-                list.pairs.iter().copied(),
-                pair_key,
-                pair_fresh,
-            );
-            merge_slots(
-                &self.spare_walls,
-                &mut self.walls,
-                self.wall_bodies_scratch.iter().copied(),
-                wall_key,
-                wall_fresh,
-            );
+        let pair_order = |(i, j): (u32, u32)| ((j as u64) << 32) | i as u64;
+        let wall_order = |(i, w): (u32, u32)| ((i as u64) << 32) | w as u64;
+        merge_slots_by_body(
+            &self.spare_pairs,
+            &mut self.pairs,
+            &list.pairs,
+            pair_order,
+            pair_key,
+            pair_fresh,
+        );
+        merge_slots_by_body(
+            &self.spare_walls,
+            &mut self.walls,
+            &self.wall_bodies_scratch,
+            wall_order,
+            wall_key,
+            wall_fresh,
+        );
+        // Pending history waited for exactly these slots (there were none before).
+        if let Some(pending) = self.pending.take() {
+            attach(&mut self.pairs, &pending.pairs);
+            attach(&mut self.walls, &pending.walls);
         }
-        self.coefficients_current = true;
     }
 
     /// Slots for the candidates appended to `list` after `pairs_from` / `walls_from`
@@ -531,6 +523,7 @@ impl ContactSlots {
         particles: &Particles,
         scene: &Scene,
     ) {
+        debug_assert!(self.pending.is_none(), "lists appended to before the slots were made");
         let p = particles;
         for &(i, j) in &list.pairs[pairs_from..] {
             let key = [p.id[j as usize], p.id[i as usize]];
@@ -547,6 +540,7 @@ impl ContactSlots {
     /// Drops the slots of removed particles and renumbers the rest (see
     /// `NeighbourList::remove`); history stays with its slot.
     pub fn remove(&mut self, keep: &[bool], new_index: &[u32]) {
+        debug_assert!(self.pending.is_none(), "lists removed from before the slots were made");
         let (kept, renumbered) = (|i: u32| keep[i as usize], |i: u32| new_index[i as usize]);
         self.pairs.retain(
             |(i, j)| kept(i) && kept(j),
@@ -708,6 +702,9 @@ impl ContactSlots {
 
     /// History of the touching contacts, by id (zero for a frictionless one).
     pub fn export(&self) -> ContactState {
+        if let Some(pending) = &self.pending {
+            return pending.export();
+        }
         let (pairs, walls) = (&self.pairs, &self.walls);
         let history = |frictionless: bool, h: &ContactHistory| {
             if frictionless {
@@ -732,8 +729,19 @@ impl ContactSlots {
     }
 
     /// Touching particle–particle contacts per particle index.
-    pub fn touching_counts(&self, n: usize) -> Vec<u32> {
-        let mut counts = vec![0; n];
+    pub fn touching_counts(&self, particles: &Particles) -> Vec<u32> {
+        let mut counts = vec![0; particles.len()];
+        if let Some(pending) = &self.pending {
+            // Ids grow with the index: found by bisection.
+            let index = |id: u64| particles.id.binary_search(&id).ok();
+            for &([hi, lo], _) in &pending.pairs {
+                if let (Some(i), Some(j)) = (index(lo), index(hi)) {
+                    counts[i] += 1;
+                    counts[j] += 1;
+                }
+            }
+            return counts;
+        }
         let t = &self.pairs;
         for k in t.touching_slots() {
             counts[t.body[k].0 as usize] += 1;
@@ -1091,10 +1099,11 @@ mod tests {
     }
 
     /// The merge by bodies (after a rebuild, with two threads splitting it) keeps
-    /// the slots, history and touching flags that the merge by ids keeps, for
-    /// frictional slots (soil–bubble) and frictionless ones (bubble–bubble).
+    /// the slots, history and touching flags that fresh slots given the exported
+    /// history by ids (as after a restore) get, for frictional slots (soil–bubble)
+    /// and frictionless ones (bubble–bubble).
     #[test]
-    fn merging_by_bodies_keeps_what_merging_by_ids_keeps() {
+    fn merging_by_bodies_keeps_what_attaching_pending_history_gives() {
         let mut config = Config::default();
         config.contacts.bubble_bubble.friction = 0.0;
         config.contacts.bubble_bubble.rolling_friction = 0.0;
@@ -1133,7 +1142,7 @@ mod tests {
             "the merge is split"
         );
         pool.install(|| a.rebuild(&list, &p, &scene));
-        b.coefficients_current = false;
+        let mut b = ContactSlots::from_history(b.export());
         b.rebuild(&list, &p, &scene);
         let (x, y) = (&a.pairs, &b.pairs);
         assert_eq!((&x.body, &x.key, &x.touching), (&y.body, &y.key, &y.touching));

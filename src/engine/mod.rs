@@ -223,7 +223,7 @@ impl Engine {
 
     /// Particle–particle contacts currently touching, per particle (coordination).
     pub fn contact_counts(&self) -> Vec<u32> {
-        self.slots.touching_counts(self.state.particles.len())
+        self.slots.touching_counts(&self.state.particles)
     }
 
     /// The phase timers so far, with the current candidate and touching pairs.

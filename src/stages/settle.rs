@@ -9,6 +9,7 @@
 
 use super::driver::{self, DynamicStage, Flow, Limits, MadeWith};
 use super::{child_provenance, refuse_overwrite_run, StageEnd, StageOptions};
+use crate::checkpoint::settle_state::{self, SettlePhase as Phase, SettleProgress, PREPARATION_END_KEY};
 use crate::checkpoint::{self, Stage, Status};
 use crate::config::Config;
 use crate::engine::{Engine, ForceBalance, PhaseTimers};
@@ -54,19 +55,6 @@ pub struct SettleReport {
     pub particles: usize,
     /// Steps of this invocation.
     pub steps_this_run: u64,
-}
-
-/// Measurement key of the settling phase in periodic checkpoints (0 preparation, 1 final).
-pub const PHASE_KEY: &str = "settle_phase";
-
-/// Measurement key of the time the preparation phase ended, s.
-pub const PREPARATION_END_KEY: &str = "preparation_end_time_s";
-
-/// Settling with the preparation friction, then with the contact table's.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Phase {
-    Preparation = 0,
-    Final = 1,
 }
 
 /// The settling scene of a phase: in preparation, soil–soil and soil–wall contacts
@@ -154,25 +142,18 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         bail!("{} holds no soil grains to settle", options.input.display());
     }
     let r_min = state.particles.radius_m.iter().cloned().fold(f64::MAX, f64::min);
-    let phase = if options.resume {
-        input.measurements.get(PHASE_KEY).map_or(Phase::Final, |&p| {
-            if p == 0.0 {
-                Phase::Preparation
-            } else {
-                Phase::Final
-            }
-        })
-    } else if config.settle.preparation.is_some() {
-        Phase::Preparation
+    let progress = if options.resume {
+        SettleProgress::from_measurements(&input.measurements).map_err(|e| anyhow::anyhow!("{source}: {e}"))?
     } else {
-        Phase::Final
+        SettleProgress {
+            phase: match config.settle.preparation {
+                Some(_) => Phase::Preparation,
+                None => Phase::Final,
+            },
+            preparation_end_s: None,
+        }
     };
-    let preparation_end_s = if options.resume {
-        input.measurements.get(PREPARATION_END_KEY).copied()
-    } else {
-        None
-    };
-    let scene = scene_for(&config, phase, r_min);
+    let scene = scene_for(&config, progress.phase, r_min);
     let (mut engine, made_with) = driver::start(
         options,
         &config,
@@ -189,8 +170,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         min_steps: (config.settle.min_time_s / dt).ceil() as u64,
         config,
         r_min,
-        phase,
-        preparation_end_s,
+        progress,
         balance: ForceBalance::default(),
         converged: false,
         result: BTreeMap::new(),
@@ -225,9 +205,8 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
 struct Settling {
     config: Config,
     r_min: f64,
-    phase: Phase,
-    /// When the preparation phase ended, s.
-    preparation_end_s: Option<f64>,
+    /// The phase, and when the preparation ended (what periodic checkpoints hold).
+    progress: SettleProgress,
     /// No stop before this step.
     min_steps: u64,
     /// The last measured force balance.
@@ -251,19 +230,21 @@ impl DynamicStage for Settling {
         self.balance = b;
         bar.set_message(format!("ratio {:.2e}", b.ratio()));
         let s = &self.config.settle;
-        let limit = match (&s.preparation, self.phase) {
+        let limit = match (&s.preparation, self.progress.phase) {
             (Some(prep), Phase::Preparation) => prep.ratio_limit,
             _ => s.ratio_limit,
         };
         if engine.state.step >= self.min_steps && b.ratio() < limit {
-            if self.phase == Phase::Final {
+            if self.progress.phase == Phase::Final {
                 self.converged = true;
                 return Flow::Stop;
             }
             // Prepared: restore the table's friction and settle again.
-            self.phase = Phase::Final;
-            self.preparation_end_s = Some(engine.state.time_s);
-            engine.set_scene(scene_for(&self.config, self.phase, self.r_min));
+            self.progress = SettleProgress {
+                phase: Phase::Final,
+                preparation_end_s: Some(engine.state.time_s),
+            };
+            engine.set_scene(scene_for(&self.config, Phase::Final, self.r_min));
         }
         Flow::Continue
     }
@@ -276,12 +257,15 @@ impl DynamicStage for Settling {
         let s = &self.config.settle;
         let mut m = measure_sample(engine, &self.config);
         m.insert("mechanical_ratio".into(), self.balance.ratio());
-        m.insert("converged".into(), if self.converged { 1.0 } else { 0.0 });
+        m.insert(
+            settle_state::CONVERGED_KEY.into(),
+            settle_state::converged_code(self.converged),
+        );
         m.insert("ratio_limit".into(), s.ratio_limit);
         if let Some(prep) = &s.preparation {
             m.insert("preparation_friction".into(), prep.friction);
             m.insert("preparation_rolling_friction".into(), prep.rolling_friction);
-            if let Some(t) = self.preparation_end_s {
+            if let Some(t) = self.progress.preparation_end_s {
                 m.insert(PREPARATION_END_KEY.into(), t);
             }
         }
@@ -291,13 +275,7 @@ impl DynamicStage for Settling {
     fn write(&mut self, engine: &Engine, path: &Path, status: Status, force: bool) -> anyhow::Result<()> {
         let measurements = match status {
             Status::Final => self.result.clone(),
-            _ => {
-                let mut phase = BTreeMap::from([(PHASE_KEY.to_string(), self.phase as u8 as f64)]);
-                if let Some(t) = self.preparation_end_s {
-                    phase.insert(PREPARATION_END_KEY.to_string(), t);
-                }
-                phase
-            }
+            Status::Periodic => self.progress.to_measurements(),
         };
         let checkpoint = self
             .made_with

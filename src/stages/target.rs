@@ -83,7 +83,7 @@ fn report_of(path: &Path, c: &checkpoint::Checkpoint) -> SettleReport {
     let m = &c.measurements;
     SettleReport {
         output: path.to_path_buf(),
-        converged: m.get("converged") == Some(&1.0),
+        converged: crate::checkpoint::settle_state::converged(m),
         ratio: m.get("mechanical_ratio").copied().unwrap_or(f64::NAN),
         steps: c.state.step,
         time_s: c.state.time_s,
