@@ -34,12 +34,20 @@ pub const FIXED: &str = "fixed";
 
 pub const CONTACTS: &str = "contacts";
 pub const PAIR_IDS: &str = "pair_ids";
-pub const PAIR_SHEAR: &str = "pair_shear_force_n";
-pub const PAIR_ROLLING: &str = "pair_rolling_moment_n_m";
+/// Prefix of the particle–particle history datasets: one per field of the
+/// contact model's history ([`history_dataset`]).
+pub const PAIR_HISTORY: &str = "pair_";
 pub const WALL_PARTICLE_IDS: &str = "wall_particle_ids";
 pub const WALL_INDEX: &str = "wall_index";
-pub const WALL_SHEAR: &str = "wall_shear_force_n";
-pub const WALL_ROLLING: &str = "wall_rolling_moment_n_m";
+/// Prefix of the particle–wall history datasets.
+pub const WALL_HISTORY: &str = "wall_";
+
+/// The dataset of `/contacts` holding history field `field` of the contact model
+/// (`ContactLaw::HISTORY`) for the contacts of `prefix` ([`PAIR_HISTORY`] or
+/// [`WALL_HISTORY`]): `pair_shear_force_n`, … (docs/CHECKPOINT.md).
+pub fn history_dataset(prefix: &str, field: &crate::physics::contact_law::HistoryField) -> String {
+    format!("{prefix}{}", field.name)
+}
 
 pub const WALLS: &str = "walls";
 pub const NAME: &str = "name";

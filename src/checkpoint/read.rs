@@ -132,22 +132,21 @@ pub fn read_with_digests(path: &Path) -> Result<(Checkpoint, Digests), Checkpoin
         .copied()
         .unwrap_or(0);
     let pair_ids: Vec<u64> = r.array(&g, l::CONTACTS, l::PAIR_IDS, Some(&[m, 2]))?;
-    let histories = |shear, rolling, count| -> Result<Vec<ContactHistory>, CheckpointError> {
-        let shear = r.vec3s(&g, l::CONTACTS, shear, count)?;
-        let rolling = r.vec3s(&g, l::CONTACTS, rolling, count)?;
-        Ok(shear
-            .into_iter()
-            .zip(rolling)
-            .map(|(shear_force_n, rolling_moment_n_m)| ContactHistory {
-                shear_force_n,
-                rolling_moment_n_m,
-            })
-            .collect())
+    // One dataset per history field of the contact model (`ContactLaw::HISTORY`).
+    let histories = |prefix, count| -> Result<Vec<ContactHistory>, CheckpointError> {
+        let mut vectors = vec![[Vec3::ZERO; ContactHistory::VECTORS]; count];
+        for (k, field) in models.contact.history().iter().enumerate() {
+            let name = l::history_dataset(prefix, field);
+            for (v, x) in vectors.iter_mut().zip(r.vec3s(&g, l::CONTACTS, &name, count)?) {
+                v[k] = x;
+            }
+        }
+        Ok(vectors.into_iter().map(ContactHistory::from_vectors).collect())
     };
     let pairs: Vec<([u64; 2], ContactHistory)> = pair_ids
         .chunks_exact(2)
         .map(|c| [c[0], c[1]])
-        .zip(histories(l::PAIR_SHEAR, l::PAIR_ROLLING, m)?)
+        .zip(histories(l::PAIR_HISTORY, m)?)
         .collect();
     let wall_ids: Vec<u64> = r.array(&g, l::CONTACTS, l::WALL_PARTICLE_IDS, None)?;
     let k = wall_ids.len();
@@ -155,7 +154,7 @@ pub fn read_with_digests(path: &Path) -> Result<(Checkpoint, Digests), Checkpoin
     let wall_contacts: Vec<((u64, u16), ContactHistory)> = wall_ids
         .into_iter()
         .zip(wall_index)
-        .zip(histories(l::WALL_SHEAR, l::WALL_ROLLING, k)?)
+        .zip(histories(l::WALL_HISTORY, k)?)
         .collect();
     check_contact_keys(
         pairs.iter().map(|(k, _)| *k),

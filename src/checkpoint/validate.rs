@@ -125,16 +125,20 @@ pub(super) fn contents(c: &Checkpoint) -> Result<(), String> {
         return Err(why);
     }
     let known = |id: u64| p.id.binary_search(&id).is_ok();
-    let finite = |shear_dataset: &str, row: usize, h: &crate::physics::contact_law::ContactHistory| {
-        if h.shear_force_n.is_finite() && h.rolling_moment_n_m.is_finite() {
-            return Ok(());
+    // The datasets of the contact model's history, one per field it declares.
+    let fields = c.models.contact.history();
+    let finite = |prefix: &str, row: usize, h: &crate::physics::contact_law::ContactHistory| {
+        for (v, field) in h.vectors().into_iter().zip(fields) {
+            if !v.is_finite() {
+                return Err(format!(
+                    "/{}/{} row {row} = {}: not finite",
+                    l::CONTACTS,
+                    l::history_dataset(prefix, field),
+                    row3(v)
+                ));
+            }
         }
-        Err(format!(
-            "/{}/{shear_dataset} row {row} = {}, rolling {}: not finite",
-            l::CONTACTS,
-            row3(h.shear_force_n),
-            row3(h.rolling_moment_n_m)
-        ))
+        Ok(())
     };
     for (row, ([a, b], h)) in c.contacts.pairs.iter().enumerate() {
         if let Some(id) = [*a, *b].into_iter().find(|&id| !known(id)) {
@@ -144,7 +148,7 @@ pub(super) fn contents(c: &Checkpoint) -> Result<(), String> {
                 l::PAIR_IDS
             ));
         }
-        finite(l::PAIR_SHEAR, row, h)?;
+        finite(l::PAIR_HISTORY, row, h)?;
     }
     for (row, ((id, _), h)) in c.contacts.walls.iter().enumerate() {
         if !known(*id) {
@@ -154,7 +158,7 @@ pub(super) fn contents(c: &Checkpoint) -> Result<(), String> {
                 l::WALL_PARTICLE_IDS
             ));
         }
-        finite(l::WALL_SHEAR, row, h)?;
+        finite(l::WALL_HISTORY, row, h)?;
     }
     for (name, &v) in &c.measurements {
         if !v.is_finite() {

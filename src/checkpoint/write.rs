@@ -6,7 +6,7 @@ use super::checksum::{Digests, Element};
 use super::layout as l;
 use super::{Checkpoint, CheckpointError, SCHEMA_VERSION};
 use crate::math::Vec3;
-use crate::physics::contact_law::ContactHistory;
+use crate::physics::contact_law::{ContactHistory, HistoryField};
 use crate::scene::{Wall, WallShape};
 use hdf5::types::VarLenUnicode;
 use hdf5::{Group, H5Type, Location};
@@ -235,9 +235,12 @@ fn finite3(value: Vec3, what: impl FnOnce() -> String) -> Result<(), Problem> {
     }
 }
 
-fn finite_history(h: &ContactHistory, what: impl Fn() -> String) -> Result<(), Problem> {
-    finite3(h.shear_force_n, || format!("shear force of {}", what()))?;
-    finite3(h.rolling_moment_n_m, || format!("rolling moment of {}", what()))
+/// The vectors of `h` the contact model keeps (`fields`, its `ContactLaw::HISTORY`).
+fn finite_history(h: &ContactHistory, fields: &[HistoryField], what: impl Fn() -> String) -> Result<(), Problem> {
+    for (v, field) in h.vectors().into_iter().zip(fields) {
+        finite3(v, || format!("{} of {}", field.name, what()))?;
+    }
+    Ok(())
 }
 
 /// Checks that the checkpoint can be written and read back: every value finite,
@@ -267,11 +270,12 @@ pub(super) fn validate(ckpt: &Checkpoint) -> Result<(), Problem> {
         ckpt.walls.len(),
     )
     .map_err(Problem::Invalid)?;
+    let fields = ckpt.models.contact.history();
     for ([a, b], h) in &c.pairs {
-        finite_history(h, || format!("contact {a}–{b}"))?;
+        finite_history(h, fields, || format!("contact {a}–{b}"))?;
     }
     for ((id, w), h) in &c.walls {
-        finite_history(h, || format!("contact of particle {id} with wall {w}"))?;
+        finite_history(h, fields, || format!("contact of particle {id} with wall {w}"))?;
     }
     for w in &ckpt.walls {
         let (_, point_m, normal, box_max_m) = wall_fields(w);
@@ -451,38 +455,22 @@ fn write_layout(file: &hdf5::File, ckpt: &Checkpoint, sums: &mut Digests) -> hdf
     let pair_ids =
         Array2::from_shape_vec((c.pairs.len(), 2), c.pairs.iter().flat_map(|(k, _)| *k).collect())?;
     dataset(sums, &g, l::PAIR_IDS, pair_ids.view(), None)?;
-    vec3_dataset(
-        sums,
-        &g,
-        l::PAIR_SHEAR,
-        c.pairs.iter().map(|(_, h)| h.shear_force_n),
-        "N",
-    )?;
-    vec3_dataset(
-        sums,
-        &g,
-        l::PAIR_ROLLING,
-        c.pairs.iter().map(|(_, h)| h.rolling_moment_n_m),
-        "N m",
-    )?;
+    // One dataset per history field the contact model declares.
+    let history = ckpt.models.contact.history();
+    for (k, field) in history.iter().enumerate() {
+        let name = l::history_dataset(l::PAIR_HISTORY, field);
+        let values = c.pairs.iter().map(|(_, h)| h.vectors()[k]);
+        vec3_dataset(sums, &g, &name, values, field.unit)?;
+    }
     let ids: Vec<u64> = c.walls.iter().map(|((id, _), _)| *id).collect();
     dataset(sums, &g, l::WALL_PARTICLE_IDS, ids.as_slice().into(), None)?;
     let index: Vec<u16> = c.walls.iter().map(|((_, w), _)| *w).collect();
     dataset(sums, &g, l::WALL_INDEX, index.as_slice().into(), None)?;
-    vec3_dataset(
-        sums,
-        &g,
-        l::WALL_SHEAR,
-        c.walls.iter().map(|(_, h)| h.shear_force_n),
-        "N",
-    )?;
-    vec3_dataset(
-        sums,
-        &g,
-        l::WALL_ROLLING,
-        c.walls.iter().map(|(_, h)| h.rolling_moment_n_m),
-        "N m",
-    )?;
+    for (k, field) in history.iter().enumerate() {
+        let name = l::history_dataset(l::WALL_HISTORY, field);
+        let values = c.walls.iter().map(|(_, h)| h.vectors()[k]);
+        vec3_dataset(sums, &g, &name, values, field.unit)?;
+    }
 
     let g = file.create_group(l::WALLS)?;
     let names = ckpt

@@ -93,7 +93,9 @@ impl std::fmt::Display for ContactModel {
 }
 
 /// One vector a contact law keeps per contact between steps, as a checkpoint
-/// stores it (`/contacts/pair_{name}` and `/contacts/wall_{name}`, docs/CHECKPOINT.md).
+/// stores it (`/contacts/pair_{name}` and `/contacts/wall_{name}`, docs/CHECKPOINT.md):
+/// the checkpoint's writer and reader take the datasets from the law's
+/// [`ContactLaw::HISTORY`], so a law declares its history there once.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct HistoryField {
     /// Dataset name after the `pair_` / `wall_` prefix.
@@ -109,7 +111,10 @@ pub struct HistoryField {
 pub trait ContactLaw {
     /// Its name in configurations and checkpoints (the variant in snake_case).
     const NAME: &'static str;
-    /// The history it keeps per contact, in [`ContactHistory`]'s field order.
+    /// The history it keeps per contact: field k names
+    /// `ContactHistory::vectors()[k]` (at most [`ContactHistory::VECTORS`]; the
+    /// ones past its length stay zero). The checkpoint stores one dataset per
+    /// field, named after it.
     const HISTORY: &'static [HistoryField];
 
     /// Coefficients of a contact between body i and body j (`None` for a wall;
@@ -407,6 +412,26 @@ pub struct ContactHistory {
     pub rolling_moment_n_m: Vec3,
 }
 
+impl ContactHistory {
+    /// How many vectors it holds: a law keeps at most this many
+    /// ([`ContactLaw::HISTORY`] names the ones it keeps, the first of these).
+    pub const VECTORS: usize = 2;
+
+    /// Its vectors in field order, the order of a law's [`ContactLaw::HISTORY`]
+    /// (what a checkpoint stores, one dataset per declared field).
+    pub fn vectors(&self) -> [Vec3; Self::VECTORS] {
+        [self.shear_force_n, self.rolling_moment_n_m]
+    }
+
+    /// Inverse of [`ContactHistory::vectors`].
+    pub fn from_vectors([shear_force_n, rolling_moment_n_m]: [Vec3; Self::VECTORS]) -> Self {
+        ContactHistory {
+            shear_force_n,
+            rolling_moment_n_m,
+        }
+    }
+}
+
 /// Force and moment on body i from one contact this step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ContactOutcome {
@@ -533,6 +558,25 @@ mod tests {
             relative_velocity_m_s: v,
             relative_angular_velocity_rad_s: w,
         }
+    }
+
+    /// Every model's history fits [`ContactHistory`], under distinct names (one
+    /// checkpoint dataset each), and the vectors read back as written.
+    #[test]
+    fn every_declared_history_fits_the_contact_history() {
+        for model in ContactModel::ALL {
+            let fields = model.history();
+            assert!(!fields.is_empty() && fields.len() <= ContactHistory::VECTORS, "{model}");
+            let mut names: Vec<_> = fields.iter().map(|f| f.name).collect();
+            names.sort_unstable();
+            names.dedup();
+            assert_eq!(names.len(), fields.len(), "{model}: names repeat");
+        }
+        let h = ContactHistory {
+            shear_force_n: Vec3::new(1.0, 2.0, 3.0),
+            rolling_moment_n_m: Vec3::new(4.0, 5.0, 6.0),
+        };
+        assert_eq!(ContactHistory::from_vectors(h.vectors()), h);
     }
 
     #[test]
