@@ -118,13 +118,24 @@ mod tests {
                 preparation_end_s: Some(1.25),
             },
         ] {
-            assert_eq!(SettleProgress::from_measurements(&progress.to_measurements()), Ok(progress));
+            assert_eq!(
+                SettleProgress::from_measurements(&progress.to_measurements()),
+                Ok(progress)
+            );
         }
         let old = SettleProgress::from_measurements(&BTreeMap::new()).unwrap();
         assert_eq!(old.phase, SettlePhase::Final, "files before phases were recorded");
         let bad = BTreeMap::from([(PHASE_KEY.to_string(), 0.5)]);
-        assert!(SettleProgress::from_measurements(&bad).unwrap_err().contains("0.5"));
-        assert!(converged(&BTreeMap::from([(CONVERGED_KEY.to_string(), converged_code(true))])));
-        assert!(!converged(&BTreeMap::from([(CONVERGED_KEY.to_string(), converged_code(false))])));
+        assert!(SettleProgress::from_measurements(&bad)
+            .unwrap_err()
+            .contains("0.5"));
+        assert!(converged(&BTreeMap::from([(
+            CONVERGED_KEY.to_string(),
+            converged_code(true)
+        )])));
+        assert!(!converged(&BTreeMap::from([(
+            CONVERGED_KEY.to_string(),
+            converged_code(false)
+        )])));
     }
 }

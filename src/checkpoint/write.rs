@@ -236,7 +236,11 @@ fn finite3(value: Vec3, what: impl FnOnce() -> String) -> Result<(), Problem> {
 }
 
 /// The vectors of `h` the contact model keeps (`fields`, its `ContactLaw::HISTORY`).
-fn finite_history(h: &ContactHistory, fields: &[HistoryField], what: impl Fn() -> String) -> Result<(), Problem> {
+fn finite_history(
+    h: &ContactHistory,
+    fields: &[HistoryField],
+    what: impl Fn() -> String,
+) -> Result<(), Problem> {
     for (v, field) in h.vectors().into_iter().zip(fields) {
         finite3(v, || format!("{} of {}", field.name, what()))?;
     }

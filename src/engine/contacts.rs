@@ -117,7 +117,14 @@ impl<K: Copy> SlotTable<K> {
     }
 
     #[inline]
-    fn push(&mut self, body: (u32, u32), key: K, touching: bool, c: SlotCoefficients, history: ContactHistory) {
+    fn push(
+        &mut self,
+        body: (u32, u32),
+        key: K,
+        touching: bool,
+        c: SlotCoefficients,
+        history: ContactHistory,
+    ) {
         self.body.push(body);
         self.key.push(key);
         self.touching.push(touching);
@@ -468,7 +475,8 @@ impl ContactSlots {
         let p = particles;
         let pair_key = |(i, j): (u32, u32)| [p.id[j as usize], p.id[i as usize]];
         let wall_key = |(i, w): (u32, u32)| (p.id[i as usize], w as u16);
-        let pair_fresh = |(i, j): (u32, u32)| SlotCoefficients::of::<L>(pair_coefficients::<L>(i, j, p, scene));
+        let pair_fresh =
+            |(i, j): (u32, u32)| SlotCoefficients::of::<L>(pair_coefficients::<L>(i, j, p, scene));
         let wall_fresh = |(i, _): (u32, u32)| SlotCoefficients::of::<L>(wall_coefficients::<L>(i, p, scene));
         self.wall_bodies_scratch.clear();
         self.wall_bodies_scratch
@@ -523,7 +531,10 @@ impl ContactSlots {
         particles: &Particles,
         scene: &Scene,
     ) {
-        debug_assert!(self.pending.is_none(), "lists appended to before the slots were made");
+        debug_assert!(
+            self.pending.is_none(),
+            "lists appended to before the slots were made"
+        );
         let p = particles;
         for &(i, j) in &list.pairs[pairs_from..] {
             let key = [p.id[j as usize], p.id[i as usize]];
@@ -533,14 +544,18 @@ impl ContactSlots {
         for &(i, w) in &list.wall_pairs[walls_from..] {
             let key = (p.id[i as usize], w);
             let c = SlotCoefficients::of::<L>(wall_coefficients::<L>(i, p, scene));
-            self.walls.push((i, w as u32), key, false, c, ContactHistory::default());
+            self.walls
+                .push((i, w as u32), key, false, c, ContactHistory::default());
         }
     }
 
     /// Drops the slots of removed particles and renumbers the rest (see
     /// `NeighbourList::remove`); history stays with its slot.
     pub fn remove(&mut self, keep: &[bool], new_index: &[u32]) {
-        debug_assert!(self.pending.is_none(), "lists removed from before the slots were made");
+        debug_assert!(
+            self.pending.is_none(),
+            "lists removed from before the slots were made"
+        );
         let (kept, renumbered) = (|i: u32| keep[i as usize], |i: u32| new_index[i as usize]);
         self.pairs.retain(
             |(i, j)| kept(i) && kept(j),

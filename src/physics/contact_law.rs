@@ -566,7 +566,10 @@ mod tests {
     fn every_declared_history_fits_the_contact_history() {
         for model in ContactModel::ALL {
             let fields = model.history();
-            assert!(!fields.is_empty() && fields.len() <= ContactHistory::VECTORS, "{model}");
+            assert!(
+                !fields.is_empty() && fields.len() <= ContactHistory::VECTORS,
+                "{model}"
+            );
             let mut names: Vec<_> = fields.iter().map(|f| f.name).collect();
             names.sort_unstable();
             names.dedup();

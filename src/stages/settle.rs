@@ -143,7 +143,8 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     }
     let r_min = state.particles.radius_m.iter().cloned().fold(f64::MAX, f64::min);
     let progress = if options.resume {
-        SettleProgress::from_measurements(&input.measurements).map_err(|e| anyhow::anyhow!("{source}: {e}"))?
+        SettleProgress::from_measurements(&input.measurements)
+            .map_err(|e| anyhow::anyhow!("{source}: {e}"))?
     } else {
         SettleProgress {
             phase: match config.settle.preparation {
