@@ -4,11 +4,11 @@
 //! A cone of half-angle α holding 90 % of the passages: lateral slopes uniform in
 //! `±tan α / 0.9`, so the 90 % quantile of `|x|` at height h is `h tan α`.
 
-mod analyze_support;
+mod support;
 
-use analyze_support::{rng, Synthetic};
 use rand::Rng;
 use sparge_pipe::analyze::{self, AnalyzeOptions, SpargeResult};
+use support::synthetic::{rng, Synthetic};
 
 fn bubbles(slopes: Vec<f64>, x0: Vec<f64>) -> Synthetic {
     let n = slopes.len();

@@ -6,11 +6,11 @@
 //! open inherits the lock and makes later opens fail ("unable to lock file"). The
 //! tests here therefore run one at a time under [`SERIAL`].
 
-mod analyze_support;
+mod support;
 
-use analyze_support::{check_figures, plume};
 use sparge_pipe::analyze::plot;
 use std::sync::Mutex;
+use support::synthetic::{check_figures, plume};
 
 static SERIAL: Mutex<()> = Mutex::new(());
 

@@ -3,17 +3,16 @@
 //! title) give what the data say; the figure options (size, DPI, text scale) reach
 //! the files.
 
-mod analyze_support;
-mod sparge_support;
+mod support;
 
-use analyze_support::{plume, png_size};
 use sparge_pipe::analyze::plot::{
     alpha_label, histogram_bars, roi_markers, scene_lines, transient_note, FigureStyle,
 };
 use sparge_pipe::analyze::sweep::{axis_label, split_by_steady, SweepEntry};
 use sparge_pipe::analyze::{self, AnalyzeOptions, SpargeResult};
+use support::synthetic::{plume, png_size};
 
-fn analysed(s: &analyze_support::Synthetic) -> (SpargeResult, analyze::Analysis) {
+fn analysed(s: &support::synthetic::Synthetic) -> (SpargeResult, analyze::Analysis) {
     let tmp = tempfile::tempdir().unwrap();
     let p = tmp.path().join("r.h5");
     s.write(&p);
@@ -103,15 +102,15 @@ fn captions_counts_and_the_transient_flag_follow_the_data() {
 #[test]
 fn the_side_view_draws_the_water_and_bed_surfaces_of_the_file() {
     let dir = tempfile::tempdir().unwrap();
-    let config = sparge_support::scene_config();
-    let settled = sparge_support::make_settled(dir.path(), &config);
+    let config = support::sparge::scene_config();
+    let settled = support::sparge::make_settled(dir.path(), &config);
     let out = dir.path().join("sparge.h5");
-    sparge_support::run_to_end(&sparge_support::options(&settled, &out, None));
+    support::sparge::run_to_end(&support::sparge::options(&settled, &out, None));
     let r = SpargeResult::open(&out).unwrap();
     let a = analyze::analyze(&r, &AnalyzeOptions::default());
     let lines = scene_lines(&a);
     assert_eq!(lines[0].0, "water surface");
-    assert_eq!(lines[0].1, sparge_support::SURFACE_Z_M);
+    assert_eq!(lines[0].1, support::sparge::SURFACE_Z_M);
     let ckpt = sparge_pipe::checkpoint::read(&out).unwrap();
     let soil_top = (0..ckpt.state.particles.id.len())
         .filter(|&i| ckpt.state.particles.kind[i] == sparge_pipe::particles::ParticleKind::Soil)

@@ -2,10 +2,10 @@
 //! and the HDF5 hold the numbers, and a missing dataset is a clear error. (The CLI and
 //! the sweep are in `analyze_cli.rs`.)
 
-mod analyze_support;
+mod support;
 
-use analyze_support::{check_figures, plume};
 use sparge_pipe::analyze::{self, plot, AnalyzeOptions};
+use support::synthetic::{check_figures, plume};
 
 #[test]
 fn one_result_writes_tables_hdf5_and_valid_pngs() {

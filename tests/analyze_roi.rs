@@ -2,11 +2,11 @@
 //! statistical error and the KS/AD tests accept it; a uniform sample is rejected;
 //! histogram counts add up; flux units checked by hand.
 
-mod analyze_support;
+mod support;
 
-use analyze_support::{gauss, rng, Synthetic};
 use rand::Rng;
 use sparge_pipe::analyze::{self, AnalyzeOptions, SpargeResult};
+use support::synthetic::{gauss, rng, Synthetic};
 
 fn analyze_synthetic(s: &Synthetic, opt: &AnalyzeOptions) -> analyze::Analysis {
     let dir = tempfile::tempdir().unwrap();

@@ -2,12 +2,12 @@
 //! exit rate levels off, accumulation in the box is reported as no steady state, and
 //! rise times are exit minus injection.
 
-mod analyze_support;
+mod support;
 
-use analyze_support::{rng, Synthetic};
 use rand::Rng;
 use sparge_pipe::analyze::timing::{analyze_time, TimeOptions, WindowSource};
 use sparge_pipe::analyze::SpargeResult;
+use support::synthetic::{rng, Synthetic};
 
 fn read(s: &Synthetic) -> SpargeResult {
     let dir = tempfile::tempdir().unwrap();

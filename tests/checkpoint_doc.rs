@@ -5,14 +5,14 @@
 //! table's units column, and each measurement's unit (`/measurement_units`) with the
 //! measurements table's.
 
-mod sparge_support;
+mod support;
 
 use sparge_pipe::config::PreparationFriction;
 use sparge_pipe::stages::settle::{settle, SettleEnd, SettleOptions};
 use sparge_pipe::stages::sparge::{sparge, SpargeEnd};
-use sparge_support::{make_settled, options, run_to_end, scene_config};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use support::sparge::{make_settled, options, run_to_end, scene_config};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 enum Kind {
@@ -159,7 +159,7 @@ fn files(dir: &Path) -> Vec<PathBuf> {
     });
     // A sampling box in the thin bed, so that porosity is measured.
     config.settle.sampling_margin_radii = 1.0;
-    let config = sparge_support::checked(config);
+    let config = support::sparge::checked(config);
     let settled = make_settled(dir, &config);
     let settle_paused = SettleOptions {
         input: dir.join("packed.h5"),

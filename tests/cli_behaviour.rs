@@ -12,7 +12,7 @@
 mod support;
 
 use std::path::Path;
-use support::{assert_same_state, read, small_config, sparge, write_config};
+use support::{binary::*, bits::*, pipeline::*};
 
 /// A quick pipeline: 100 grains, 0.05 s of settling (about 7,500 steps); the
 /// sampling margin is one radius so that the shallow bed has a sampling box.
@@ -29,7 +29,7 @@ fn quick_pipeline(dir: &Path) {
 /// file's bytes are unchanged; with `--force` the command succeeds.
 #[test]
 fn existing_output_is_not_overwritten_without_force() {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
     quick_pipeline(dir);
     sparge(dir, &["pack", "--config", "pipe.yaml", "-o", "pack.h5"]).expect_ok("first pack");
@@ -94,7 +94,7 @@ fn existing_output_is_not_overwritten_without_force() {
 /// starts `error: FILE:LINE: KEY` and contains `expected`, and no output (file or
 /// directory) is created.
 fn check_bad_config(yaml: &str, line: usize, key: &str, expected: &str) {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
     write_config(dir, "bad.yaml", yaml);
     for args in [
@@ -146,7 +146,7 @@ fn negative_radius_is_a_one_line_error_and_writes_nothing() {
 /// one uninterrupted run. Tolerance: zero (bit equality).
 #[test]
 fn wall_time_limit_pauses_with_a_periodic_checkpoint_that_resumes() {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
     quick_pipeline(dir);
     sparge(dir, &["pack", "--config", "pipe.yaml", "-o", "pack.h5"]).expect_ok("pack");
@@ -211,11 +211,11 @@ fn wall_time_limit_pauses_with_a_periodic_checkpoint_that_resumes() {
 /// continues from it. The run would otherwise last 1000 simulated seconds.
 #[test]
 fn sigterm_pauses_a_running_stage_with_a_periodic_checkpoint() {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
     quick_pipeline(dir);
     sparge(dir, &["pack", "--config", "pipe.yaml", "-o", "pack.h5"]).expect_ok("pack");
-    let mut child = std::process::Command::new(support::BIN)
+    let mut child = std::process::Command::new(support::binary::BIN)
         .args([
             "settle",
             "pack.h5",
@@ -305,7 +305,7 @@ fn sigterm_pauses_a_running_stage_with_a_periodic_checkpoint() {
 /// (pack.h5 keeps its bytes, settle.h5 records the new key).
 #[test]
 fn run_skips_up_to_date_stages_and_reruns_only_settle_after_a_settle_key_changes() {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
     quick_pipeline(dir);
     let first = sparge(dir, &["run", "--config", "pipe.yaml"]).expect_ok("first run");
@@ -386,7 +386,7 @@ fn run_skips_up_to_date_stages_and_reruns_only_settle_after_a_settle_key_changes
 /// the mismatch.
 #[test]
 fn inspect_prints_stage_counts_porosity_and_provenance() {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
     quick_pipeline(dir);
     sparge(dir, &["run", "--config", "pipe.yaml"]).expect_ok("run");
@@ -440,7 +440,7 @@ fn inspect_prints_stage_counts_porosity_and_provenance() {
 /// clear error naming the variable and what it takes, before anything runs.
 #[test]
 fn a_bad_share_size_in_the_environment_is_a_clear_error() {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     for bad in ["0", "many", "-5"] {
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_sparge-pipe"))
             .args(["inspect", "missing.h5"])

@@ -3,11 +3,12 @@
 //! with one line naming the attribute, and a file written before they were recorded
 //! reads as the defaults, the only models there were.
 
-mod hostile;
+mod support;
 
-use hostile::Expect::*;
-use hostile::*;
 use std::path::Path;
+use support::hostile::Expect::*;
+use support::hostile::*;
+use support::{binary::*, h5::*};
 
 /// A pack result of the demo pipeline in `dir` (a second or so).
 fn pack(dir: &Path) -> std::path::PathBuf {

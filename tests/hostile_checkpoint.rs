@@ -5,11 +5,12 @@
 //! refused naming the dataset, row and value (or the checksum), before any work;
 //! `--verify` must say what to rerun. One line per case.
 
-mod hostile;
+mod support;
 
-use hostile::Expect::*;
-use hostile::*;
 use std::path::Path;
+use support::hostile::Expect::*;
+use support::hostile::*;
+use support::{binary::*, h5::*};
 
 /// A damage done to a copy of a fixture.
 type Tamper = fn(&Path);

@@ -1,14 +1,12 @@
 //! Hostile command-line values (issue 15, catalogue part 1): durations that are not
 //! durations, analysis options the data cannot honour, soils whose pack would not
 //! fit in memory. Each case is one line: arguments and the exact outcome; none may
-//! panic or abort (`tests/hostile/mod.rs` checks the exit status and stderr).
+//! panic or abort (`tests/support/hostile.rs` checks the exit status and stderr).
 
-#[path = "analyze_support/mod.rs"]
-mod analyze_support;
-mod hostile;
+mod support;
 
-use hostile::Expect::*;
-use hostile::{fixtures, run_table, run_table_env, Case};
+use support::hostile::Expect::*;
+use support::hostile::{fixtures, run_table, run_table_env, Case};
 
 /// Durations, thread counts and intervals given on the command line.
 const CLI_VALUES: &[Case] = &[
@@ -153,7 +151,7 @@ const ANALYZE: &[Case] = &[
 fn analyze_options_outside_the_data_are_refused() {
     let dir = fixtures();
     if !dir.join("plume.h5").exists() {
-        analyze_support::plume(3, 0.1, "").write(&dir.join("plume.h5"));
+        support::synthetic::plume(3, 0.1, "").write(&dir.join("plume.h5"));
     }
     run_table(dir, ANALYZE);
 }

@@ -4,11 +4,12 @@
 //! the nozzle, walls inside the bed, an empty file). Each case is one line with its
 //! exact outcome; none may panic.
 
-mod hostile;
+mod support;
 
-use hostile::Expect::*;
-use hostile::*;
 use std::path::Path;
+use support::binary::*;
+use support::hostile::Expect::*;
+use support::hostile::*;
 
 /// The bad fixtures, each with the message of its `# error:` line, and their
 /// `# set:` lines as `--set` arguments.

@@ -4,13 +4,14 @@
 //! while the run that wrote it goes on; a full disk (a small tmpfs, mounted by the
 //! test where that is allowed, else skipped with a notice).
 
-mod hostile;
+mod support;
 
-use hostile::Expect::*;
-use hostile::*;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
+use support::binary::*;
+use support::hostile::Expect::*;
+use support::hostile::*;
 
 /// Outputs that would destroy the input, or are not files.
 const OUTPUTS: &[Case] = &[

@@ -5,20 +5,20 @@
 //!
 //! Files: `pack` and `settle` results (soil only, one step), a `sparge` result (a
 //! temporal series of bubble snapshots over the fixed soil) and a paused sparge
-//! run's periodic checkpoint, of the small scene of `tests/sparge_support`.
+//! run's periodic checkpoint, of the small scene of `tests/support/sparge.rs`.
 //!
 //! Needs `pvpython` (Debian `paraview`) and, without a display, `xvfb-run`
 //! (`xvfb`); `scripts/test` installs both. Where they are missing the test prints a
 //! notice and passes, unless `SPARGE_REQUIRE_PARAVIEW=1` (set by `scripts/test`
 //! once they are installed).
 
-mod sparge_support;
+mod support;
 
 use sparge_pipe::stages::sparge::{sparge, SpargeEnd};
-use sparge_support::{make_settled, options, run_to_end, scene_config};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use support::sparge::{make_settled, options, run_to_end, scene_config};
 
 fn on_path(program: &str) -> bool {
     std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(program).is_file()))

@@ -18,15 +18,15 @@
 //! steps alone could not resolve 1 %); each case is run for several entry phases
 //! (the fraction of a step between the last free position and first contact).
 
-mod common;
+mod support;
 
-use common::*;
 use sparge_pipe::engine::Engine;
 use sparge_pipe::math::{Aabb, Vec3};
 use sparge_pipe::particles::{ParticleKind, Particles};
 use sparge_pipe::physics::contact_law::collision_duration_s;
 use sparge_pipe::scene::{ContactKind, Wall};
 use std::f64::consts::PI;
+use support::engine::*;
 
 /// Soil defaults (MODEL.md §4).
 const SOIL_RADIUS_M: f64 = 8e-4;

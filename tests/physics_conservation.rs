@@ -15,14 +15,14 @@
 //! Tolerances: linear momentum 1e-12 relative (round-off), angular momentum 1e-10
 //! relative, kinetic energy and rebound speed 1 % at the default time step.
 
-mod common;
+mod support;
 
-use common::*;
 use rand::{Rng, SeedableRng};
 use sparge_pipe::engine::Engine;
 use sparge_pipe::math::Vec3;
 use sparge_pipe::particles::{ParticleKind, Particles};
 use sparge_pipe::scene::{ContactKind, Wall};
+use support::engine::*;
 
 /// Two soil spheres of different sizes and densities meeting obliquely (impact
 /// parameter 0.6 (R1 + R2), some relative motion out of plane) away from the origin,

@@ -17,14 +17,14 @@
 //! floor test uses the default step of its wall contact; the bubble test uses the
 //! source's step range (the critical step of a bubble contact and a fraction of it).
 
-mod common;
+mod support;
 
-use common::*;
 use sparge_pipe::math::Vec3;
 use sparge_pipe::particles::{ParticleKind, Particles};
 use sparge_pipe::physics::contact_law::normal_stiffness_n_m;
 use sparge_pipe::physics::fluid::{sphere_volume_m3, stokes_terminal_velocity_m_s};
 use std::f64::consts::PI;
+use support::engine::*;
 
 const WATER_DENSITY: f64 = 1000.0;
 

@@ -11,13 +11,13 @@
 //! time step. The sphere starts on the floor at its equilibrium overlap
 //! `m g / k_n` so that it does not bounce.
 
-mod common;
+mod support;
 
-use common::*;
 use sparge_pipe::math::Vec3;
 use sparge_pipe::particles::{ParticleKind, Particles};
 use sparge_pipe::physics::contact_law::normal_stiffness_n_m;
 use sparge_pipe::scene::ContactKind;
+use support::engine::*;
 
 const RADIUS_M: f64 = 8e-4;
 const DENSITY: f64 = 1650.0;

@@ -14,9 +14,8 @@
 //! stability boundary at ±5 % of the derived limit (a perturbation shrinks or grows by
 //! three orders of magnitude in 80 steps).
 
-mod common;
+mod support;
 
-use common::*;
 use sparge_pipe::config::Config;
 use sparge_pipe::engine::{critical_time_step_s, stable_step_limit_s, Engine};
 use sparge_pipe::math::Vec3;
@@ -24,6 +23,7 @@ use sparge_pipe::particles::{ParticleKind, Particles};
 use sparge_pipe::physics::contact_law::normal_stiffness_n_m;
 use sparge_pipe::physics::fluid::{sphere_volume_m3, stokes_drag_coefficient_n_s_m};
 use sparge_pipe::scene::{ContactKind, Scene};
+use support::engine::*;
 
 const BUBBLE_R_M: f64 = 1e-3;
 const GRAIN_R_M: f64 = 0.01;

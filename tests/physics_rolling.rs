@@ -15,13 +15,13 @@
 //! The grain is the 10 mm radius of the porosity study (MODEL.md §4), which keeps
 //! 0.2 s at about 60,000 steps.
 
-mod common;
+mod support;
 
-use common::*;
 use sparge_pipe::math::Vec3;
 use sparge_pipe::particles::{ParticleKind, Particles};
 use sparge_pipe::physics::contact_law::normal_stiffness_n_m;
 use sparge_pipe::scene::{ContactKind, Wall};
+use support::engine::*;
 
 const RADIUS_M: f64 = 0.01;
 const DENSITY: f64 = 1650.0;

@@ -13,10 +13,7 @@
 mod support;
 
 use std::path::Path;
-use support::{
-    assert_same_particle_bits, assert_same_state, measurement, read, scene_config, small_config, sparge,
-    write_config, Scene,
-};
+use support::{binary::*, bits::*, pipeline::*};
 
 /// 100 grains falling onto the floor and onto each other for 0.15 s (about 22,600
 /// steps): long enough for a few hundred contacts with shear and rolling history,
@@ -33,7 +30,7 @@ fn falling_scene(dir: &Path) -> std::path::PathBuf {
 /// uninterrupted run of the same input. Tolerance: zero (bit equality).
 #[test]
 fn settle_split_by_resume_gives_the_same_bits_as_one_run() {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
     falling_scene(dir);
 
@@ -94,9 +91,9 @@ fn settle_split_by_resume_gives_the_same_bits_as_one_run() {
 /// in both phases in about 24,000 steps. Tolerance: zero (bit equality).
 #[test]
 fn settle_split_inside_preparation_gives_the_same_bits_as_one_run() {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
-    let scene = Scene {
+    let scene = PipelineScene {
         radius_m: 0.02,
         box_xy_m: 0.24,
         box_z_m: 1.2,
@@ -107,7 +104,7 @@ fn settle_split_inside_preparation_gives_the_same_bits_as_one_run() {
         checkpoint_interval_s: 0.04,
     };
     let extra = "  ratio_limit: 1.0e-3\n  preparation: {friction: 0.1, rolling_friction: 0.0}\n";
-    write_config(dir, "scene.yaml", &scene_config(&scene, extra));
+    write_config(dir, "scene.yaml", &pipeline_yaml(&scene, extra));
     sparge(dir, &["pack", "--config", "scene.yaml", "-o", "pack.h5"]).expect_ok("pack");
 
     sparge(dir, &["--threads", "1", "settle", "pack.h5", "-o", "whole.h5"]).expect_ok("uninterrupted settle");
@@ -170,7 +167,7 @@ fn settle_split_inside_preparation_gives_the_same_bits_as_one_run() {
 /// between the threads. Tolerance: zero (bit equality).
 #[test]
 fn settle_with_one_and_two_threads_gives_the_same_bits() {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
     falling_scene(dir);
     sparge(dir, &["--threads", "1", "settle", "pack.h5", "-o", "t1.h5"]).expect_ok("settle, 1 thread");
@@ -204,7 +201,7 @@ fn settle_with_one_and_two_threads_gives_the_same_bits() {
 /// positions. Reference: ChaCha8Rng is value-stable (rand_chacha docs).
 #[test]
 fn pack_same_seed_same_bits_other_seed_other_positions() {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
     write_config(dir, "scene.yaml", &small_config(300, 0.2, 0.1, ""));
     sparge(dir, &["pack", "--config", "scene.yaml", "-o", "a.h5"]).expect_ok("pack a");

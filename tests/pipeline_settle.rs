@@ -22,7 +22,7 @@
 mod support;
 
 use sparge_pipe::checkpoint::Stage;
-use support::{measurement, read, scene_config, sparge, write_config, Scene};
+use support::{binary::*, bits::*, pipeline::*};
 
 /// Radius of the grains, m.
 const RADIUS_M: f64 = 0.02;
@@ -36,9 +36,9 @@ const BOX_XY_M: f64 = 0.6;
 /// surface, and every grain inside the box.
 #[test]
 fn pack_and_settle_2000_spheres_reach_equilibrium_and_random_packing_porosity() {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
-    let scene = Scene {
+    let scene = PipelineScene {
         radius_m: RADIUS_M,
         box_xy_m: BOX_XY_M,
         box_z_m: 0.8,
@@ -49,7 +49,7 @@ fn pack_and_settle_2000_spheres_reach_equilibrium_and_random_packing_porosity() 
         checkpoint_interval_s: 0.5,
     };
     let extra = "  ratio_limit: 1.0e-5\n  preparation: {friction: 0.1, rolling_friction: 0.0}\n";
-    write_config(dir, "settle2000.yaml", &scene_config(&scene, extra));
+    write_config(dir, "settle2000.yaml", &pipeline_yaml(&scene, extra));
     let started = std::time::Instant::now();
     let run = sparge(dir, &["run", "--config", "settle2000.yaml"]).expect_ok("run");
     eprintln!(

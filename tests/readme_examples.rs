@@ -1,10 +1,10 @@
 //! The README's examples run: each fenced `sh` block of "Using it" and "Parameter
 //! studies" runs as a bash script (`set -e`) with the real binary, on the small
-//! scene of `tests/sparge_support` in place of the pipeline files. Only sizes are
+//! scene of `tests/support/sparge.rs` in place of the pipeline files. Only sizes are
 //! changed for speed (the substitutions below); every command, option and key is the
 //! README's.
 
-mod sparge_support;
+mod support;
 
 use sparge_pipe::config::{self, StageName};
 use std::path::Path;
@@ -41,7 +41,7 @@ fn the_readme_examples_run_on_a_small_scene() {
     );
 
     let dir = tempfile::tempdir().unwrap();
-    let mut c = sparge_support::scene_config();
+    let mut c = support::sparge::scene_config();
     // Long enough a settle that `--stop-at-step 500` pauses it.
     c.settle.min_time_s = 0.012;
     c.settle.max_time_s = 0.015;
@@ -52,7 +52,7 @@ fn the_readme_examples_run_on_a_small_scene() {
         StageName::Sparge,
         StageName::Analyze,
     ];
-    let yaml = config::to_yaml(&sparge_support::checked(c));
+    let yaml = config::to_yaml(&support::sparge::checked(c));
     std::fs::create_dir_all(dir.path().join("pipelines")).unwrap();
     for name in ["demo.yaml", "porosity-sample.yaml"] {
         std::fs::write(dir.path().join("pipelines").join(name), &yaml).unwrap();
@@ -162,7 +162,7 @@ fn config_defaults_prints_every_key_with_its_meaning() {
 #[test]
 fn inspect_config_prints_the_files_configuration_with_its_docs() {
     let dir = tempfile::tempdir().unwrap();
-    let c = sparge_support::scene_config();
+    let c = support::sparge::scene_config();
     let packed = dir.path().join("pack.h5");
     // Packed by the binary, not in this process: a child spawned meanwhile by another
     // test of this file would inherit the open HDF5 file, and its lock with it.

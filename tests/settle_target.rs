@@ -10,7 +10,7 @@
 
 mod support;
 
-use support::{measurement, read, sparge, write_config};
+use support::{binary::*, bits::*, pipeline::*};
 
 const SAMPLE: &str = "\
 seed: 7
@@ -37,7 +37,7 @@ output: {dir: out, stages: [pack, settle]}
 
 #[test]
 fn a_target_porosity_is_reached_within_the_tolerance_and_recorded() {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
     write_config(dir, "target.yaml", SAMPLE);
     let run = sparge(dir, &["run", "--config", "target.yaml"]).expect_ok("run to a target porosity");
@@ -73,7 +73,7 @@ fn a_target_porosity_is_reached_within_the_tolerance_and_recorded() {
 
 #[test]
 fn a_target_outside_the_reachable_range_is_refused_with_the_range() {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
     write_config(
         dir,

@@ -49,7 +49,7 @@ fn batch_shell_of_task(dir: &Path, task: &str) -> Option<u32> {
             .split(|&b| b == 0)
             .map(|a| String::from_utf8_lossy(a).into_owned())
             .collect();
-        let ours = args.first().is_some_and(|a| a == support::BIN)
+        let ours = args.first().is_some_and(|a| a == support::binary::BIN)
             && args.windows(2).any(|w| w[0] == "--task" && w[1] == task)
             && std::fs::read_link(entry.path().join("cwd")).ok().as_deref() == Some(dir);
         if ours {
@@ -68,7 +68,7 @@ fn a_study_runs_as_a_slurm_job_array_with_a_dependent_collect_job() {
         eprintln!("SPARGE_SKIP_SLURM set: the SLURM test is skipped");
         return;
     }
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
     let cluster_dir = dir.join("slurm");
     // A port of this process's own, so that another cluster on the machine does not answer.
@@ -107,7 +107,7 @@ fn a_study_runs_as_a_slurm_job_array_with_a_dependent_collect_job() {
         .arg("study.yaml")
         .current_dir(dir)
         .env("SLURM_CONF", &conf)
-        .env("SPARGE_PIPE", support::BIN)
+        .env("SPARGE_PIPE", support::binary::BIN)
         .env("HDF5_USE_FILE_LOCKING", "FALSE")
         .output()
         .expect("submit");

@@ -2,14 +2,14 @@
 //! threads and for any neighbour skin (issue 3; STYLE.md: rapier's snapshot round
 //! trip and thread-count determinism tests).
 //!
-//! Scene (`tests/sparge_support`, enlarged here): 200 soil grains of 5 mm
+//! Scene (`tests/support/sparge.rs`, enlarged here): 200 soil grains of 5 mm
 //! diameter, a 2 × 2 × 1 cm nozzle (so that more than a thousand bubbles get in),
 //! one injection due every 1.5e-5 s, 0.02 s of sparging at the automatic step with
 //! safety 0.5 (≈ 1,330 injections due, ≈ 1,100 injected, a few dozen vented). The
 //! runs go through the binary, each in a fresh process: uninterrupted with
 //! `--threads 2`, the same split by `--stop-at-step` and `--resume`, and
 //! uninterrupted with `--threads 1`. `SPARGE_MIN_SHARE_WORK=64` (set by
-//! `sparge_support::binary`) makes the 2-thread runs split every step between the
+//! `support::sparge::binary`) makes the 2-thread runs split every step between the
 //! two threads, which their timers confirm.
 //!
 //! Reference: the uninterrupted 2-thread run. Tolerance: none: the exits table, the
@@ -18,12 +18,13 @@
 //! their `Debug` text, which prints every f64 so that it reads back to the same
 //! bits and tells −0 from +0).
 
-mod sparge_support;
+mod support;
 
 use sparge_pipe::config::{Config, TimeStepConfig};
-use sparge_support::*;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
+use support::binary::*;
+use support::sparge::*;
 
 fn determinism_config() -> Config {
     let mut c = scene_config();

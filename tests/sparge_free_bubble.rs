@@ -14,8 +14,7 @@
 //! |v0 − v_t| and on the terminal velocity; the engine integrates the drag exactly,
 //! so the measured errors (printed) are at rounding level.
 
-mod common;
-mod sparge_support;
+mod support;
 
 use sparge_pipe::checkpoint::{self, Checkpoint, Provenance, Stage, Status};
 use sparge_pipe::config::{Config, SizeDistribution};
@@ -40,7 +39,7 @@ fn bubble_mass_kg() -> f64 {
 fn config_with_viscosity(eta: f64) -> Config {
     let mut c = Config::default();
     c.water.viscosity_pa_s = eta;
-    sparge_support::checked(c)
+    support::sparge::checked(c)
 }
 
 /// One default bubble at (0, 0, 0.05) m moving up at 1 m/s, in the scene of `c`
@@ -69,7 +68,7 @@ fn free_bubble(c: &Config) -> Engine {
 /// exponential relaxation, relative to |v0 − v_t|.
 fn run_against_exponential(e: &mut Engine, v_t: f64, tau: f64, t_end: f64) -> f64 {
     let mut worst = 0.0f64;
-    common::with_threads(1, || {
+    support::engine::with_threads(1, || {
         while e.state.time_s < t_end {
             e.step(false).expect("a free bubble never goes unstable");
             let exact = v_t + (V0 - v_t) * (-e.state.time_s / tau).exp();
@@ -92,15 +91,20 @@ fn run_against_exponential(e: &mut Engine, v_t: f64, tau: f64, t_end: f64) -> f6
 fn free_bubble_relaxes_to_the_stokes_velocity_along_the_exponential() {
     let eta = 1.3e-3;
     let c = config_with_viscosity(eta);
-    let v_t = stokes_terminal_velocity_m_s(R, RHO_B, 1000.0, eta, common::G);
-    assert!(common::rel_err(v_t, 2.0 / 9.0 * (1000.0 - RHO_B) * common::G * R * R / eta) < 1e-12);
+    let v_t = stokes_terminal_velocity_m_s(R, RHO_B, 1000.0, eta, support::engine::G);
+    assert!(
+        support::engine::rel_err(
+            v_t,
+            2.0 / 9.0 * (1000.0 - RHO_B) * support::engine::G * R * R / eta
+        ) < 1e-12
+    );
     let tau = bubble_mass_kg() / (6.0 * PI * eta * R);
     let mut e = free_bubble(&c);
     let dt = e.state.dt_s;
     let z0 = e.state.particles.position_m[0].z;
     let worst = run_against_exponential(&mut e, v_t, tau, 10.0 * tau);
     let (t, p) = (e.state.time_s, &e.state.particles);
-    let v_err = common::rel_err(p.velocity_m_s[0].z, v_t);
+    let v_err = support::engine::rel_err(p.velocity_m_s[0].z, v_t);
     let z_exact = z0 + v_t * t + (V0 - v_t) * tau * (1.0 - (-t / tau).exp());
     let z_err = (p.position_m[0].z - z_exact).abs() / (z_exact - z0);
     println!(
@@ -134,24 +138,25 @@ fn free_bubble_relaxes_to_the_stokes_velocity_along_the_exponential() {
 fn viscous_bubble_stays_finite_and_correct_at_the_default_time_step() {
     let eta = 1.3;
     let c = config_with_viscosity(eta);
-    let v_t = stokes_terminal_velocity_m_s(R, RHO_B, 1000.0, eta, common::G);
+    let v_t = stokes_terminal_velocity_m_s(R, RHO_B, 1000.0, eta, support::engine::G);
     let tau = bubble_mass_kg() / (6.0 * PI * eta * R);
     let default_dt = free_bubble(&c).state.dt_s;
-    let safety = common::default_safety();
+    let safety = support::engine::default_safety();
     for dt in [default_dt, default_dt / safety] {
         let mut e = free_bubble(&c);
         e.state.dt_s = dt;
         let worst = run_against_exponential(&mut e, v_t, tau, 20.0 * tau);
         let (z1, t1) = (e.state.particles.position_m[0].z, e.state.time_s);
         let mut worst_late = 0.0f64;
-        common::with_threads(1, || {
+        support::engine::with_threads(1, || {
             for _ in 0..2000 {
                 e.step(false).expect("stable step");
-                worst_late = worst_late.max(common::rel_err(e.state.particles.velocity_m_s[0].z, v_t));
+                worst_late =
+                    worst_late.max(support::engine::rel_err(e.state.particles.velocity_m_s[0].z, v_t));
             }
         });
         let rise = (e.state.particles.position_m[0].z - z1) / (e.state.time_s - t1);
-        let rise_err = common::rel_err(rise, v_t);
+        let rise_err = support::engine::rel_err(rise, v_t);
         println!(
             "η {eta}: dt {dt:.3e} s (dt/τ {:.2}): worst step err {worst:.2e} of |v0 − v_t|; later |v − v_t|/v_t ≤ {worst_late:.2e}; \
              rise rate err {rise_err:.2e} (v_t {v_t:.4e} m/s)",
@@ -197,7 +202,7 @@ fn single_bubble_through_the_stage_vents_once_at_the_stokes_rise_time() {
     c.sparge.max_time_s = 0.012;
     c.sparge.counters_every_steps = 1000;
     c.sparge.trajectory_every_bubble = 1;
-    let c = sparge_support::checked(c);
+    let c = support::sparge::checked(c);
     let settled = dir.path().join("settled.h5");
     let ckpt = Checkpoint {
         stage: Stage::Settle,
@@ -222,18 +227,18 @@ fn single_bubble_through_the_stage_vents_once_at_the_stokes_rise_time() {
     };
     checkpoint::write(&settled, &ckpt, false).expect("write the hand-made settled sample");
     let out = dir.path().join("sparge.h5");
-    let report = sparge_support::timed("single-bubble sparge", || {
-        common::with_threads(1, || {
-            sparge_support::run_to_end(&sparge_support::options(&settled, &out, None))
+    let report = support::binary::timed("single-bubble sparge", || {
+        support::engine::with_threads(1, || {
+            support::sparge::run_to_end(&support::sparge::options(&settled, &out, None))
         })
     });
-    let f = sparge_support::read_sparge(&out);
+    let f = support::sparge::read_sparge(&out);
     let exits = &f.record.exits;
     assert_eq!(exits.len(), 1, "exactly one exit: {exits:?}");
     let ex = exits[0];
     let eta = c.water.viscosity_pa_s;
     let (v_t, tau) = (
-        stokes_terminal_velocity_m_s(R, RHO_B, 1000.0, eta, common::G),
+        stokes_terminal_velocity_m_s(R, RHO_B, 1000.0, eta, support::engine::G),
         bubble_mass_kg() / (6.0 * PI * eta * R),
     );
     // Solve z0 + R + v_t t + (v0 − v_t) τ (1 − e^{−t/τ}) = z_w for t (Newton; monotone).

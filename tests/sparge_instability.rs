@@ -10,12 +10,13 @@
 //! speed without bound within a few steps. Tolerance: exact (messages, counts, every
 //! float finite).
 
-mod sparge_support;
+mod support;
 
 use sparge_pipe::checkpoint::{self, Stage, Status};
 use sparge_pipe::config::{Config, TimeStepConfig};
 use sparge_pipe::stages::sparge::{periodic_path, sparge, SpargeEnd};
-use sparge_support::*;
+use support::h5::*;
+use support::sparge::*;
 
 const DT_S: f64 = 5e-5;
 

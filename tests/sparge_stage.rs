@@ -1,5 +1,5 @@
 //! The `sparge` stage run for real on a small settled sample made by `pack` and
-//! `settle` (`tests/sparge_support`): venting and the exits table, walls and
+//! `settle` (`tests/support/sparge.rs`): venting and the exits table, walls and
 //! counters, the untouched input and its provenance, injection accounting, and the
 //! three nozzle modes (MODEL.md §5, §7; issue 3).
 //!
@@ -13,16 +13,17 @@
 //! its result; it lives in `CARGO_TARGET_TMPDIR/sparge_stage/` (cleared first, left
 //! for inspection).
 
-mod sparge_support;
+mod support;
 
 use sparge_pipe::checkpoint::{self, Checkpoint};
 use sparge_pipe::config::{Config, NozzleMode};
 use sparge_pipe::particles::ParticleKind;
 use sparge_pipe::stages::sparge::{nozzle_box, periodic_path, sparge, SpargeEnd, SpargeReport};
-use sparge_support::*;
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::sync::OnceLock;
+use support::binary::*;
+use support::sparge::*;
 
 /// The shared run: its inputs and outputs.
 struct Shared {
@@ -142,7 +143,7 @@ fn walls_keep_every_bubble_inside_and_the_counters_balance() {
     let mut deepest = 0.0f64;
     for &i in &bubbles {
         assert!(
-            inside(p.position_m[i], &b),
+            b.contains(p.position_m[i]),
             "bubble {} outside the box at {:?}",
             p.id[i],
             p.position_m[i]
@@ -168,7 +169,7 @@ fn walls_keep_every_bubble_inside_and_the_counters_balance() {
     for snap in snapshots {
         for (k, x) in snap.position_m.iter().enumerate() {
             assert!(
-                inside(*x, &b),
+                b.contains(*x),
                 "snapshot t = {} s: bubble {} outside the box at {x:?}",
                 snap.time_s,
                 snap.id[k]
@@ -285,7 +286,7 @@ fn remove_soil_removes_exactly_the_grains_in_the_nozzle_box() {
     let nozzle = nozzle_box(&s.config);
     let before = &s.settled_ckpt.state.particles;
     let cut: BTreeSet<u64> = (0..before.len())
-        .filter(|&i| distance_to_box_m(before.position_m[i], &nozzle) < before.radius_m[i])
+        .filter(|&i| nozzle.distance_m(before.position_m[i]) < before.radius_m[i])
         .map(|i| before.id[i])
         .collect();
     assert!(!cut.is_empty(), "the test bed must have grains in the nozzle box");
@@ -349,7 +350,7 @@ fn free_space_only_removes_nothing_and_injects_only_into_free_space() {
     let before = checkpoint::read(&settled).unwrap().state.particles;
     let nozzle = nozzle_box(&c);
     let in_nozzle = (0..before.len())
-        .filter(|&i| distance_to_box_m(before.position_m[i], &nozzle) < before.radius_m[i])
+        .filter(|&i| nozzle.distance_m(before.position_m[i]) < before.radius_m[i])
         .count();
     assert!(in_nozzle > 0, "the test needs grains in the nozzle box");
     let out = dir.path().join("sparge.h5");
@@ -383,18 +384,18 @@ fn free_space_only_removes_nothing_and_injects_only_into_free_space() {
         report.counts.injected,
         "every injected bubble is tracked"
     );
-    let cap = c.sparge.max_injection_overlap_fraction * sparge_support::bubble_radius_m(&c);
+    let cap = c.sparge.max_injection_overlap_fraction * support::sparge::bubble_radius_m(&c);
     let walls = sparge_pipe::scene::box_walls(&c);
     let v0 = sparge_pipe::math::Vec3::new(0.0, 0.0, c.sparge.injection_velocity_m_s);
     let (mut worst, mut near_cap) = (f64::MIN, 0usize);
     for t in first.values() {
         let x0 = t.position_m - v0 * report.dt_s;
         assert!(
-            distance_to_box_m(x0, &nozzle) < 1e-5,
+            nozzle.distance_m(x0) < 1e-5,
             "bubble {} injected outside the nozzle at {x0:?}",
             t.id
         );
-        let r = sparge_support::bubble_radius_m(&c);
+        let r = support::sparge::bubble_radius_m(&c);
         let mut overlap = walls
             .iter()
             .map(|w| r - w.signed_distance_m(x0))
@@ -490,7 +491,7 @@ fn kept_free_nozzle_stays_empty_through_pack_and_settle_and_takes_the_bubbles() 
         .particles;
     for i in 0..packed.len() {
         assert!(
-            distance_to_box_m(packed.position_m[i], &nozzle) >= packed.radius_m[i],
+            nozzle.distance_m(packed.position_m[i]) >= packed.radius_m[i],
             "grain {} packed into the nozzle",
             packed.id[i]
         );
@@ -503,7 +504,7 @@ fn kept_free_nozzle_stays_empty_through_pack_and_settle_and_takes_the_bubbles() 
     let before = &ckpt.state.particles;
     let (mut deepest, mut resting) = (f64::MIN, 0);
     for i in 0..before.len() {
-        let penetration = before.radius_m[i] - distance_to_box_m(before.position_m[i], &nozzle);
+        let penetration = before.radius_m[i] - nozzle.distance_m(before.position_m[i]);
         deepest = deepest.max(penetration / before.radius_m[i]);
         resting += (penetration > -1e-2 * before.radius_m[i]) as usize;
     }

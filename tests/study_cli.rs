@@ -9,7 +9,7 @@ mod support;
 
 use std::path::Path;
 use std::process::{Command, Stdio};
-use support::{read, sparge, BIN};
+use support::{binary::*, bits::*};
 
 const DEMO: &str = include_str!("../pipelines/demo-study.yaml");
 
@@ -28,7 +28,7 @@ fn count(haystack: &str, needle: &str) -> usize {
 /// changed sparging key reruns sparging only; the table has one row per case.
 #[test]
 fn a_study_runs_shares_samples_skips_what_is_done_and_collects() {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
     write_study(dir, str::to_string);
     let plan = sparge(dir, &["study", "plan", "study.yaml"]).expect_ok("plan");
@@ -139,7 +139,7 @@ fn a_study_runs_shares_samples_skips_what_is_done_and_collects() {
     assert_eq!(cell("state"), "done");
     let porosity: f64 = cell("porosity").parse().unwrap();
     let settled = read(&case.join(&same_soil).join("settle.h5"));
-    let measured = support::measurement(&settled, "porosity");
+    let measured = support::bits::measurement(&settled, "porosity");
     assert!(
         (porosity - measured).abs() < 1e-9 * measured,
         "the measured porosity {measured}, not a requested one"
@@ -148,7 +148,7 @@ fn a_study_runs_shares_samples_skips_what_is_done_and_collects() {
         cell("requested"),
         format!(
             "{}",
-            support::measurement(&read(&case.join("sparge.h5")), "requested")
+            support::bits::measurement(&read(&case.join("sparge.h5")), "requested")
         )
     );
     for figure in ["sweep_alpha.png", "study_alpha.png", "study_width50.png"] {
@@ -164,7 +164,7 @@ fn a_study_runs_shares_samples_skips_what_is_done_and_collects() {
 /// finds it up to date), and both sparge it.
 #[test]
 fn two_tasks_started_together_make_their_shared_sample_once() {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
     write_study(dir, str::to_string);
     // Tasks 0 and 2: the two nozzles of seed 1, one soil.
@@ -215,7 +215,7 @@ fn two_tasks_started_together_make_their_shared_sample_once() {
 /// with exit 0.
 #[test]
 fn a_paused_study_run_exits_75_and_the_next_run_finishes_it() {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
     write_study(dir, str::to_string);
     let paused = sparge(
@@ -245,7 +245,7 @@ fn a_paused_study_run_exits_75_and_the_next_run_finishes_it() {
 /// Mistakes in a study file are one line naming the file, the line and the key.
 #[test]
 fn a_study_file_mistake_names_file_line_and_key() {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
     write_study(dir, |t| {
         t.replace("key: sparge.nozzle_size_m", "key: sparge.nozzle_size")
@@ -270,7 +270,7 @@ fn a_study_file_mistake_names_file_line_and_key() {
 /// counts, the rate and an ETA.
 #[test]
 fn batch_logs_get_plain_progress_lines() {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
     write_study(dir, str::to_string);
     let run = sparge(
@@ -320,7 +320,7 @@ fn a_study_killed_at_any_moment_completes_with_the_bits_of_an_uninterrupted_one(
             "max_time_s: 0.02\n    checkpoint_interval_s: 0.005",
         )
     };
-    let reference = support::tempdir();
+    let reference = support::binary::tempdir();
     write_study(reference.path(), longer);
     sparge(
         reference.path(),
@@ -335,7 +335,7 @@ fn a_study_killed_at_any_moment_completes_with_the_bits_of_an_uninterrupted_one(
         "nozzle0.02x0.01x0.01-seed2",
     ];
     for delay_ms in [200u64, 1300, 2900] {
-        let tmp = support::tempdir();
+        let tmp = support::binary::tempdir();
         let dir = tmp.path();
         write_study(dir, longer);
         let mut child = Command::new(BIN)
@@ -393,7 +393,7 @@ fn a_study_killed_at_any_moment_completes_with_the_bits_of_an_uninterrupted_one(
 /// naming it, the case's FAILED file says why and `status` counts it failed.
 #[test]
 fn a_failing_case_is_reported_and_the_others_still_run() {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
     write_study(dir, |t| {
         t.replace(
@@ -431,7 +431,7 @@ fn a_failing_case_is_reported_and_the_others_still_run() {
 /// two stages, the next one does) and a second `study run` finishes the study.
 #[test]
 fn a_signalled_study_run_exits_75_and_the_next_run_finishes() {
-    let tmp = support::tempdir();
+    let tmp = support::binary::tempdir();
     let dir = tmp.path();
     write_study(dir, str::to_string);
     let child = Command::new(BIN)

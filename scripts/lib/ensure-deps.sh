@@ -34,7 +34,7 @@ ensure_liggghts() {
         return 0
     fi
     if command -v apt-get >/dev/null; then
-        echo "installing LIGGGHTS (liggghts) for the cross-check of tests/liggghts_compare.rs ..." >&2
+        echo "installing LIGGGHTS (liggghts) for the cross-check of tests/liggghts_compare/ ..." >&2
         as_root apt-get update -qq && as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq liggghts >/dev/null
     else
         echo "LIGGGHTS not found: install it (binary liggghts, or set LIGGGHTS), or set SPARGE_SKIP_LIGGGHTS=1" >&2

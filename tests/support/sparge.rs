@@ -1,7 +1,6 @@
-//! Helpers of the `sparge` stage tests: a tiny settled input made by the real
-//! `pack` and `settle` stages, runs of the real `sparge` stage (library or binary),
-//! and readers of the result file (the checkpoint, the sparge record, a scan of
-//! every float in a file).
+//! The scene of the `sparge` stage tests: a tiny settled input made by the real
+//! `pack` and `settle` stages, runs of the real `sparge` stage through the library,
+//! and the result file read back (the checkpoint and the sparge record).
 //!
 //! The scene is small so that every test is quick: a 0.06 × 0.04 × 0.10 m box, the
 //! water surface at 0.03 m, 200 soil grains of 5 mm diameter packed by RSA in the
@@ -12,19 +11,16 @@
 //! with a safety of 0.25 (instead of 0.05): these tests check bookkeeping, walls,
 //! determinism and instability handling, not restitution, and five times fewer
 //! steps keep them fast.
-#![allow(dead_code, reason = "each test binary uses a different part of the helpers")]
 
 use sparge_pipe::checkpoint::{self, Checkpoint};
 use sparge_pipe::config::{self, Config, PackAmount, SizeDistribution, TimeStepConfig};
-use sparge_pipe::math::Aabb;
-use sparge_pipe::math::Vec3;
+use sparge_pipe::math::{Aabb, Vec3};
 use sparge_pipe::particles::{ParticleKind, Particles};
 use sparge_pipe::stages::pack::pack_to_file;
 use sparge_pipe::stages::settle::{settle, SettleEnd, SettleOptions};
 use sparge_pipe::stages::sparge::record::{read_record, Record};
 use sparge_pipe::stages::sparge::{sparge, SpargeEnd, SpargeOptions};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// Water surface height of the test scene, m.
 pub const SURFACE_Z_M: f64 = 0.03;
@@ -129,21 +125,6 @@ pub fn interior(c: &Config) -> Aabb {
     }
 }
 
-/// True when the point lies inside the box (bounds included).
-pub fn inside(p: Vec3, b: &Aabb) -> bool {
-    (0..3).all(|k| p.axis(k) >= b.min_m.axis(k) && p.axis(k) <= b.max_m.axis(k))
-}
-
-/// Distance from a point to a box (0 inside), m.
-pub fn distance_to_box_m(p: Vec3, b: &Aabb) -> f64 {
-    let d = |k: usize| {
-        (b.min_m.axis(k) - p.axis(k))
-            .max(0.0)
-            .max(p.axis(k) - b.max_m.axis(k))
-    };
-    Vec3::new(d(0), d(1), d(2)).norm()
-}
-
 /// The bubble radius of a monosize configuration, m.
 pub fn bubble_radius_m(c: &Config) -> f64 {
     match c.bubble.size {
@@ -155,88 +136,4 @@ pub fn bubble_radius_m(c: &Config) -> f64 {
 /// Indices of the particles of one kind.
 pub fn of_kind(p: &Particles, kind: ParticleKind) -> Vec<usize> {
     (0..p.len()).filter(|&i| p.kind[i] == kind).collect()
-}
-
-/// Every float value (datasets and attributes, in every group) of an HDF5 file that
-/// is not finite, as "path: count" lines; also returns how many float values were
-/// scanned.
-pub fn non_finite_floats(path: &Path) -> (Vec<String>, usize) {
-    fn is_float(dtype: &hdf5::Datatype) -> bool {
-        matches!(dtype.to_descriptor(), Ok(hdf5::types::TypeDescriptor::Float(_)))
-    }
-    fn scan_attrs(loc: &hdf5::Location, name: &str, bad: &mut Vec<String>, scanned: &mut usize) {
-        for a in loc.attr_names().expect("attribute names") {
-            let attr = loc.attr(&a).expect("attribute");
-            if is_float(&attr.dtype().expect("dtype")) {
-                let v: Vec<f64> = attr.read_raw().expect("read float attribute");
-                *scanned += v.len();
-                let n = v.iter().filter(|x| !x.is_finite()).count();
-                if n > 0 {
-                    bad.push(format!("{name}@{a}: {n} non-finite"));
-                }
-            }
-        }
-    }
-    fn walk(g: &hdf5::Group, bad: &mut Vec<String>, scanned: &mut usize) {
-        scan_attrs(g, &g.name(), bad, scanned);
-        for d in g.datasets().expect("datasets") {
-            scan_attrs(&d, &d.name(), bad, scanned);
-            if is_float(&d.dtype().expect("dtype")) {
-                let v: Vec<f64> = d.read_raw().expect("read float dataset");
-                *scanned += v.len();
-                let n = v.iter().filter(|x| !x.is_finite()).count();
-                if n > 0 {
-                    bad.push(format!("{}: {n} non-finite", d.name()));
-                }
-            }
-        }
-        for sub in g.groups().expect("groups") {
-            walk(&sub, bad, scanned);
-        }
-    }
-    let file = hdf5::File::open(path).expect("open for scan");
-    let (mut bad, mut scanned) = (Vec::new(), 0);
-    walk(&file, &mut bad, &mut scanned);
-    (bad, scanned)
-}
-
-/// The `sparge-pipe` binary with HDF5 file locking off (as in the scripts).
-pub fn binary() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_sparge-pipe"));
-    c.env("HDF5_USE_FILE_LOCKING", "FALSE");
-    // Small scenes split across the threads too, so the parallel path is what runs.
-    c.env("SPARGE_MIN_SHARE_WORK", "64");
-    c
-}
-
-/// Runs the binary with `args`; panics with its output unless it succeeds.
-pub fn run_binary(args: &[&str]) -> String {
-    run_binary_with_status(args, 0)
-}
-
-/// Runs the binary, asserts it paused (exit status 75) and returns its stdout.
-pub fn run_binary_paused(args: &[&str]) -> String {
-    run_binary_with_status(args, i32::from(sparge_pipe::stages::EXIT_PAUSED))
-}
-
-fn run_binary_with_status(args: &[&str], status: i32) -> String {
-    let out = binary().args(args).output().expect("run sparge-pipe");
-    let (stdout, stderr) = (
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr),
-    );
-    assert!(
-        out.status.code() == Some(status),
-        "sparge-pipe {args:?} ended with {:?}, expected {status}:\n{stdout}\n{stderr}",
-        out.status
-    );
-    stdout.into_owned()
-}
-
-/// Wall time of a closure, printed with a label.
-pub fn timed<R>(label: &str, f: impl FnOnce() -> R) -> R {
-    let t = std::time::Instant::now();
-    let r = f();
-    eprintln!("{label}: {:.2} s", t.elapsed().as_secs_f64());
-    r
 }

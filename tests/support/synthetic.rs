@@ -1,6 +1,5 @@
 //! Synthetic sparge result files for the `analyze` tests: writes the schema of
 //! `docs/ANALYZE.md` with the `hdf5` crate, from data the tests draw themselves.
-#![allow(dead_code, reason = "each test binary uses a different part of the helpers")]
 
 use hdf5::types::VarLenUnicode;
 use rand::{Rng, SeedableRng};

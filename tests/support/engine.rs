@@ -1,4 +1,5 @@
-//! Shared helpers of the physics verification tests: small scenes built through the
+//! Engine scenes of the physics verification tests (`physics_*.rs`,
+//! `liggghts_compare`, `sparge_free_bubble`): small scenes built through the
 //! library API only (`Scene::from_config` with gravity and water adjusted and the
 //! walls replaced, `Engine::new` on a hand-made `State`).
 //!
@@ -6,8 +7,6 @@
 //! [`default_dt`] is what the engine's automatic step would choose
 //! (`safety × critical_time_step_s` with the safety of `TimeStepConfig::default()`),
 //! [`dt_with_safety`] the same with another safety factor.
-
-#![allow(dead_code, reason = "each test binary uses a different part of the helpers")]
 
 use sparge_pipe::config::{Config, ContactParams, TimeStepConfig};
 use sparge_pipe::engine::{critical_time_step_s, ContactState, Engine, State};
