@@ -4,13 +4,14 @@
 //! while the run that wrote it goes on; a full disk (a small tmpfs, mounted by the
 //! test where that is allowed, else skipped with a notice).
 
-mod hostile;
+mod support;
 
-use hostile::Expect::*;
-use hostile::*;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
+use support::binary::*;
+use support::hostile::Expect::*;
+use support::hostile::*;
 
 /// Outputs that would destroy the input, or are not files.
 const OUTPUTS: &[Case] = &[
@@ -460,7 +461,7 @@ fn a_full_disk_ends_each_stage_with_one_line_and_resumes_after() {
     });
     let free = sparge_free(&small);
     let _ = std::fs::write(
-        &filler_path(&small),
+        filler_path(&small),
         vec![1u8; free.saturating_sub(4 * 1024) as usize],
     );
     let status = child.wait().unwrap();

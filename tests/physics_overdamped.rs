@@ -3,9 +3,10 @@
 //!
 //! Reference: the exact one-step solution of linear drag combined with an explicit
 //! contact spring, `v' = a v + (1 − a) F/c`, `x' = x + v' dt`, `F = −k x`,
-//! `a = e^{−c dt/m}`, has the characteristic polynomial `λ² − (1 + a − (1 − a) k dt/c) λ
-//! + a`, stable while `k dt/c < 2 coth(c dt/(2m))` (`engine::stable_step_limit_s`):
-//! `2 sqrt(m/k)` without drag, `2 c/k` when drag dominates. With the source's
+//! `a = e^{−c dt/m}`, has the characteristic polynomial
+//! `λ² − (1 + a − (1 − a) k dt/c) λ + a`, stable while `k dt/c < 2 coth(c dt/(2m))`
+//! (`engine::stable_step_limit_s`): `2 sqrt(m/k)` without drag, `2 c/k` when drag
+//! dominates. With the source's
 //! viscosity as printed (η = 1.3 Pa s) a 1 mm bubble has `c = 6πηR = 0.0245 N s/m`
 //! and `m/c = 0.26 µs`, so its step may be `c/k`, 17 times the inertial
 //! `sqrt(m_c/k)` against a wall. Tolerances: the static overlap and the Stokes
@@ -13,9 +14,8 @@
 //! stability boundary at ±5 % of the derived limit (a perturbation shrinks or grows by
 //! three orders of magnitude in 80 steps).
 
-mod common;
+mod support;
 
-use common::*;
 use sparge_pipe::config::Config;
 use sparge_pipe::engine::{critical_time_step_s, stable_step_limit_s, Engine};
 use sparge_pipe::math::Vec3;
@@ -23,6 +23,7 @@ use sparge_pipe::particles::{ParticleKind, Particles};
 use sparge_pipe::physics::contact_law::normal_stiffness_n_m;
 use sparge_pipe::physics::fluid::{sphere_volume_m3, stokes_drag_coefficient_n_s_m};
 use sparge_pipe::scene::{ContactKind, Scene};
+use support::engine::*;
 
 const BUBBLE_R_M: f64 = 1e-3;
 const GRAIN_R_M: f64 = 0.01;

@@ -6,7 +6,7 @@ use super::checksum::{Digests, Element};
 use super::layout as l;
 use super::{Checkpoint, CheckpointError, SCHEMA_VERSION};
 use crate::math::Vec3;
-use crate::physics::contact_law::ContactHistory;
+use crate::physics::contact_law::{ContactHistory, HistoryField};
 use crate::scene::{Wall, WallShape};
 use hdf5::types::VarLenUnicode;
 use hdf5::{Group, H5Type, Location};
@@ -42,17 +42,19 @@ pub fn write_with(
     write_inner(path, ckpt, force, extra, false).map(|_| ())
 }
 
-/// Like [`write_with`], and returns the written file open for reading: opened before
-/// it took its name, so it is the file this process wrote even if the name is
-/// removed or taken by another file afterwards (a sparge run copies its earlier
-/// snapshots from it, issue 15).
+/// Like [`write_with`], and returns the written file open for reading, with the
+/// checksum entries of its datasets: opened before it took its name, so it is the
+/// file this process wrote even if the name is removed or taken by another file
+/// afterwards (a sparge run copies its earlier snapshots from it, issue 15, and
+/// checks them against these entries).
 pub fn write_with_held(
     path: &Path,
     ckpt: &Checkpoint,
     force: bool,
     extra: impl FnOnce(&hdf5::File, &mut Digests) -> hdf5::Result<()>,
-) -> Result<hdf5::File, CheckpointError> {
-    Ok(write_inner(path, ckpt, force, extra, true)?.expect("held on request"))
+) -> Result<(hdf5::File, Digests), CheckpointError> {
+    let (held, sums) = write_inner(path, ckpt, force, extra, true)?;
+    Ok((held.expect("held on request"), sums))
 }
 
 fn write_inner(
@@ -61,7 +63,7 @@ fn write_inner(
     force: bool,
     extra: impl FnOnce(&hdf5::File, &mut Digests) -> hdf5::Result<()>,
     hold: bool,
-) -> Result<Option<hdf5::File>, CheckpointError> {
+) -> Result<(Option<hdf5::File>, Digests), CheckpointError> {
     validate(ckpt).map_err(|e| e.at(path))?;
     if !force && path.exists() {
         return Err(CheckpointError::Exists {
@@ -92,10 +94,10 @@ fn write_inner(
             },
         }
     };
+    // The checksum comes from the values as written: the file is not read back.
+    let mut sums = Digests::default();
     {
         let file = hdf5::File::create(&temp.path).map_err(hdf5_err("creating the file"))?;
-        // The checksum comes from the values as written: the file is not read back.
-        let mut sums = Digests::default();
         write_layout(&file, ckpt, &mut sums).map_err(hdf5_err("writing the checkpoint layout"))?;
         extra(&file, &mut sums).map_err(hdf5_err("writing the stage's extra groups"))?;
         str_attr(&file, super::checksum::CHECKSUM_ATTR, &sums.checksum())
@@ -149,7 +151,7 @@ fn write_inner(
     std::fs::File::open(dir)
         .and_then(|d| d.sync_all())
         .map_err(io_err(dir, "syncing the directory"))?;
-    Ok(held)
+    Ok((held, sums))
 }
 
 /// The directory holding `path` (`.` for a bare file name).
@@ -233,9 +235,16 @@ fn finite3(value: Vec3, what: impl FnOnce() -> String) -> Result<(), Problem> {
     }
 }
 
-fn finite_history(h: &ContactHistory, what: impl Fn() -> String) -> Result<(), Problem> {
-    finite3(h.shear_force_n, || format!("shear force of {}", what()))?;
-    finite3(h.rolling_moment_n_m, || format!("rolling moment of {}", what()))
+/// The vectors of `h` the contact model keeps (`fields`, its `ContactLaw::HISTORY`).
+fn finite_history(
+    h: &ContactHistory,
+    fields: &[HistoryField],
+    what: impl Fn() -> String,
+) -> Result<(), Problem> {
+    for (v, field) in h.vectors().into_iter().zip(fields) {
+        finite3(v, || format!("{} of {}", field.name, what()))?;
+    }
+    Ok(())
 }
 
 /// Checks that the checkpoint can be written and read back: every value finite,
@@ -265,11 +274,12 @@ pub(super) fn validate(ckpt: &Checkpoint) -> Result<(), Problem> {
         ckpt.walls.len(),
     )
     .map_err(Problem::Invalid)?;
+    let fields = ckpt.models.contact.history();
     for ([a, b], h) in &c.pairs {
-        finite_history(h, || format!("contact {a}–{b}"))?;
+        finite_history(h, fields, || format!("contact {a}–{b}"))?;
     }
     for ((id, w), h) in &c.walls {
-        finite_history(h, || format!("contact of particle {id} with wall {w}"))?;
+        finite_history(h, fields, || format!("contact of particle {id} with wall {w}"))?;
     }
     for w in &ckpt.walls {
         let (_, point_m, normal, box_max_m) = wall_fields(w);
@@ -449,38 +459,22 @@ fn write_layout(file: &hdf5::File, ckpt: &Checkpoint, sums: &mut Digests) -> hdf
     let pair_ids =
         Array2::from_shape_vec((c.pairs.len(), 2), c.pairs.iter().flat_map(|(k, _)| *k).collect())?;
     dataset(sums, &g, l::PAIR_IDS, pair_ids.view(), None)?;
-    vec3_dataset(
-        sums,
-        &g,
-        l::PAIR_SHEAR,
-        c.pairs.iter().map(|(_, h)| h.shear_force_n),
-        "N",
-    )?;
-    vec3_dataset(
-        sums,
-        &g,
-        l::PAIR_ROLLING,
-        c.pairs.iter().map(|(_, h)| h.rolling_moment_n_m),
-        "N m",
-    )?;
+    // One dataset per history field the contact model declares.
+    let history = ckpt.models.contact.history();
+    for (k, field) in history.iter().enumerate() {
+        let name = l::history_dataset(l::PAIR_HISTORY, field);
+        let values = c.pairs.iter().map(|(_, h)| h.vectors()[k]);
+        vec3_dataset(sums, &g, &name, values, field.unit)?;
+    }
     let ids: Vec<u64> = c.walls.iter().map(|((id, _), _)| *id).collect();
     dataset(sums, &g, l::WALL_PARTICLE_IDS, ids.as_slice().into(), None)?;
     let index: Vec<u16> = c.walls.iter().map(|((_, w), _)| *w).collect();
     dataset(sums, &g, l::WALL_INDEX, index.as_slice().into(), None)?;
-    vec3_dataset(
-        sums,
-        &g,
-        l::WALL_SHEAR,
-        c.walls.iter().map(|(_, h)| h.shear_force_n),
-        "N",
-    )?;
-    vec3_dataset(
-        sums,
-        &g,
-        l::WALL_ROLLING,
-        c.walls.iter().map(|(_, h)| h.rolling_moment_n_m),
-        "N m",
-    )?;
+    for (k, field) in history.iter().enumerate() {
+        let name = l::history_dataset(l::WALL_HISTORY, field);
+        let values = c.walls.iter().map(|(_, h)| h.vectors()[k]);
+        vec3_dataset(sums, &g, &name, values, field.unit)?;
+    }
 
     let g = file.create_group(l::WALLS)?;
     let names = ckpt

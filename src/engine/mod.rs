@@ -225,7 +225,7 @@ impl Engine {
 
     /// Particle–particle contacts currently touching, per particle (coordination).
     pub fn contact_counts(&self) -> Vec<u32> {
-        self.slots.touching_counts(self.state.particles.len())
+        self.slots.touching_counts(&self.state.particles)
     }
 
     /// The phase timers so far, with the current candidate and touching pairs.
@@ -258,7 +258,7 @@ impl Engine {
 
     /// Appends a particle (its id above every other) and lists its candidate
     /// contacts without a full rebuild of the neighbour lists.
-    #[allow(clippy::too_many_arguments)] // one argument per stored field
+    #[allow(clippy::too_many_arguments, reason = "one argument per stored field")]
     pub fn push_particle(
         &mut self,
         id: u64,

@@ -9,8 +9,9 @@
 
 use super::driver::{self, DynamicStage, Flow, Limits, MadeWith};
 use super::{child_provenance, refuse_overwrite_run, StageEnd, StageOptions};
+use crate::checkpoint::settle_state::{self, SettlePhase as Phase, SettleProgress, PREPARATION_END_KEY};
 use crate::checkpoint::{self, Stage, Status};
-use crate::config::{self, Config};
+use crate::config::Config;
 use crate::engine::{Engine, ForceBalance, PhaseTimers};
 use crate::math::{Aabb, Vec3};
 use crate::measure;
@@ -54,19 +55,6 @@ pub struct SettleReport {
     pub particles: usize,
     /// Steps of this invocation.
     pub steps_this_run: u64,
-}
-
-/// Measurement key of the settling phase in periodic checkpoints (0 preparation, 1 final).
-pub const PHASE_KEY: &str = "settle_phase";
-
-/// Measurement key of the time the preparation phase ended, s.
-pub const PREPARATION_END_KEY: &str = "preparation_end_time_s";
-
-/// Settling with the preparation friction, then with the contact table's.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Phase {
-    Preparation = 0,
-    Final = 1,
 }
 
 /// The settling scene of a phase: in preparation, soil–soil and soil–wall contacts
@@ -124,31 +112,21 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         checkpoint::read(&options.input).with_context(|| format!("reading {}", options.input.display()))?;
     super::warn_if_parent_changed(&options.input, &input, options.resume);
     super::check_settle_memory(input.state.particles.len())?;
-    let (config, state, history, provenance) = if options.resume {
+    let source = options.input.display().to_string();
+    if options.resume {
         if input.stage != Stage::Settle || input.status != Status::Periodic {
             bail!(
-                "{} is not a periodic settle checkpoint (stage {}), so it cannot be resumed",
-                options.input.display(),
+                "{source} is not a periodic settle checkpoint (stage {}), so it cannot be resumed",
                 input.stage
             );
         }
-        let source = options.input.display().to_string();
-        let stored = config::load_str(&input.config_yaml, &source, &[])?;
-        super::check_models(&input, &source, options.config.as_ref().unwrap_or(&stored), true)?;
-        let config = super::resumed_config(stored, options.config.as_ref())?;
-        (
-            config,
-            input.state.clone(),
-            input.contacts.clone(),
-            super::resumed_provenance(&input.provenance),
-        )
     } else {
         checkpoint::validate::expect_stage(&input, &options.input, "settle", &["pack", "settle"])?;
-        let config = match &options.config {
-            Some(c) => c.clone(),
-            None => config::load_str(&input.config_yaml, &options.input.display().to_string(), &[])?,
-        };
-        super::check_models(&input, &options.input.display().to_string(), &config, false)?;
+    }
+    let config = super::input_config(&input, options, &source)?;
+    let (state, provenance) = if options.resume {
+        (input.state.clone(), super::resumed_provenance(&input.provenance))
+    } else {
         // A target porosity: trials of this stage, each without one (`stages::target`).
         if config.settle.target_porosity.is_some() {
             return super::target::settle_to_target(options, &config);
@@ -157,31 +135,26 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         state.step = 0;
         state.time_s = 0.0;
         let provenance = child_provenance(config.seed, &options.output, &options.input, &input)?;
-        (config, state, input.contacts.clone(), provenance)
+        (state, provenance)
     };
+    let history = input.contacts.clone();
     if state.particles.count_of(ParticleKind::Soil) == 0 {
         bail!("{} holds no soil grains to settle", options.input.display());
     }
     let r_min = state.particles.radius_m.iter().cloned().fold(f64::MAX, f64::min);
-    let phase = if options.resume {
-        input.measurements.get(PHASE_KEY).map_or(Phase::Final, |&p| {
-            if p == 0.0 {
-                Phase::Preparation
-            } else {
-                Phase::Final
-            }
-        })
-    } else if config.settle.preparation.is_some() {
-        Phase::Preparation
+    let progress = if options.resume {
+        SettleProgress::from_measurements(&input.measurements)
+            .map_err(|e| anyhow::anyhow!("{source}: {e}"))?
     } else {
-        Phase::Final
+        SettleProgress {
+            phase: match config.settle.preparation {
+                Some(_) => Phase::Preparation,
+                None => Phase::Final,
+            },
+            preparation_end_s: None,
+        }
     };
-    let preparation_end_s = if options.resume {
-        input.measurements.get(PREPARATION_END_KEY).copied()
-    } else {
-        None
-    };
-    let scene = scene_for(&config, phase, r_min);
+    let scene = scene_for(&config, progress.phase, r_min);
     let (mut engine, made_with) = driver::start(
         options,
         &config,
@@ -198,8 +171,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
         min_steps: (config.settle.min_time_s / dt).ceil() as u64,
         config,
         r_min,
-        phase,
-        preparation_end_s,
+        progress,
         balance: ForceBalance::default(),
         converged: false,
         result: BTreeMap::new(),
@@ -234,9 +206,8 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
 struct Settling {
     config: Config,
     r_min: f64,
-    phase: Phase,
-    /// When the preparation phase ended, s.
-    preparation_end_s: Option<f64>,
+    /// The phase, and when the preparation ended (what periodic checkpoints hold).
+    progress: SettleProgress,
     /// No stop before this step.
     min_steps: u64,
     /// The last measured force balance.
@@ -252,7 +223,7 @@ impl DynamicStage for Settling {
     const NAME: &'static str = "settle";
 
     fn measure_balance(&self, step: u64) -> bool {
-        step % self.config.settle.ratio_interval_steps == 0
+        step.is_multiple_of(self.config.settle.ratio_interval_steps)
     }
 
     fn after_step(&mut self, engine: &mut Engine, balance: Option<ForceBalance>, bar: &ProgressBar) -> Flow {
@@ -260,19 +231,21 @@ impl DynamicStage for Settling {
         self.balance = b;
         bar.set_message(format!("ratio {:.2e}", b.ratio()));
         let s = &self.config.settle;
-        let limit = match (&s.preparation, self.phase) {
+        let limit = match (&s.preparation, self.progress.phase) {
             (Some(prep), Phase::Preparation) => prep.ratio_limit,
             _ => s.ratio_limit,
         };
         if engine.state.step >= self.min_steps && b.ratio() < limit {
-            if self.phase == Phase::Final {
+            if self.progress.phase == Phase::Final {
                 self.converged = true;
                 return Flow::Stop;
             }
             // Prepared: restore the table's friction and settle again.
-            self.phase = Phase::Final;
-            self.preparation_end_s = Some(engine.state.time_s);
-            engine.set_scene(scene_for(&self.config, self.phase, self.r_min));
+            self.progress = SettleProgress {
+                phase: Phase::Final,
+                preparation_end_s: Some(engine.state.time_s),
+            };
+            engine.set_scene(scene_for(&self.config, Phase::Final, self.r_min));
         }
         Flow::Continue
     }
@@ -285,12 +258,15 @@ impl DynamicStage for Settling {
         let s = &self.config.settle;
         let mut m = measure_sample(engine, &self.config);
         m.insert("mechanical_ratio".into(), self.balance.ratio());
-        m.insert("converged".into(), if self.converged { 1.0 } else { 0.0 });
+        m.insert(
+            settle_state::CONVERGED_KEY.into(),
+            settle_state::converged_code(self.converged),
+        );
         m.insert("ratio_limit".into(), s.ratio_limit);
         if let Some(prep) = &s.preparation {
             m.insert("preparation_friction".into(), prep.friction);
             m.insert("preparation_rolling_friction".into(), prep.rolling_friction);
-            if let Some(t) = self.preparation_end_s {
+            if let Some(t) = self.progress.preparation_end_s {
                 m.insert(PREPARATION_END_KEY.into(), t);
             }
         }
@@ -300,13 +276,7 @@ impl DynamicStage for Settling {
     fn write(&mut self, engine: &Engine, path: &Path, status: Status, force: bool) -> anyhow::Result<()> {
         let measurements = match status {
             Status::Final => self.result.clone(),
-            _ => {
-                let mut phase = BTreeMap::from([(PHASE_KEY.to_string(), self.phase as u8 as f64)]);
-                if let Some(t) = self.preparation_end_s {
-                    phase.insert(PREPARATION_END_KEY.to_string(), t);
-                }
-                phase
-            }
+            Status::Periodic => self.progress.to_measurements(),
         };
         let checkpoint = self
             .made_with
