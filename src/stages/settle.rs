@@ -108,7 +108,7 @@ pub fn measure_sample(engine: &Engine, config: &Config) -> BTreeMap<String, f64>
 /// Runs `settle`.
 pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     let _lock = refuse_overwrite_run(options)?;
-    let input =
+    let mut input =
         checkpoint::read(&options.input).with_context(|| format!("reading {}", options.input.display()))?;
     super::warn_if_parent_changed(&options.input, &input, options.resume);
     super::check_settle_memory(input.state.particles.len())?;
@@ -125,19 +125,24 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     }
     let config = super::input_config(&input, options, &source)?;
     let (state, provenance) = if options.resume {
-        (input.state.clone(), super::resumed_provenance(&input.provenance))
+        (
+            std::mem::take(&mut input.state),
+            super::resumed_provenance(&input.provenance),
+        )
     } else {
         // A target porosity: trials of this stage, each without one (`stages::target`).
         if config.settle.target_porosity.is_some() {
             return super::target::settle_to_target(options, &config);
         }
-        let mut state = input.state.clone();
+        let provenance = child_provenance(config.seed, &options.output, &options.input, &input)?;
+        let mut state = std::mem::take(&mut input.state);
         state.step = 0;
         state.time_s = 0.0;
-        let provenance = child_provenance(config.seed, &options.output, &options.input, &input)?;
         (state, provenance)
     };
-    let history = input.contacts.clone();
+    // Taken, not copied: the input's particles would otherwise stay alive beside the
+    // engine's for the whole run (about 100 bytes a particle; BENCHMARKS.md, memory).
+    let history = std::mem::take(&mut input.contacts);
     if state.particles.count_of(ParticleKind::Soil) == 0 {
         bail!("{} holds no soil grains to settle", options.input.display());
     }

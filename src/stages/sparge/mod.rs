@@ -437,7 +437,7 @@ fn sparge_time_step_s(config: &Config, soil: &Particles, scene: &Scene) -> anyho
 /// Runs `sparge`.
 pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     let _lock = refuse_overwrite_run(options)?;
-    let (input, input_sums) = checkpoint::read_with_digests(&options.input)
+    let (mut input, input_sums) = checkpoint::read_with_digests(&options.input)
         .with_context(|| format!("reading {}", options.input.display()))?;
     super::warn_if_parent_changed(&options.input, &input, options.resume);
     let source = options.input.display().to_string();
@@ -489,9 +489,11 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         let rng = input
             .rng
             .with_context(|| format!("{source} has no generator state"))?;
+        // Taken, not copied: the input's particles would otherwise stay alive beside
+        // the engine's for the whole run.
         (
-            input.state.clone(),
-            input.contacts.clone(),
+            std::mem::take(&mut input.state),
+            std::mem::take(&mut input.contacts),
             record,
             rng,
             super::resumed_provenance(&input.provenance),
@@ -500,7 +502,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
         if config.sparge.nozzle_mode == NozzleMode::KeptFree {
             check_kept_free(&config, &input, &source)?;
         }
-        let (soil, removed) = soil_skeleton(&input.state.particles, &config);
+        let (soil, removed) = soil_skeleton(&std::mem::take(&mut input.state).particles, &config);
         let mut record = Record::default();
         record.injection.first_bubble_id = soil.next_id();
         record.injection.removed_soil = removed;
