@@ -1,10 +1,25 @@
-//! The environment of a run, for provenance: the date (UTC), the host name and the
-//! worker thread count. Read once per invocation by `stages` into the checkpoint's
+//! The environment of a run, for provenance: the program version, the command line,
+//! the date (UTC), the host name and the worker thread count. Read once per invocation by `stages` into the checkpoint's
 //! provenance (docs/CHECKPOINT.md); never used by the simulation itself. Also the
 //! memory this machine has free ([`available_memory_bytes`]), against which a stage
 //! checks its estimate before allocating ([`check_memory`]).
 
 use std::time::{SystemTime, UNIX_EPOCH};
+
+/// The program version recorded in checkpoints and analyses, with the git commit it
+/// was built from (see `build.rs`).
+pub const PROGRAM_VERSION: &str = concat!(
+    "sparge-pipe ",
+    env!("CARGO_PKG_VERSION"),
+    " (",
+    env!("SPARGE_PIPE_COMMIT"),
+    ")"
+);
+
+/// The command line of this process, for provenance.
+pub fn command_line() -> String {
+    std::env::args().collect::<Vec<_>>().join(" ")
+}
 
 /// `time` as UTC ISO 8601 to the second, e.g. `2026-12-15T17:20:11Z`.
 pub fn utc_iso8601(time: SystemTime) -> String {

@@ -281,14 +281,14 @@ fn write_h5(a: &Analysis, path: &Path) -> Result<()> {
     let file = hdf5::File::create(path).map_err(h5err)?;
     str_attr(&file, "format", "sparge-pipe analysis")?;
     // Provenance: which program analysed which file (its checksum), when and how.
-    str_attr(&file, "program_version", crate::stages::PROGRAM_VERSION)?;
+    str_attr(&file, "program_version", crate::run_env::PROGRAM_VERSION)?;
     let sha = crate::checkpoint::file_sha256(&a.path)?;
     str_attr(&file, "source_sha256", &sha)?;
     if let Some(v) = source_program_version(&a.path) {
         str_attr(&file, "source_program_version", &v)?;
     }
     str_attr(&file, "analyzed_utc", &crate::run_env::utc_now())?;
-    str_attr(&file, "command_line", &crate::stages::command_line())?;
+    str_attr(&file, "command_line", &crate::run_env::command_line())?;
     for r in summary_rows(a) {
         match &r.value {
             Value::Num(v) => f64_attr(&file, &r.key, *v)?,

@@ -8,13 +8,13 @@
 //! signal.
 
 pub mod driver;
+pub mod fingerprint;
 pub mod interrupt;
 pub mod pack;
 pub mod pipeline;
 pub mod progress;
 pub mod settle;
 pub mod sparge;
-pub mod target;
 
 use crate::checkpoint::{self, Checkpoint, Provenance};
 use crate::config::Config;
@@ -75,15 +75,9 @@ pub struct Paused(pub String);
 /// The periodic checkpoint's naming is the checkpoint layer's; the stages name it too.
 pub use crate::checkpoint::periodic_path;
 
-/// The program version recorded in checkpoints, with the git commit it was built
-/// from (see `build.rs`).
-pub const PROGRAM_VERSION: &str = concat!(
-    "sparge-pipe ",
-    env!("CARGO_PKG_VERSION"),
-    " (",
-    env!("SPARGE_PIPE_COMMIT"),
-    ")"
-);
+/// The program version and command line recorded in provenance are the run
+/// environment's; the stages record them.
+pub use crate::run_env::{command_line, PROGRAM_VERSION};
 
 /// The configuration a resumed stage continues with: the checkpoint's own, or
 /// `given` when it differs from it only in the stop criteria (`sparge.max_time_s`,
@@ -245,11 +239,6 @@ pub fn check_sparge_memory(config: &Config, soil: usize) -> anyhow::Result<()> {
         "a shorter sparge.max_time_s, a longer sparge.injection_interval_s, larger bubbles or a smaller box",
     )
     .map_err(anyhow::Error::msg)
-}
-
-/// The command line of this process, for provenance.
-pub fn command_line() -> String {
-    std::env::args().collect::<Vec<_>>().join(" ")
 }
 
 /// Provenance of the checkpoint `output` made from `parent` (read from

@@ -10,7 +10,8 @@
 //! stages, so a killed process leaves the last good checkpoint and nothing torn.
 
 use crate::config::{self, Config, StageName};
-use crate::stages::pipeline::{fingerprint, run_pipeline_from, StageRun};
+use crate::stages::fingerprint::fingerprint;
+use crate::stages::pipeline::{run_pipeline_from, StageRun};
 use sha2::{Digest, Sha256};
 use std::fs::{File, OpenOptions, TryLockError};
 use std::path::{Path, PathBuf};

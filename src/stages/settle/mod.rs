@@ -7,6 +7,8 @@
 //! checkpoints are the driver's (`driver`). Resume is exact: a run split by
 //! `--resume` ends in the same particle state, bit for bit, as one run.
 
+pub mod target;
+
 use super::driver::{self, DynamicStage, Flow, Limits, MadeWith};
 use super::{child_provenance, refuse_overwrite_run, StageEnd, StageOptions};
 use crate::checkpoint::settle_state::{self, SettlePhase as Phase, SettleProgress, PREPARATION_END_KEY};
@@ -130,9 +132,9 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
             super::resumed_provenance(&input.provenance),
         )
     } else {
-        // A target porosity: trials of this stage, each without one (`stages::target`).
+        // A target porosity: trials of this stage, each without one (`settle::target`).
         if config.settle.target_porosity.is_some() {
-            return super::target::settle_to_target(options, &config);
+            return target::settle_to_target(options, &config);
         }
         let provenance = child_provenance(config.seed, &options.output, &options.input, &input)?;
         let mut state = std::mem::take(&mut input.state);
@@ -299,11 +301,7 @@ pub fn describe(r: &SettleReport) -> String {
         (Some(mu), None) => format!(" (still in the preparation phase, friction {mu})"),
         _ => String::new(),
     };
-    let target = match (
-        m(super::target::TARGET_KEY),
-        m(super::target::SETTING_KEY),
-        m("target_trials"),
-    ) {
+    let target = match (m(target::TARGET_KEY), m(target::SETTING_KEY), m("target_trials")) {
         (Some(t), Some(s), Some(n)) => format!(
             " (target {t} reached in {n} trials: preparation friction scale {s:.4}, \
              settle.target_porosity.method preparation_friction)"

@@ -14,11 +14,11 @@
 //! table's soil friction used while preparing (lower packs denser). To add one: a
 //! variant of `TargetMethod` in the schema and its trial configuration here.
 
-use super::settle::{settle, SettleEnd, SettleOptions, SettleReport};
-use super::{periodic_path, refuse_overwrite, remove_periodic, StageEnd, StageOptions};
+use super::{settle, SettleEnd, SettleOptions, SettleReport};
 use crate::checkpoint::{self, Status};
 use crate::config::{self, Config, PreparationFriction, StageName, TargetMethod};
 use crate::engine::PhaseTimers;
+use crate::stages::{periodic_path, refuse_overwrite, remove_periodic, StageEnd, StageOptions};
 use anyhow::{bail, Context};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -61,8 +61,8 @@ fn finished_trial(
     let c = checkpoint::read(path).with_context(|| format!("reading {}", path.display()))?;
     let stored = config::load_str(&c.config_yaml, &path.display().to_string(), &[])?;
     let same = c.status == Status::Final
-        && super::pipeline::fingerprint(&stored, StageName::Settle)
-            == super::pipeline::fingerprint(trial, StageName::Settle)
+        && crate::stages::fingerprint::fingerprint(&stored, StageName::Settle)
+            == crate::stages::fingerprint::fingerprint(trial, StageName::Settle)
         && c.provenance.parent_sha256.as_deref() == Some(&checkpoint::file_sha256(input)?);
     Ok(same.then_some(c))
 }
@@ -72,8 +72,8 @@ fn resumable_trial(periodic: &Path, trial: &Config) -> bool {
     periodic.exists()
         && checkpoint::read(periodic).is_ok_and(|c| {
             config::load_str(&c.config_yaml, "periodic", &[]).is_ok_and(|stored| {
-                super::pipeline::fingerprint(&stored, StageName::Settle)
-                    == super::pipeline::fingerprint(trial, StageName::Settle)
+                crate::stages::fingerprint::fingerprint(&stored, StageName::Settle)
+                    == crate::stages::fingerprint::fingerprint(trial, StageName::Settle)
             })
         })
 }
