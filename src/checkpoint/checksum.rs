@@ -62,7 +62,7 @@ impl Element for VarLenUnicode {
     const TAG: &'static str = "str";
     fn feed(values: &[Self], h: &mut Sha256) {
         for s in values {
-            let b = s.as_str().as_bytes();
+            let b = s.as_bytes();
             h.update((b.len() as u64).to_le_bytes());
             h.update(b);
         }
@@ -164,7 +164,7 @@ fn dataset_paths(group: &hdf5::Group, prefix: &str, out: &mut Vec<String>) -> hd
 }
 
 /// Reads the dataset at `path` and adds it (for those not read otherwise).
-fn add_from_file(d: &mut Digests, file: &hdf5::File, path: &str) -> hdf5::Result<()> {
+pub(super) fn add_from_file(d: &mut Digests, file: &hdf5::File, path: &str) -> hdf5::Result<()> {
     let ds = file.dataset(path)?;
     let shape = ds.shape();
     match ds.dtype()?.to_descriptor()? {
@@ -247,14 +247,16 @@ pub enum Verdict {
 
 /// The stored checksum of `file`, if any.
 pub fn stored(file: &hdf5::File) -> hdf5::Result<Option<String>> {
-    if !file.attr_names()?.iter().any(|n| n == CHECKSUM_ATTR) {
+    if !super::read::attr_exists(file, CHECKSUM_ATTR)? {
         return Ok(None);
     }
+    let a = file.attr(CHECKSUM_ATTR)?;
+    if !a.shape().is_empty() || a.dtype()?.to_descriptor()? != TypeDescriptor::VarLenUnicode {
+        return Err(format!("root attribute `{CHECKSUM_ATTR}` is not a string").into());
+    }
+    // Not trusted to be UTF-8: a damaged one simply does not match.
     Ok(Some(
-        file.attr(CHECKSUM_ATTR)?
-            .read_scalar::<VarLenUnicode>()?
-            .as_str()
-            .to_string(),
+        String::from_utf8_lossy(a.read_scalar::<VarLenUnicode>()?.as_bytes()).into_owned(),
     ))
 }
 

@@ -182,6 +182,7 @@ pub struct Checkpoint {
 pub mod checksum;
 mod layout;
 pub mod lock;
+mod probe;
 mod read;
 pub mod space;
 pub mod sparge_layout;
@@ -294,6 +295,21 @@ pub enum CheckpointError {
         action: &'static str,
         /// The cause.
         cause: std::io::Error,
+    },
+    /// libhdf5 crashed reading the file (in a probe's child process): its HDF5
+    /// structure is damaged.
+    #[error(
+        "{}: damaged HDF5 structure: libhdf5 crashed ({signal}) reading {object}; the file cannot be read \
+         (restore it, or rerun the stage that wrote it)",
+        path.display()
+    )]
+    Damaged {
+        /// The file.
+        path: PathBuf,
+        /// The object being read (`/group/name`, `/group@attribute`).
+        object: String,
+        /// The signal that ended the reading.
+        signal: String,
     },
     /// The HDF5 library reported an error.
     #[error("{}: HDF5 error while {action}: {cause}", path.display())]

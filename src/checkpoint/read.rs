@@ -28,6 +28,24 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
 /// (each decoded once, for the checkpoint and its checksum alike; a stage's
 /// extra groups are decoded for their entries only).
 pub fn read_with_digests(path: &Path) -> Result<(Checkpoint, Digests), CheckpointError> {
+    probe_checkpoint(path)?;
+    read_unprobed(path)
+}
+
+/// Reads the checkpoint at `path` first in a child process, as a stage goes on
+/// to read it: libhdf5 can crash on damaged metadata (see `probe`).
+pub(super) fn probe_checkpoint(path: &Path) -> Result<(), CheckpointError> {
+    super::probe::probe(path, || -> Result<(), Box<dyn std::error::Error>> {
+        read_unprobed(path)?;
+        // The attributes the stages read besides these (the sparge record's), and
+        // the datasets when no checksum made the read visit them all.
+        let summed = super::checksum::stored(&open(path)?)?.is_some();
+        Ok(super::probe::read_everything(path, !summed)?)
+    })
+}
+
+/// [`read_with_digests`] in this process, unprobed.
+pub(super) fn read_unprobed(path: &Path) -> Result<(Checkpoint, Digests), CheckpointError> {
     let file = open(path)?;
     let r = Reader::new(path);
     let stage_name = r.str_attr(&file, "", l::STAGE)?;
@@ -118,7 +136,7 @@ pub fn read_with_digests(path: &Path) -> Result<(Checkpoint, Digests), Checkpoin
                 }
             };
             Ok(Wall {
-                name: names[k].as_str().to_string(),
+                name: r.utf8(&names[k], &format!("/{}/{} row {k}", l::WALLS, l::NAME))?,
                 shape,
             })
         })
@@ -237,12 +255,7 @@ fn read_models(r: &Reader<'_>, file: &hdf5::File) -> Result<Models, CheckpointEr
         all: &[M],
         from_name: fn(&str) -> Option<M>,
     ) -> Result<Option<M>, CheckpointError> {
-        if !file
-            .attr_names()
-            .map_err(|e| r.hdf5("root attributes", e))?
-            .iter()
-            .any(|n| n == attr)
-        {
+        if !r.has_attr(file, "", attr)? {
             return Ok(None);
         }
         let name = r.str_attr(file, "", attr)?;
@@ -278,10 +291,10 @@ pub(super) fn open(path: &Path) -> Result<hdf5::File, CheckpointError> {
         path: path.to_path_buf(),
         reason,
     };
+    super::probe::note(&format!("{} (opening)", path.display()));
     let file = hdf5::File::open(path).map_err(|e| not_ours(format!("not a readable HDF5 file ({e})")))?;
     let r = Reader::new(path);
-    let names = file.attr_names().map_err(|e| r.hdf5("root attributes", e))?;
-    if !names.iter().any(|n| n == l::FORMAT_ATTR) {
+    if !r.has_attr(&file, "", l::FORMAT_ATTR)? {
         return Err(not_ours(format!(
             "an HDF5 file without the root attribute `{}`",
             l::FORMAT_ATTR
@@ -295,7 +308,7 @@ pub(super) fn open(path: &Path) -> Result<hdf5::File, CheckpointError> {
             l::FORMAT
         )));
     }
-    let found = r.scalar_attr::<u64>(&file, "", l::SCHEMA_VERSION)?;
+    let found = u64::from(r.scalar_attr::<u32>(&file, "", l::SCHEMA_VERSION)?);
     if found != u64::from(SCHEMA_VERSION) {
         return Err(CheckpointError::SchemaVersion {
             path: path.to_path_buf(),
@@ -327,6 +340,24 @@ pub(super) fn read_provenance(r: &Reader, file: &hdf5::File) -> Result<Provenanc
         wall_time_s: r.opt_scalar_attr(&g, l::PROVENANCE, l::WALL_TIME_S)?,
         invocation_started: None,
     })
+}
+
+/// The most a dataset's values can outgrow their file: deflate's limit
+/// (about 1032:1), rounded up.
+const MAX_EXPANSION: u128 = 1100;
+
+/// Whether `loc` has the attribute `name`, asked by name (`H5Aexists`), not by
+/// listing every attribute: a listing decodes every attribute message of the
+/// object, and libhdf5 can crash on a damaged one (issue 15, fuzzing).
+pub(super) fn attr_exists(loc: &Location, name: &str) -> hdf5::Result<bool> {
+    let c = std::ffi::CString::new(name)
+        .map_err(|_| hdf5::Error::from(format!("attribute name {name:?} holds a NUL")))?;
+    // SAFETY: the id is open (held by `loc`) and the name NUL-terminated for the call.
+    let found = hdf5::sync::sync(|| unsafe { hdf5_sys::h5a::H5Aexists(loc.id(), c.as_ptr()) });
+    if found < 0 {
+        return Err(format!("asking for attribute {name}").into());
+    }
+    Ok(found > 0)
 }
 
 /// Reading helpers that turn every failure into an error naming the file and the
@@ -369,6 +400,7 @@ impl<'p> Reader<'p> {
     }
 
     pub(super) fn group(&self, file: &hdf5::File, name: &str) -> Result<Group, CheckpointError> {
+        super::probe::note(&full_name("", name));
         if !file.link_exists(name) {
             return Err(self.invalid(format!("missing group /{name}")));
         }
@@ -376,10 +408,7 @@ impl<'p> Reader<'p> {
     }
 
     fn has_attr(&self, loc: &Location, group: &str, name: &str) -> Result<bool, CheckpointError> {
-        let names = loc
-            .attr_names()
-            .map_err(|e| self.hdf5(&full_name(group, "(attributes)"), e))?;
-        Ok(names.iter().any(|n| n == name))
+        attr_exists(loc, name).map_err(|e| self.hdf5(&full_name(group, name), e))
     }
 
     /// A required scalar attribute of `loc` (group `group`, "" for the root).
@@ -390,12 +419,32 @@ impl<'p> Reader<'p> {
         name: &str,
     ) -> Result<T, CheckpointError> {
         let full = full_name(group, name);
+        super::probe::note(&full);
         if !self.has_attr(loc, group, name)? {
             return Err(self.invalid(format!("missing attribute {full}")));
         }
-        loc.attr(name)
-            .and_then(|a| a.read_scalar::<T>())
-            .map_err(|e| self.hdf5(&full, e))
+        let a = loc.attr(name).map_err(|e| self.hdf5(&full, e))?;
+        // Shape and type first: libhdf5 would convert (or misread) any other.
+        let shape = a.shape();
+        if !shape.is_empty() {
+            return Err(self.invalid(format!("attribute {full} has shape {shape:?}, expected a scalar")));
+        }
+        self.check_type::<T>(&a, &full)?;
+        a.read_scalar::<T>().map_err(|e| self.hdf5(&full, e))
+    }
+
+    /// Refuses a dataset or attribute not stored as `T` (the reader would convert,
+    /// and the checksum entries name the stored type).
+    fn check_type<T: H5Type>(&self, c: &hdf5::Container, full: &str) -> Result<(), CheckpointError> {
+        let found = c
+            .dtype()
+            .and_then(|t| t.to_descriptor())
+            .map_err(|e| self.hdf5(full, e))?;
+        let expected = T::type_descriptor();
+        if found != expected {
+            return Err(self.invalid(format!("{full} is of type {found}, expected {expected}")));
+        }
+        Ok(())
     }
 
     pub(super) fn str_attr(
@@ -404,10 +453,16 @@ impl<'p> Reader<'p> {
         group: &str,
         name: &str,
     ) -> Result<String, CheckpointError> {
-        Ok(self
-            .scalar_attr::<VarLenUnicode>(loc, group, name)?
-            .as_str()
-            .to_string())
+        let v = self.scalar_attr::<VarLenUnicode>(loc, group, name)?;
+        self.utf8(&v, &full_name(group, name))
+    }
+
+    /// A stored string, checked to be UTF-8 (the library does not check it).
+    fn utf8(&self, v: &VarLenUnicode, what: &str) -> Result<String, CheckpointError> {
+        match std::str::from_utf8(v.as_bytes()) {
+            Ok(s) => Ok(s.to_string()),
+            Err(e) => Err(self.invalid(format!("{what} is not valid UTF-8 ({e})"))),
+        }
     }
 
     pub(super) fn opt_scalar_attr<T: H5Type>(
@@ -437,6 +492,7 @@ impl<'p> Reader<'p> {
     }
 
     fn dataset(&self, g: &Group, group: &str, name: &str) -> Result<hdf5::Dataset, CheckpointError> {
+        super::probe::note(&full_name(group, name));
         if !g.link_exists(name) {
             return Err(self.invalid(format!("missing dataset {}", full_name(group, name))));
         }
@@ -480,6 +536,18 @@ impl<'p> Reader<'p> {
                 )));
             }
             None => {}
+        }
+        let full = full_name(group, name);
+        self.check_type::<T>(&ds, &full)?;
+        // A damaged dataspace can claim more values than any file of this size
+        // holds (deflate packs at most ~1032:1): refused before allocating.
+        let bytes = (ds.size() as u128) * (std::mem::size_of::<T>() as u128);
+        let file_len = std::fs::metadata(self.path).map_or(0, |m| m.len()) as u128;
+        if bytes > MAX_EXPANSION * file_len + 4096 {
+            return Err(self.invalid(format!(
+                "{full} has shape {:?} ({bytes} bytes), more than a file of {file_len} bytes can hold",
+                ds.shape()
+            )));
         }
         let values = ds
             .read_raw::<T>()

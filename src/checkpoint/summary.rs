@@ -182,6 +182,11 @@ fn resolve(child: &Path, recorded: &str) -> PathBuf {
 
 /// Stage, status and provenance of a parent, without reading its arrays.
 fn header(path: &Path) -> Result<(String, String, Provenance), CheckpointError> {
+    super::probe::probe(path, || header_unprobed(path))?;
+    header_unprobed(path)
+}
+
+fn header_unprobed(path: &Path) -> Result<(String, String, Provenance), CheckpointError> {
     let file = open(path)?;
     let r = Reader::new(path);
     let stage = r.str_attr(&file, "", l::STAGE)?;

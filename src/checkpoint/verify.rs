@@ -11,7 +11,7 @@
 //! (from its provenance) to rerun.
 
 use super::checksum;
-use super::read::{open, read, read_provenance, Reader};
+use super::read::{open, probe_checkpoint, read_provenance, read_unprobed, Reader};
 use super::{file_sha256, CheckpointError};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -117,6 +117,13 @@ pub fn parent_changed(child: &Path, prov: &super::Provenance) -> Option<ParentCh
 
 /// Checks one file.
 pub fn check_file(path: &Path) -> Finding {
+    // A file libhdf5 crashes on is read no further (not even for its provenance).
+    if let Err(e) = probe_checkpoint(path) {
+        return Finding::Bad(
+            e.to_string(),
+            "rerun the stage that wrote it (its provenance cannot be read)".into(),
+        );
+    }
     match open(path) {
         // HDF5 that opens but is not ours is skipped; a file that does not open is damaged.
         Err(CheckpointError::NotCheckpoint { reason, .. })
@@ -127,7 +134,7 @@ pub fn check_file(path: &Path) -> Finding {
         Err(e) => return Finding::Bad(e.to_string(), rerun(path)),
         Ok(_) => {}
     }
-    let c = match read(path) {
+    let c = match read_unprobed(path).map(|(c, _)| c) {
         Ok(c) => c,
         Err(e) => return Finding::Bad(e.to_string(), rerun(path)),
     };

@@ -1,0 +1,196 @@
+//! A checkpoint read first in a child process, so that a file whose HDF5
+//! structure is damaged ends in an error naming the file and the object being
+//! read, not in a crash of the whole program.
+//!
+//! libhdf5 trusts the file's metadata: a few changed bytes in an attribute
+//! message, a variable-length string's heap entry or an object header make it
+//! copy past its buffers (segfaults in `H5HG_read`, `H5O__msg_iterate_real`, or in
+//! `H5A__close` when the file is closed; found by fuzzing, issue 15). Nothing a
+//! caller checks beforehand can rule that out: the damage is decoded inside the
+//! library. So [`probe`] forks, does the same reading in the child (every dataset
+//! and attribute the stages go on to read, and the close), and reports a child
+//! killed by a signal as [`CheckpointError::Damaged`]; a child that ends
+//! normally (read or refused) lets the caller read the file itself, which then
+//! behaves as the child did. The child notes each object before reading it
+//! ([`note`]), through a pipe: the last note names where the library crashed.
+//!
+//! What it costs: the file is read twice (the probe in a child, then for real).
+//! What it cannot catch: a read that never ends (libhdf5 looping on a damaged
+//! B-tree), which is left to the user to interrupt.
+
+use super::CheckpointError;
+use std::path::Path;
+use std::sync::atomic::{AtomicI32, Ordering};
+
+/// The write end of the pipe of the probe this process is the child of (-1: not
+/// a probe's child).
+static TRAIL: AtomicI32 = AtomicI32::new(-1);
+
+/// In a probe's child, notes the object about to be read (`/group/name`); a
+/// no-op elsewhere.
+pub(super) fn note(object: &str) {
+    let fd = TRAIL.load(Ordering::Relaxed);
+    if fd >= 0 {
+        let line = format!("{object}\n");
+        // SAFETY: `fd` is the open write end of the pipe; the buffer lives across the call.
+        // A short or failed write only loses a note.
+        let _ = unsafe { libc::write(fd, line.as_ptr().cast(), line.len()) };
+    }
+}
+
+/// Runs `work` on `path` in a child process first; an error when the child is
+/// killed by a signal (naming the last object it noted), else `Ok` (whatever
+/// `work` returned: the caller's own read gives the same answer). Without a pipe
+/// or a fork (a limit of the system), `Ok`: the caller reads unprobed.
+pub(super) fn probe<T, E>(path: &Path, work: impl FnOnce() -> Result<T, E>) -> Result<(), CheckpointError> {
+    if TRAIL.load(Ordering::Relaxed) >= 0 {
+        return Ok(()); // already the probe's child
+    }
+    let mut fds = [0i32; 2];
+    // SAFETY: `fds` is a valid out-array of two descriptors.
+    if unsafe { libc::pipe2(fds.as_mut_ptr(), libc::O_CLOEXEC) } != 0 {
+        return Ok(());
+    }
+    let [read_end, write_end] = fds;
+    // Forked holding the library's lock: no other thread of this process is inside
+    // libhdf5 (or holds its lock) at the fork, so the child's copy is consistent.
+    // SAFETY: fork has no preconditions; the child only reads and then `_exit`s.
+    let pid = hdf5::sync::sync(|| unsafe { libc::fork() });
+    if pid == 0 {
+        // SAFETY: the child's own copies of the descriptors. Its stderr goes to
+        // /dev/null: what glibc or a panic would print there is the parent's to say.
+        unsafe {
+            libc::close(read_end);
+            let null = libc::open(c"/dev/null".as_ptr(), libc::O_WRONLY);
+            if null >= 0 {
+                libc::dup2(null, 2);
+            }
+            // Default dispositions: a crash handler inherited from the parent (a
+            // fuzzer's) must not turn the child's death by a signal into an exit.
+            for signal in [
+                libc::SIGSEGV,
+                libc::SIGBUS,
+                libc::SIGABRT,
+                libc::SIGFPE,
+                libc::SIGILL,
+            ] {
+                libc::signal(signal, libc::SIG_DFL);
+            }
+        }
+        TRAIL.store(write_end, Ordering::Relaxed);
+        let code = match std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)) {
+            Ok(Ok(_)) => 0,
+            Ok(Err(_)) => 1,
+            Err(_) => 2,
+        };
+        // SAFETY: ends the child at once: no atexit handlers (libhdf5's would flush
+        // files of the parent it shares descriptors with), no destructors.
+        unsafe { libc::_exit(code) };
+    }
+    // SAFETY: the parent's copy of the write end, not used by it.
+    unsafe { libc::close(write_end) };
+    if pid < 0 {
+        // SAFETY: our descriptor.
+        unsafe { libc::close(read_end) };
+        return Ok(());
+    }
+    // Read the notes to the end before waiting: a child blocked on a full pipe
+    // would never exit.
+    let trail = {
+        use std::io::Read;
+        use std::os::fd::FromRawFd;
+        // SAFETY: `read_end` is open and owned by this `File` from here on.
+        let mut f = unsafe { std::fs::File::from_raw_fd(read_end) };
+        let mut all = Vec::new();
+        let _ = f.read_to_end(&mut all);
+        all
+    };
+    let mut status = 0;
+    loop {
+        // SAFETY: `pid` is our child; `status` a valid out-pointer.
+        let rc = unsafe { libc::waitpid(pid, &mut status, 0) };
+        if rc == pid {
+            break;
+        }
+        if rc < 0 && std::io::Error::last_os_error().kind() != std::io::ErrorKind::Interrupted {
+            return Ok(());
+        }
+    }
+    if !libc::WIFSIGNALED(status) {
+        return Ok(());
+    }
+    let signal = libc::WTERMSIG(status);
+    let last = String::from_utf8_lossy(&trail)
+        .lines()
+        .last()
+        .map_or_else(|| "the file's first bytes".to_string(), str::to_string);
+    Err(CheckpointError::Damaged {
+        path: path.to_path_buf(),
+        object: last,
+        signal: signal_name(signal),
+    })
+}
+
+fn signal_name(signal: i32) -> String {
+    match signal {
+        libc::SIGSEGV => "SIGSEGV".into(),
+        libc::SIGBUS => "SIGBUS".into(),
+        libc::SIGABRT => "SIGABRT".into(),
+        libc::SIGFPE => "SIGFPE".into(),
+        libc::SIGILL => "SIGILL".into(),
+        libc::SIGKILL => "SIGKILL".into(),
+        other => format!("signal {other}"),
+    }
+}
+
+/// Every attribute of every object of the HDF5 file at `path`, every string
+/// dataset (their heap is where libhdf5 crashes) and, with `datasets`, every
+/// other dataset, read and thrown away (what a probe's child reads
+/// besides what its caller reads), noting each object.
+pub(super) fn read_everything(path: &Path, datasets: bool) -> hdf5::Result<()> {
+    fn attributes(loc: &hdf5::Location, at: &str) -> hdf5::Result<()> {
+        use hdf5::types::{TypeDescriptor as T, VarLenAscii, VarLenUnicode};
+        note(&format!("{at} (its attribute list)"));
+        for name in loc.attr_names()? {
+            note(&format!("{at}@{name}"));
+            let a = loc.attr(&name)?;
+            match a.dtype()?.to_descriptor()? {
+                T::Float(_) => drop(a.read_raw::<f64>()?),
+                T::Unsigned(_) => drop(a.read_raw::<u64>()?),
+                T::Integer(_) => drop(a.read_raw::<i64>()?),
+                T::VarLenUnicode => drop(a.read_raw::<VarLenUnicode>()?),
+                T::VarLenAscii => drop(a.read_raw::<VarLenAscii>()?),
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+    fn walk(g: &hdf5::Group, at: &str, datasets: bool) -> hdf5::Result<()> {
+        attributes(g, if at.is_empty() { "/" } else { at })?;
+        note(&format!("{at}/ (its member list)"));
+        for name in g.member_names()? {
+            let path = format!("{at}/{name}");
+            note(&path);
+            if let Ok(sub) = g.group(&name) {
+                walk(&sub, &path, datasets)?;
+            } else if let Ok(ds) = g.dataset(&name) {
+                attributes(&ds, &path)?;
+                let text = matches!(
+                    ds.dtype().and_then(|t| t.to_descriptor()),
+                    Ok(hdf5::types::TypeDescriptor::VarLenUnicode | hdf5::types::TypeDescriptor::VarLenAscii)
+                );
+                if datasets || text {
+                    let mut d = super::checksum::Digests::default();
+                    let file = ds.file()?;
+                    super::checksum::add_from_file(&mut d, &file, &path)?;
+                }
+            }
+        }
+        Ok(())
+    }
+    note(&format!("{} (opening)", path.display()));
+    let file = hdf5::File::open(path)?;
+    walk(&file, "", datasets)?;
+    note(&format!("{} (closing)", path.display()));
+    file.close()
+}
