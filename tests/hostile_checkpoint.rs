@@ -114,6 +114,12 @@ fn wrong_checksum(p: &Path) {
 fn small_move(p: &Path) {
     tamper(p, "particles/position_m", 3 * 7 + 2, 0.01)
 }
+fn counter_time(p: &Path) {
+    tamper(p, "counters/time_s", 1, 0.5)
+}
+fn track_moved(p: &Path) {
+    tamper(p, "trajectories/position_m", 0, 0.5)
+}
 fn pair_unknown(p: &Path) {
     set_pairs(p, &[[0, 999_999]], [0.0; 3])
 }
@@ -179,6 +185,7 @@ const SETTLE_IN: &[&str] = &["sparge", "{in}", "-o", "{out}"];
 const PACK_IN: &[&str] = &["settle", "{in}", "-o", "{out}"];
 const VERIFY: &[&str] = &["inspect", "--verify", "{in}"];
 const INSPECT: &[&str] = &["inspect", "{in}"];
+const ANALYZE: &[&str] = &["analyze", "{in}", "-o", "{out}"];
 
 const ROWS: &[Row] = &[
     ("nan-position-sparge", "settle.h5", nan_position, SETTLE_IN, Fails("/particles/position_m row 0 (particle id 0) = (NaN,")),
@@ -221,6 +228,11 @@ const ROWS: &[Row] = &[
     ("wrong-checksum-sparge", "settle.h5", wrong_checksum, SETTLE_IN, Fails("the datasets do not match the stored checksum (root attribute `content_sha256` 00")),
     ("small-move-sparge", "settle.h5", small_move, SETTLE_IN, Fails("the file was changed or damaged after it was written")),
     ("small-move-verify", "settle.h5", small_move, VERIFY, Fails("verification failed")),
+    // analyze checks the checksum in its one pass over what it reads (and the rest).
+    ("small-move-analyze", "sparge.h5", small_move, ANALYZE, Fails("the file was changed or damaged after it was written")),
+    ("counter-time-analyze", "sparge.h5", counter_time, ANALYZE, Fails("the file was changed or damaged after it was written")),
+    ("track-moved-analyze", "sparge.h5", track_moved, ANALYZE, Fails("the file was changed or damaged after it was written")),
+    ("flipped-byte-analyze", "sparge.h5", flip_byte, ANALYZE, Fails("the datasets do not match the stored checksum")),
     ("pair-unknown-sparge", "settle.h5", pair_unknown, SETTLE_IN, Fails("particle 999999 does not exist")),
     ("pair-reversed-sparge", "settle.h5", pair_reversed, SETTLE_IN, Fails("is not ordered by id")),
     ("nan-shear-sparge", "settle.h5", nan_shear, SETTLE_IN, Fails("/contacts/pair_shear_force_n row 0 = (NaN")),

@@ -20,9 +20,11 @@
 //! | `/counters/{time_s, injected, vented, in_box}` | f64 / integer (C) | running counts |
 
 use super::yaml::Yaml;
+use crate::checkpoint::checksum::{Digests, Element};
 use crate::checkpoint::sparge_layout::{counters, exits, trajectories, NOZZLE_CENTER_M, NOZZLE_SIZE_M};
 use anyhow::{anyhow, bail, Context, Result};
 use hdf5::types::{VarLenAscii, VarLenUnicode};
+use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 
 /// Every vented bubble, once (`/exits`).
@@ -115,15 +117,29 @@ impl SpargeResult {
 }
 
 fn read(path: &Path) -> Result<SpargeResult> {
+    crate::checkpoint::probe_file(path)?;
     let file = hdf5::File::open(path).map_err(|e| anyhow!("cannot open as HDF5: {e}"))?;
+    // One pass: the checksum entries of the datasets read below are made from the
+    // values as read; the checksum check reads only the others. Its verdict comes
+    // first, as when it was a pass of its own.
+    let sums = RefCell::new(Digests::default());
+    let contents = read_contents(path, &file, &sums);
     if let crate::checkpoint::checksum::Verdict::Differs { stored, computed } =
-        crate::checkpoint::checksum::verify(&file).map_err(|e| anyhow!("checking the checksum: {e}"))?
+        crate::checkpoint::checksum::verify_with(&file, sums.into_inner())
+            .map_err(|e| anyhow!("checking the checksum: {e}"))?
+            .0
     {
         bail!(
             "the datasets do not match the stored checksum (root attribute `content_sha256` {stored}, computed \
              {computed}): the file was changed or damaged after it was written"
         );
     }
+    contents
+}
+
+fn read_contents(path: &Path, file: &hdf5::File, sums: &RefCell<Digests>) -> Result<SpargeResult> {
+    let vec_f64 = |g: &hdf5::Group, group: &str, name: &str| vec_f64(sums, g, group, name);
+    let vec_u64 = |g: &hdf5::Group, group: &str, name: &str| vec_u64(sums, g, group, name);
     let stage = str_attr(&file, "stage")?;
     if stage != "sparge" {
         bail!("attribute `stage` is {stage:?}, expected \"sparge\" (analyze reads sparge results)");
@@ -178,6 +194,7 @@ fn read(path: &Path) -> Result<SpargeResult> {
     let flat: Vec<f64> = pos
         .read_raw()
         .map_err(|e| anyhow!("reading /trajectories/position_m: {e}"))?;
+    sums.borrow_mut().add_read(&pos, &flat);
     let position_m: Vec<[f64; 3]> = flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
     same_len(
         trajectories::GROUP,
@@ -222,16 +239,26 @@ fn read(path: &Path) -> Result<SpargeResult> {
         exits,
         trajectories,
         counters,
-        bed_height_m: bed_height_m(&file, box_m),
+        bed_height_m: bed_height_m(file, box_m, sums),
     })
 }
 
 /// The bed surface of the soil rows of `/particles`, if any.
-fn bed_height_m(file: &hdf5::File, box_m: [f64; 3]) -> Option<f64> {
+fn bed_height_m(file: &hdf5::File, box_m: [f64; 3], sums: &RefCell<Digests>) -> Option<f64> {
+    fn read<T: hdf5::H5Type + Element>(
+        g: &hdf5::Group,
+        name: &str,
+        sums: &RefCell<Digests>,
+    ) -> Option<Vec<T>> {
+        let ds = g.dataset(name).ok()?;
+        let v: Vec<T> = ds.read_raw().ok()?;
+        sums.borrow_mut().add_read(&ds, &v);
+        Some(v)
+    }
     let g = file.group("particles").ok()?;
-    let kind: Vec<u8> = g.dataset("kind").ok()?.read_raw().ok()?;
-    let r: Vec<f64> = g.dataset("radius_m").ok()?.read_raw().ok()?;
-    let p: Vec<f64> = g.dataset("position_m").ok()?.read_raw().ok()?;
+    let kind: Vec<u8> = read(&g, "kind", sums)?;
+    let r: Vec<f64> = read(&g, "radius_m", sums)?;
+    let p: Vec<f64> = read(&g, "position_m", sums)?;
     if r.len() != kind.len() || p.len() != 3 * kind.len() {
         return None;
     }
@@ -302,16 +329,22 @@ fn dataset(g: &hdf5::Group, group: &str, name: &str) -> Result<hdf5::Dataset> {
         .map_err(|_| missing(&format!("dataset /{group}/{name}")))
 }
 
-fn vec_f64(g: &hdf5::Group, group: &str, name: &str) -> Result<Vec<f64>> {
-    dataset(g, group, name)?
+fn vec_f64(sums: &RefCell<Digests>, g: &hdf5::Group, group: &str, name: &str) -> Result<Vec<f64>> {
+    let ds = dataset(g, group, name)?;
+    let v = ds
         .read_raw::<f64>()
-        .map_err(|e| anyhow!("reading /{group}/{name} as f64: {e}"))
+        .map_err(|e| anyhow!("reading /{group}/{name} as f64: {e}"))?;
+    sums.borrow_mut().add_read(&ds, &v);
+    Ok(v)
 }
 
-fn vec_u64(g: &hdf5::Group, group: &str, name: &str) -> Result<Vec<u64>> {
-    dataset(g, group, name)?
+fn vec_u64(sums: &RefCell<Digests>, g: &hdf5::Group, group: &str, name: &str) -> Result<Vec<u64>> {
+    let ds = dataset(g, group, name)?;
+    let v = ds
         .read_raw::<u64>()
-        .map_err(|e| anyhow!("reading /{group}/{name} as an unsigned integer: {e}"))
+        .map_err(|e| anyhow!("reading /{group}/{name} as an unsigned integer: {e}"))?;
+    sums.borrow_mut().add_read(&ds, &v);
+    Ok(v)
 }
 
 fn same_len(group: &str, lens: &[(&str, usize)]) -> Result<()> {

@@ -108,6 +108,19 @@ impl Digests {
         self.add(&full_path(group, name), shape, values);
     }
 
+    /// Adds dataset `ds` with `values` read from it, when they were read as
+    /// stored (no conversion by the library); otherwise [`complete`] reads it again
+    /// for its entry.
+    pub fn add_read<T: Element + hdf5::H5Type>(&mut self, ds: &hdf5::Dataset, values: &[T]) {
+        let as_stored = ds
+            .dtype()
+            .and_then(|t| t.to_descriptor())
+            .is_ok_and(|d| d == T::type_descriptor());
+        if as_stored {
+            self.add(&ds.name(), &ds.shape(), values);
+        }
+    }
+
     /// Whether the dataset at `path` has an entry.
     pub fn contains(&self, path: &str) -> bool {
         self.0.contains_key(path)

@@ -192,6 +192,14 @@ pub mod verify;
 mod write;
 
 pub use read::{read, read_with_digests};
+
+/// Reads every attribute and string dataset of the HDF5 file at `path` first in a
+/// child process (before `analyze` reads a sparge result): an error naming the
+/// object when libhdf5 crashes on it (see `probe.rs`), else `Ok`. The numeric
+/// datasets are left to the caller's one pass.
+pub fn probe_file(path: &Path) -> Result<(), CheckpointError> {
+    probe::probe(path, || probe::read_everything(path, false))
+}
 pub use summary::summary;
 /// Dataset and attribute writers for the stages' extra groups (same conventions:
 /// chunked and compressed when large, a `units` attribute).
