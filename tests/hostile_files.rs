@@ -282,7 +282,7 @@ fn a_periodic_checkpoint_removed_or_replaced_during_a_run_is_rewritten_from_what
                 let _ = std::fs::remove_file(&periodic);
             } else {
                 // Replaced as tools replace files (a new file renamed over the name);
-                // writing into the run's own file in place is not covered (issue 15 note).
+                // (Writing into the file in place: the next test.)
                 let other = d.join("other.h5.part");
                 if std::fs::copy(d.join("pack.h5"), &other).is_ok() {
                     let _ = std::fs::rename(&other, &periodic);
@@ -514,4 +514,102 @@ fn sparge_free(dir: &Path) -> u64 {
         .trim()
         .parse()
         .unwrap()
+}
+
+/// A periodic checkpoint overwritten in place while the run holds it (another
+/// file copied onto its name: the same file, new bytes) ends the run at its next
+/// checkpoint with one line naming the file, writing nothing: its earlier
+/// snapshots are not held anywhere else, and the foreign file's are never mixed
+/// in. The run is stopped (SIGSTOP) while no write is under way and its periodic
+/// checkpoint holds snapshots, so the overwrite falls between two checkpoints.
+#[test]
+fn a_periodic_checkpoint_overwritten_in_place_ends_the_run_naming_it() {
+    let tmp = tempdir();
+    let d = tmp.path();
+    std::fs::copy(fixtures().join("settle.h5"), d.join("settle.h5")).unwrap();
+    std::fs::copy(fixtures().join("pack.h5"), d.join("pack.h5")).unwrap();
+    let mut child = Command::new(BIN)
+        .args([
+            "sparge",
+            "settle.h5",
+            "-o",
+            "s.h5",
+            "--set",
+            "sparge.checkpoint_interval_s=0.0005",
+            "--set",
+            "sparge.max_time_s=0.04",
+        ])
+        .current_dir(d)
+        .env("HDF5_USE_FILE_LOCKING", "FALSE")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pid = child.id().to_string();
+    let signal = |name: &str| {
+        let ok = Command::new("kill")
+            .args([name, &pid])
+            .status()
+            .unwrap()
+            .success();
+        assert!(ok, "kill {name} {pid}");
+    };
+    let periodic = d.join("s.periodic.h5");
+    let writing = || leftovers(d).iter().any(|n| n.starts_with(".s.periodic.h5.tmp-"));
+    let snapshots = || {
+        hdf5::File::open(&periodic)
+            .and_then(|f| f.group("snapshots")?.member_names())
+            .map_or(0, |n| n.len())
+    };
+    let start = Instant::now();
+    loop {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before its periodic checkpoint held a snapshot"
+        );
+        assert!(
+            start.elapsed() < Duration::from_secs(300),
+            "no periodic checkpoint with snapshots"
+        );
+        if periodic.exists() {
+            signal("-STOP");
+            if !writing() && snapshots() > 0 {
+                break;
+            }
+            signal("-CONT");
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    // In place: `std::fs::copy` truncates and rewrites the existing file.
+    std::fs::copy(d.join("pack.h5"), &periodic).unwrap();
+    signal("-CONT");
+    let status = child.wait().unwrap();
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
+    assert_eq!(status.code(), Some(1), "{stderr}");
+    let errors: Vec<&str> = stderr.lines().filter(|l| l.starts_with("error: ")).collect();
+    assert_eq!(errors.len(), 1, "{stderr}");
+    assert!(
+        errors[0].contains("error: s.periodic.h5: written into while this run held it")
+            && errors[0].contains("nothing was written and the file is left as it is"),
+        "{stderr}"
+    );
+    assert!(
+        !stderr.contains("panicked") && !stderr.contains("HDF5-DIAG"),
+        "{stderr}"
+    );
+    assert!(
+        !d.join("s.h5").exists(),
+        "no result from a run that lost its snapshots"
+    );
+    assert_eq!(
+        std::fs::read(&periodic).unwrap(),
+        std::fs::read(d.join("pack.h5")).unwrap(),
+        "the overwritten file is left as it is"
+    );
+    assert!(
+        leftovers(d).is_empty(),
+        "temporary files left: {:?}",
+        leftovers(d)
+    );
 }

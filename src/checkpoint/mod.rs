@@ -204,7 +204,7 @@ pub use summary::summary;
 /// Dataset and attribute writers for the stages' extra groups (same conventions:
 /// chunked and compressed when large, a `units` attribute).
 pub(crate) use write::{dataset, scalar_attr, str_attr, vec3_dataset};
-pub use write::{write, write_with, write_with_held};
+pub use write::{write, write_with, write_with_held, Stamp};
 
 use std::path::{Path, PathBuf};
 

@@ -46,13 +46,46 @@ pub fn write_with(
 /// it took its name, so it is the file this process wrote even if the name is
 /// removed or taken by another file afterwards (a sparge run copies its earlier
 /// snapshots from it, issue 15).
+/// With the file, its [`Stamp`] as written (before it took its name), to tell
+/// later whether anything wrote into it since.
 pub fn write_with_held(
     path: &Path,
     ckpt: &Checkpoint,
     force: bool,
     extra: impl FnOnce(&hdf5::File, &mut Digests) -> hdf5::Result<()>,
-) -> Result<hdf5::File, CheckpointError> {
+) -> Result<(hdf5::File, Stamp), CheckpointError> {
     Ok(write_inner(path, ckpt, force, extra, true)?.expect("held on request"))
+}
+
+/// A file's length and modification time when this process wrote (or read) it,
+/// with a descriptor of it kept open: it is the same file however its name is
+/// removed or taken, and a write into it (`cp other.h5 NAME` onto the live file
+/// rewrites it in place) changes them.
+#[derive(Clone, Debug)]
+pub struct Stamp {
+    file: std::sync::Arc<std::fs::File>,
+    len: u64,
+    modified: std::time::SystemTime,
+}
+
+impl Stamp {
+    /// The stamp of the file at `path` now.
+    pub fn of(path: &Path) -> std::io::Result<Stamp> {
+        let file = std::fs::File::open(path)?;
+        let m = file.metadata()?;
+        Ok(Stamp {
+            len: m.len(),
+            modified: m.modified()?,
+            file: std::sync::Arc::new(file),
+        })
+    }
+
+    /// Whether the file was written since the stamp was taken (its length or
+    /// modification time differ).
+    pub fn changed(&self) -> std::io::Result<bool> {
+        let m = self.file.metadata()?;
+        Ok(m.len() != self.len || m.modified()? != self.modified)
+    }
 }
 
 fn write_inner(
@@ -61,7 +94,7 @@ fn write_inner(
     force: bool,
     extra: impl FnOnce(&hdf5::File, &mut Digests) -> hdf5::Result<()>,
     hold: bool,
-) -> Result<Option<hdf5::File>, CheckpointError> {
+) -> Result<Option<(hdf5::File, Stamp)>, CheckpointError> {
     validate(ckpt).map_err(|e| e.at(path))?;
     if !force && path.exists() {
         return Err(CheckpointError::Exists {
@@ -115,7 +148,9 @@ fn write_inner(
         .and_then(|f| f.sync_all())
         .map_err(io_err(&temp.path, "syncing the temporary file"))?;
     let held = if hold {
-        Some(hdf5::File::open(&temp.path).map_err(hdf5_err("reopening the written file"))?)
+        let file = hdf5::File::open(&temp.path).map_err(hdf5_err("reopening the written file"))?;
+        let stamp = Stamp::of(&temp.path).map_err(io_err(&temp.path, "noting the written file"))?;
+        Some((file, stamp))
     } else {
         None
     };

@@ -669,8 +669,11 @@ impl DynamicStage for Run {
             .checkpoint(Stage::Sparge, status, engine, Some(rng), measurements);
         let (center, size) = (self.nozzle_center_m, self.nozzle_size_m);
         let mode = nozzle_mode_name(self.config.sparge.nozzle_mode);
+        if let Some(earlier) = &self.record.earlier_snapshots {
+            earlier.check_unchanged()?;
+        }
         let mut sums = Default::default();
-        let written = checkpoint::write_with_held(path, &ckpt, force, |file, all| {
+        let (written, stamp) = checkpoint::write_with_held(path, &ckpt, force, |file, all| {
             record::write_record(all, file, &self.record, center, size, mode)?;
             sums = all.clone();
             Ok(())
@@ -679,7 +682,7 @@ impl DynamicStage for Run {
         super::write_sidecar(path, status)?;
         if status == Status::Periodic {
             // Later checkpoints copy the snapshots written so far from this file.
-            self.record.snapshots_written_to(path, written, &sums);
+            self.record.snapshots_written_to(path, written, stamp, &sums);
         }
         Ok(())
     }

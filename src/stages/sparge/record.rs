@@ -13,7 +13,7 @@ use crate::checkpoint::checksum::{Digests, Element};
 use crate::checkpoint::sparge_layout::{
     counters, exits, injection, snapshots, trajectories, NOZZLE_CENTER_M, NOZZLE_MODE, NOZZLE_SIZE_M,
 };
-use crate::checkpoint::{dataset, scalar_attr, str_attr, vec3_dataset};
+use crate::checkpoint::{dataset, scalar_attr, str_attr, vec3_dataset, Stamp};
 use crate::math::Vec3;
 use hdf5::{File, Group};
 use ndarray::{Array1, Array2};
@@ -130,10 +130,38 @@ pub struct SnapshotFile {
     pub digests: Digests,
 }
 
-/// An open HDF5 file, or none (then the path is opened when needed). Equal to
-/// any other: it is how the snapshots are reached, not what they are.
+/// An open HDF5 file, or none (then the path is opened when needed), with its
+/// stamp when this run wrote or read it. Equal to any other: it is how the
+/// snapshots are reached, not what they are.
 #[derive(Clone, Debug, Default)]
-pub struct HeldFile(pub Option<File>);
+pub struct HeldFile(pub Option<File>, pub Option<Stamp>);
+
+impl SnapshotFile {
+    /// Refuses a held file written into since this run wrote or read it (another
+    /// file copied onto it in place): its snapshots would no longer be this run's,
+    /// and they are not held anywhere else. Checked before each copy, at the
+    /// operating system's level (libhdf5 would read the new bytes through the
+    /// structure it cached of the old ones).
+    pub fn check_unchanged(&self) -> anyhow::Result<()> {
+        let Some(stamp) = &self.held.1 else {
+            return Ok(());
+        };
+        let changed = stamp
+            .changed()
+            .map_err(|e| anyhow::anyhow!("{}: checking the file this run holds: {e}", self.path.display()))?;
+        if changed {
+            anyhow::bail!(
+                "{}: written into while this run held it (its length or modification time changed since the run \
+                 wrote it, as when another file is copied onto it): its {} snapshots are no longer this run's, and \
+                 a checkpoint without them would be wrong; nothing was written and the file is left as it is \
+                 (rerun the stage from its input)",
+                self.path.display(),
+                self.count
+            );
+        }
+        Ok(())
+    }
+}
 
 impl PartialEq for HeldFile {
     fn eq(&self, _: &Self) -> bool {
@@ -152,14 +180,14 @@ impl Record {
 
     /// After a checkpoint with this record was written to `path` (`file`, whose
     /// checksum entries are `sums`): its snapshots are read from there from now on.
-    pub fn snapshots_written_to(&mut self, path: &Path, file: File, sums: &Digests) {
+    pub fn snapshots_written_to(&mut self, path: &Path, file: File, stamp: Stamp, sums: &Digests) {
         let count = self.earlier_snapshots.as_ref().map_or(0, |e| e.count) + self.snapshots.len();
         if let Some(last_time_s) = self.last_snapshot_time_s() {
             self.earlier_snapshots = Some(SnapshotFile {
                 path: path.to_path_buf(),
                 count,
                 last_time_s,
-                held: HeldFile(Some(file)),
+                held: HeldFile(Some(file), Some(stamp)),
                 digests: snapshot_digests(sums, count),
             });
         }
@@ -530,7 +558,7 @@ fn read_record_parts(
             path: path.to_path_buf(),
             count: names.len(),
             last_time_s,
-            held: HeldFile(Some(file.clone())),
+            held: HeldFile(Some(file.clone()), Stamp::of(path).ok()),
             digests: snapshot_digests(sums, names.len()),
         });
         names.clear();
