@@ -182,6 +182,7 @@ pub struct Checkpoint {
 pub mod checksum;
 mod layout;
 pub mod lock;
+mod probe;
 mod read;
 pub mod settle_state;
 pub mod space;
@@ -193,11 +194,19 @@ mod write;
 
 pub use read::{read, read_with_digests};
 pub use settle_state::{SettlePhase, SettleProgress};
+
+/// Reads every attribute and string dataset of the HDF5 file at `path` first in a
+/// child process (before `analyze` reads a sparge result): an error naming the
+/// object when libhdf5 crashes on it (see `probe.rs`), else `Ok`. The numeric
+/// datasets are left to the caller's one pass.
+pub fn probe_file(path: &Path) -> Result<(), CheckpointError> {
+    probe::probe(path, || probe::read_everything(path, false))
+}
 pub use summary::summary;
 /// Dataset and attribute writers for the stages' extra groups (same conventions:
 /// chunked and compressed when large, a `units` attribute).
 pub(crate) use write::{dataset, scalar_attr, str_attr, vec3_dataset};
-pub use write::{write, write_with, write_with_held};
+pub use write::{write, write_with, write_with_held, Stamp};
 
 use std::path::{Path, PathBuf};
 
@@ -305,6 +314,21 @@ pub enum CheckpointError {
         action: &'static str,
         /// The cause.
         cause: std::io::Error,
+    },
+    /// libhdf5 crashed reading the file (in a probe's child process): its HDF5
+    /// structure is damaged.
+    #[error(
+        "{}: damaged HDF5 structure: libhdf5 crashed ({signal}) reading {object}; the file cannot be read \
+         (restore it, or rerun the stage that wrote it)",
+        path.display()
+    )]
+    Damaged {
+        /// The file.
+        path: PathBuf,
+        /// The object being read (`/group/name`, `/group@attribute`).
+        object: String,
+        /// The signal that ended the reading.
+        signal: String,
     },
     /// The HDF5 library reported an error.
     #[error("{}: HDF5 error while {action}: {cause}", path.display())]
