@@ -215,11 +215,12 @@ fn non_finite_values_are_refused_and_leave_no_file() {
             Box::new(|c| c.state.particles.angular_velocity_rad_s[4].x = f64::NEG_INFINITY),
         ),
         (
-            "shear force",
+            // named by its history field (ContactLaw::HISTORY), as its dataset is
+            "shear_force_n",
             Box::new(|c| c.contacts.pairs[1].1.shear_force_n.x = f64::NAN),
         ),
         (
-            "rolling moment",
+            "rolling_moment_n_m",
             Box::new(|c| c.contacts.walls[0].1.rolling_moment_n_m.y = f64::NAN),
         ),
         (

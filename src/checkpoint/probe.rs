@@ -65,6 +65,25 @@ pub(super) fn probe<T, E>(path: &Path, work: impl FnOnce() -> Result<T, E>) -> R
             if null >= 0 {
                 libc::dup2(null, 2);
             }
+            // Every other inherited descriptor closed (the parent's open HDF5 files and
+            // locks): while the child lived, a file the parent closed and reopened
+            // would still be locked by the child's copy (errno 11, seen with tests
+            // running stages on several threads of one process).
+            let keep = write_end as libc::c_uint;
+            if keep > 3 {
+                libc::syscall(
+                    libc::SYS_close_range,
+                    3 as libc::c_uint,
+                    keep - 1,
+                    0 as libc::c_uint,
+                );
+            }
+            libc::syscall(
+                libc::SYS_close_range,
+                keep + 1,
+                libc::c_uint::MAX,
+                0 as libc::c_uint,
+            );
             // Default dispositions: a crash handler inherited from the parent (a
             // fuzzer's) must not turn the child's death by a signal into an exit.
             for signal in [
