@@ -8,6 +8,8 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let args = cli::Cli::parse();
+    // A damaged file's crash inside libhdf5 becomes an error line (checkpoint/probe.rs).
+    sparge_pipe::checkpoint::enable_crash_probe();
     match cli::run(args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) if err.downcast_ref::<sparge_pipe::stages::Paused>().is_some() => {

@@ -183,6 +183,8 @@ pub mod checksum;
 mod layout;
 pub mod lock;
 mod probe;
+/// Reads are probed in a child process only once the program asks (`probe::enable`).
+pub use probe::enable as enable_crash_probe;
 mod read;
 pub mod settle_state;
 pub mod space;

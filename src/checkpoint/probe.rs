@@ -15,6 +15,7 @@
 //! ([`note`]), through a pipe: the last note names where the library crashed.
 //!
 //! What it costs: the file is read twice (the probe in a child, then for real).
+//! Only where the program asks for it ([`enable`]: the command line does).
 //! What it cannot catch: a read that never ends (libhdf5 looping on a damaged
 //! B-tree), which is left to the user to interrupt.
 
@@ -25,6 +26,18 @@ use std::sync::atomic::{AtomicI32, Ordering};
 /// The write end of the pipe of the probe this process is the child of (-1: not
 /// a probe's child).
 static TRAIL: AtomicI32 = AtomicI32::new(-1);
+
+/// Whether reads are probed. Off unless the program turns it on ([`enable`]): a
+/// fork copies only the forking thread, so a child of a process whose other threads
+/// may hold a lock (a library user running stages on several threads, as the test
+/// binaries do) can wait on it for ever. The command line turns it on at start,
+/// where one thread reads at a time.
+static ENABLED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Turns the probe on for this process (the `sparge-pipe` binary does, at start).
+pub fn enable() {
+    ENABLED.store(true, Ordering::Relaxed);
+}
 
 /// In a probe's child, notes the object about to be read (`/group/name`); a
 /// no-op elsewhere.
@@ -43,8 +56,8 @@ pub(super) fn note(object: &str) {
 /// `work` returned: the caller's own read gives the same answer). Without a pipe
 /// or a fork (a limit of the system), `Ok`: the caller reads unprobed.
 pub(super) fn probe<T, E>(path: &Path, work: impl FnOnce() -> Result<T, E>) -> Result<(), CheckpointError> {
-    if TRAIL.load(Ordering::Relaxed) >= 0 {
-        return Ok(()); // already the probe's child
+    if TRAIL.load(Ordering::Relaxed) >= 0 || !ENABLED.load(Ordering::Relaxed) {
+        return Ok(()); // already the probe's child, or not probing
     }
     let mut fds = [0i32; 2];
     // SAFETY: `fds` is a valid out-array of two descriptors.
