@@ -343,13 +343,11 @@ impl Run {
             leaving_ids.push(id);
             let pos = p.position_m[i];
             if pos.z + p.radius_m[i] >= surface_z {
-                let k = self
+                let injected_at = self
                     .record
                     .injection
-                    .injection_time_s
-                    .binary_search_by_key(&id, |b| b.0)
+                    .injected_at_s(id)
                     .expect("every bubble has an injection time");
-                let injected_at = self.record.injection.injection_time_s[k].1;
                 self.record.exits.push(Exit {
                     id,
                     x_m: pos.x,
@@ -596,9 +594,8 @@ impl DynamicStage for Run {
         /// Steps after its injection within which a bubble's blow-up is blamed on it.
         const RECENT_STEPS: f64 = 100.0;
         let fraction = self.config.sparge.max_injection_overlap_fraction;
-        let ledger = &self.record.injection.injection_time_s;
-        let k = ledger.binary_search_by_key(&particle_id, |b| b.0).ok()?;
-        let steps_ago = ((engine.state.time_s - ledger[k].1) / engine.state.dt_s).round();
+        let injected_at_s = self.record.injection.injected_at_s(particle_id)?;
+        let steps_ago = ((engine.state.time_s - injected_at_s) / engine.state.dt_s).round();
         let steps = if steps_ago == 1.0 { "step" } else { "steps" };
         (fraction > 0.0 && steps_ago <= RECENT_STEPS).then(|| {
             format!(

@@ -93,6 +93,14 @@ pub struct Injection {
     pub removed_soil: u64,
 }
 
+impl Injection {
+    /// When the bubble `id` still in the box was injected, s.
+    pub fn injected_at_s(&self, id: u64) -> Option<f64> {
+        let k = self.injection_time_s.binary_search_by_key(&id, |b| b.0).ok()?;
+        Some(self.injection_time_s[k].1)
+    }
+}
+
 /// Everything recorded during a run.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Record {
