@@ -112,8 +112,9 @@ fn outputs_that_are_the_input_or_a_directory_are_refused() {
 
 /// A settle run long enough to be caught running (0.5 s of settling).
 fn start_long_settle(dir: &Path, output: &str) -> Child {
-    Command::new(BIN)
-        .args([
+    start(
+        dir,
+        &[
             "settle",
             "pack.h5",
             "-o",
@@ -122,7 +123,14 @@ fn start_long_settle(dir: &Path, output: &str) -> Child {
             "settle.max_time_s=0.5",
             "--set",
             "settle.min_time_s=0.5",
-        ])
+        ],
+    )
+}
+
+/// The binary started in `dir` with `args`, its stderr kept for the outcome.
+fn start(dir: &Path, args: &[&str]) -> Child {
+    Command::new(BIN)
+        .args(args)
         .current_dir(dir)
         .env("HDF5_USE_FILE_LOCKING", "FALSE")
         .stdout(Stdio::null())
@@ -266,14 +274,7 @@ fn a_periodic_checkpoint_removed_or_replaced_during_a_run_is_rewritten_from_what
         &[],
     );
     assert_eq!(reference.code, Some(0), "{reference:?}");
-    let child = Command::new(BIN)
-        .args(args)
-        .current_dir(d)
-        .env("HDF5_USE_FILE_LOCKING", "FALSE")
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = start(d, &args);
     let periodic = d.join("s.periodic.h5");
     let mut meddled = 0;
     let start = Instant::now();
@@ -441,21 +442,17 @@ fn a_full_disk_ends_each_stage_with_one_line_and_resumes_after() {
     };
     let small = disk.path().to_path_buf();
     std::fs::copy(f.join("settle.h5"), small.join("settle.h5")).unwrap();
-    let mut child = Command::new(BIN)
-        .args([
+    let mut child = start(
+        &small,
+        &[
             "sparge",
             "settle.h5",
             "-o",
             "g.h5",
             "--set",
             "sparge.checkpoint_interval_s=0.001",
-        ])
-        .current_dir(&small)
-        .env("HDF5_USE_FILE_LOCKING", "FALSE")
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+        ],
+    );
     wait_for("the first periodic checkpoint", Duration::from_secs(120), || {
         small.join("g.periodic.h5").exists()
     });
@@ -529,8 +526,9 @@ fn a_periodic_checkpoint_overwritten_in_place_ends_the_run_naming_it() {
     let d = tmp.path();
     std::fs::copy(fixtures().join("settle.h5"), d.join("settle.h5")).unwrap();
     std::fs::copy(fixtures().join("pack.h5"), d.join("pack.h5")).unwrap();
-    let mut child = Command::new(BIN)
-        .args([
+    let mut child = start(
+        d,
+        &[
             "sparge",
             "settle.h5",
             "-o",
@@ -539,13 +537,8 @@ fn a_periodic_checkpoint_overwritten_in_place_ends_the_run_naming_it() {
             "sparge.checkpoint_interval_s=0.0005",
             "--set",
             "sparge.max_time_s=0.04",
-        ])
-        .current_dir(d)
-        .env("HDF5_USE_FILE_LOCKING", "FALSE")
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+        ],
+    );
     let pid = child.id().to_string();
     let signal = |name: &str| {
         let ok = Command::new("kill")
