@@ -376,7 +376,8 @@ fn frictionless_bubbles_give_the_same_bits_for_1_and_2_threads_and_never_spin() 
 /// of the uninterrupted longer run (issue 12). The short run ends off its counter and
 /// checkpoint intervals, so the counter row and the snapshot that finishing added are
 /// left out on the way; a resume of a finished run that asks for nothing more is
-/// refused.
+/// refused. The extension, written into another directory, still names its sample
+/// as its parent.
 #[test]
 fn a_finished_run_extended_gives_the_bits_of_one_longer_run() {
     let r = reference();
@@ -404,7 +405,8 @@ fn a_finished_run_extended_gives_the_bits_of_one_longer_run() {
         step % every != 0,
         "the short run must end off its checkpoint interval"
     );
-    let out = r.dir.join("finished-extended.h5");
+    let out = r.dir.join("longer").join("finished-extended.h5");
+    std::fs::create_dir_all(out.parent().unwrap()).unwrap();
     let _ = std::fs::remove_file(&out);
     run_binary(&[
         "--threads",
@@ -417,10 +419,13 @@ fn a_finished_run_extended_gives_the_bits_of_one_longer_run() {
         "--set",
         "sparge.max_time_s=0.02",
     ]);
-    assert_same_bits(
-        "finished run extended vs uninterrupted",
-        &r.result,
-        &read_sparge(&out),
+    let extended = read_sparge(&out);
+    assert_same_bits("finished run extended vs uninterrupted", &r.result, &extended);
+    let parent = extended.ckpt.provenance.parent_path.clone().unwrap();
+    assert_eq!(
+        out.parent().unwrap().join(&parent).canonicalize().unwrap(),
+        r.settled.canonicalize().unwrap(),
+        "the extension's parent ({parent}) is its sample"
     );
     let refused = binary()
         .args([

@@ -25,7 +25,14 @@ def parent_file(f, path):
     if parent is None:
         return None
     parent = parent if isinstance(parent, str) else parent.decode()
-    return os.path.join(os.path.dirname(path), parent)
+    here = os.path.dirname(path)
+    found = os.path.join(here, parent)
+    # an extension (DIR/to-Ts/) written by a build before session 10 kept the path
+    # relative to the run it extended
+    if not os.path.exists(found) and os.path.basename(here).startswith("to-"):
+        older = os.path.join(os.path.dirname(here), parent)
+        found = older if os.path.exists(older) else found
+    return found
 
 
 def bed_height_m(f, path):

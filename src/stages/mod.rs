@@ -148,10 +148,19 @@ pub fn check_models(input: &Checkpoint, source: &str, config: &Config, resuming:
     Ok(())
 }
 
-/// The provenance of a resumed run: its own, plus this invocation (its line in
-/// `resumed_by`, its host and threads, its wall time added to the stored one).
-pub fn resumed_provenance(stored: &Provenance) -> Provenance {
+/// The provenance of a run resumed from `resumed_from` into `output`: its own, plus
+/// this invocation (its line in `resumed_by`, its host and threads, its wall time
+/// added to the stored one). The parent path, relative to the directory of the file
+/// it was stored in, is made relative to `output`'s (an extension written elsewhere
+/// still names its sample).
+pub fn resumed_provenance(stored: &Provenance, resumed_from: &Path, output: &Path) -> Provenance {
     let mut provenance = stored.clone();
+    provenance.parent_path = stored.parent_path.as_ref().map(|parent| {
+        let stored_dir = resumed_from.parent().unwrap_or(Path::new(""));
+        relative_to_dir_of(output, &stored_dir.join(parent))
+            .display()
+            .to_string()
+    });
     provenance
         .resumed_by
         .push(format!("{PROGRAM_VERSION}: {}", command_line()));
@@ -345,7 +354,24 @@ pub fn create_parent_dir(path: &Path) -> anyhow::Result<()> {
 
 /// `target` as seen from the directory of `file` (absolute if no relative path exists).
 pub fn relative_to_dir_of(file: &Path, target: &Path) -> std::path::PathBuf {
-    let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    // Absolute and with `..` taken lexically (a stored parent path joined to its
+    // file's directory has them).
+    let absolute = |p: &Path| {
+        let mut out = std::path::PathBuf::new();
+        for c in std::path::absolute(p)
+            .unwrap_or_else(|_| p.to_path_buf())
+            .components()
+        {
+            match c {
+                std::path::Component::ParentDir if out.parent().is_some() => {
+                    out.pop();
+                }
+                std::path::Component::CurDir => {}
+                c => out.push(c),
+            }
+        }
+        out
+    };
     let base = absolute(file);
     let base = base.parent().unwrap_or(Path::new("/"));
     let target = absolute(target);
@@ -377,6 +403,28 @@ mod tests {
         assert_eq!(
             relative_to_dir_of(Path::new("/a/c/sparge.h5"), Path::new("/a/b/settle.h5")),
             Path::new("../b/settle.h5")
+        );
+    }
+
+    #[test]
+    fn a_run_resumed_into_another_directory_still_names_its_parent() {
+        let stored = Provenance {
+            parent_path: Some("../phi045/settle.h5".into()),
+            ..Default::default()
+        };
+        let (from, beside, elsewhere) = (
+            Path::new("/a/run/sparge.periodic.h5"),
+            Path::new("/a/run/sparge.h5"),
+            Path::new("/a/run/to-1.2s/sparge.h5"),
+        );
+        let parent = |p: Provenance| p.parent_path.unwrap();
+        assert_eq!(
+            parent(resumed_provenance(&stored, from, beside)),
+            "../phi045/settle.h5"
+        );
+        assert_eq!(
+            parent(resumed_provenance(&stored, from, elsewhere)),
+            "../../phi045/settle.h5"
         );
     }
 }

@@ -129,7 +129,7 @@ pub fn settle(options: &SettleOptions) -> anyhow::Result<SettleEnd> {
     let (state, provenance) = if options.resume {
         (
             std::mem::take(&mut input.state),
-            super::resumed_provenance(&input.provenance),
+            super::resumed_provenance(&input.provenance, &options.input, &options.output),
         )
     } else {
         // A target porosity: trials of this stage, each without one (`settle::target`).

@@ -494,7 +494,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
             std::mem::take(&mut input.contacts),
             record,
             rng,
-            super::resumed_provenance(&input.provenance),
+            super::resumed_provenance(&input.provenance, &options.input, &options.output),
         )
     } else {
         if config.sparge.nozzle_mode == NozzleMode::KeptFree {
