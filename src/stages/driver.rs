@@ -97,7 +97,7 @@ pub trait DynamicStage {
 
     /// Writes a checkpoint of the current state to `path`, with the stage's own
     /// groups and its XDMF sidecar.
-    fn write(&mut self, engine: &Engine, path: &Path, status: Status, force: bool) -> anyhow::Result<()>;
+    fn write(&mut self, engine: &mut Engine, path: &Path, status: Status, force: bool) -> anyhow::Result<()>;
 
     /// Before the result is written: what the end of a run adds.
     fn finish(&mut self, _engine: &Engine) {}
@@ -124,27 +124,33 @@ pub struct MadeWith {
 }
 
 impl MadeWith {
-    /// A checkpoint of `engine`'s state and contact history.
-    pub fn checkpoint(
+    /// Lends `engine`'s state and contact history to a checkpoint for `write`, and
+    /// takes the state back after, whatever `write` returns: a checkpoint costs no
+    /// copy of the particles (a transient 100 bytes a particle at every write).
+    pub fn with_checkpoint<R>(
         &self,
-        stage: Stage,
-        status: Status,
-        engine: &Engine,
+        (stage, status): (Stage, Status),
+        engine: &mut Engine,
         rng: Option<RngState>,
         measurements: BTreeMap<String, f64>,
-    ) -> Checkpoint {
-        Checkpoint {
+        write: impl FnOnce(&Checkpoint) -> R,
+    ) -> R {
+        let contacts = engine.contact_state();
+        let mut checkpoint = Checkpoint {
             stage,
             status,
             config_yaml: self.config_yaml.clone(),
             models: self.models,
-            state: engine.state.clone(),
-            contacts: engine.contact_state(),
+            state: std::mem::take(&mut engine.state),
+            contacts,
             walls: self.walls.clone(),
             rng,
             provenance: self.provenance.clone(),
             measurements,
-        }
+        };
+        let written = write(&checkpoint);
+        engine.state = std::mem::take(&mut checkpoint.state);
+        written
     }
 }
 

@@ -280,15 +280,20 @@ impl DynamicStage for Settling {
         self.result = m;
     }
 
-    fn write(&mut self, engine: &Engine, path: &Path, status: Status, force: bool) -> anyhow::Result<()> {
+    fn write(&mut self, engine: &mut Engine, path: &Path, status: Status, force: bool) -> anyhow::Result<()> {
         let measurements = match status {
             Status::Final => self.result.clone(),
             Status::Periodic => self.progress.to_measurements(),
         };
-        let checkpoint = self
-            .made_with
-            .checkpoint(Stage::Settle, status, engine, None, measurements);
-        checkpoint::write(path, &checkpoint, force).with_context(|| format!("writing {}", path.display()))?;
+        self.made_with
+            .with_checkpoint(
+                (Stage::Settle, status),
+                engine,
+                None,
+                measurements,
+                |checkpoint| checkpoint::write(path, checkpoint, force),
+            )
+            .with_context(|| format!("writing {}", path.display()))?;
         super::write_sidecar(path, status)
     }
 }

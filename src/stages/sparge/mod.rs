@@ -562,7 +562,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     if !options.resume {
         // A last good checkpoint exists from the first step on.
         let periodic = periodic_path(&options.output);
-        run.write(&engine, &periodic, Status::Periodic, true)?;
+        run.write(&mut engine, &periodic, Status::Periodic, true)?;
     }
     let s = &run.config.sparge;
     let limits = Limits::new(s.max_time_s, s.checkpoint_interval_s, engine.state.dt_s);
@@ -669,7 +669,7 @@ impl DynamicStage for Run {
         }
     }
 
-    fn write(&mut self, engine: &Engine, path: &Path, status: Status, force: bool) -> anyhow::Result<()> {
+    fn write(&mut self, engine: &mut Engine, path: &Path, status: Status, force: bool) -> anyhow::Result<()> {
         let counts = self.counts(engine);
         let i = &self.record.injection;
         let measurements = BTreeMap::from([
@@ -686,18 +686,20 @@ impl DynamicStage for Run {
             stream: SPARGE_STREAM,
             word_pos: self.rng.get_word_pos(),
         };
-        let ckpt = self
-            .made_with
-            .checkpoint(Stage::Sparge, status, engine, Some(rng), measurements);
         let (center, size) = (self.nozzle_center_m, self.nozzle_size_m);
         let mode = nozzle_mode_name(self.config.sparge.nozzle_mode);
         if let Some(earlier) = &self.record.earlier_snapshots {
             earlier.check_unchanged()?;
         }
-        let (written, stamp, sums) = checkpoint::write_with_held(path, &ckpt, force, |file, all| {
-            record::write_record(all, file, &self.record, center, size, mode)
-        })
-        .with_context(|| format!("writing {}", path.display()))?;
+        let record = &self.record;
+        let (written, stamp, sums) = self
+            .made_with
+            .with_checkpoint((Stage::Sparge, status), engine, Some(rng), measurements, |ckpt| {
+                checkpoint::write_with_held(path, ckpt, force, |file, all| {
+                    record::write_record(all, file, record, center, size, mode)
+                })
+            })
+            .with_context(|| format!("writing {}", path.display()))?;
         super::write_sidecar(path, status)?;
         if status == Status::Periodic {
             // Later checkpoints copy the snapshots written so far from this file.
