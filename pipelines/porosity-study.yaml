@@ -34,7 +34,9 @@ set:
   contacts.bubble_wall.friction: 0
   contacts.bubble_wall.rolling_friction: 0
   sparge.max_injection_overlap_fraction: 0.9
-  # the source's 100,000 vented per case (about 4 s of sparging with these bubbles)
+  # the source's 100,000 vented per case: about 1.5 s of sparging for the 0.45 row as
+  # published, several seconds for denser beds, whose nozzles admit fewer bubbles
+  # (docs/STUDY.md "The count vented"; the 0.41 bed vented 15,463 by 1.2 s)
   sparge.max_vented: 100000
   sparge.max_time_s: 10.0
 
