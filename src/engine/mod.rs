@@ -244,8 +244,8 @@ impl Engine {
         (self.neighbours.pairs.len(), self.neighbours.wall_pairs.len())
     }
 
-    /// Appends to `out` the moving particles that may lie within `reach_m` of the box
-    /// `region`, from the neighbour grid (a superset: test each).
+    /// Appends to `out` the moving particles whose surface comes within `reach_m` of
+    /// the box `region`, found from the neighbour grid (not a scan of them all).
     pub fn moving_near(&self, region: &crate::math::Aabb, reach_m: f64, out: &mut Vec<usize>) {
         self.neighbours
             .moving_near(&self.state.particles, region, reach_m, out);

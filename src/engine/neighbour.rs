@@ -464,15 +464,16 @@ impl NeighbourList {
         self.relists += 1;
     }
 
-    /// Appends to `out` every moving particle that may lie within `reach_m` of the box
-    /// `region` (a superset, in no particular order: the caller tests each). Between
-    /// rebuilds a particle binned by the moving grid is at most a skin from its
-    /// reference position and one step (at most its radius) beyond it; the loose ones
-    /// (re-listed or appended since) are all taken. With stale lists, every moving
-    /// particle.
+    /// Appends to `out` every moving particle whose surface comes within `reach_m` of
+    /// the box `region` (its centre nearer than its radius plus `reach_m`), in no
+    /// particular order. The candidates come from the moving grid (between rebuilds
+    /// a particle binned there is at most a skin from its reference position and one
+    /// step, at most its radius, beyond it) and the loose ones (re-listed or appended
+    /// since); with stale lists, every moving particle is tested.
     pub fn moving_near(&self, p: &Particles, region: &Aabb, reach_m: f64, out: &mut Vec<usize>) {
+        let near = |i: usize| region.distance_m(p.position_m[i]) < p.radius_m[i] + reach_m;
         if self.builds == 0 || self.reference_positions_m.len() != p.len() {
-            out.extend((p.fixed_prefix_len()..p.len()).filter(|&i| !p.fixed[i]));
+            out.extend((p.fixed_prefix_len()..p.len()).filter(|&i| !p.fixed[i] && near(i)));
             return;
         }
         let e = reach_m + 2.0 * self.moving_radius_max_m + self.skin_m;
@@ -480,11 +481,12 @@ impl NeighbourList {
         let loose_mark = &self.loose_mark;
         self.moving_grid
             .for_each_in_box(region.min_m - grow, region.max_m + grow, |j| {
-                if !loose_mark[j as usize] {
-                    out.push(j as usize);
+                let j = j as usize;
+                if !loose_mark[j] && near(j) {
+                    out.push(j);
                 }
             });
-        out.extend(self.loose.iter().map(|&j| j as usize));
+        out.extend(self.loose.iter().map(|&j| j as usize).filter(|&j| near(j)));
     }
 
     /// Widens the skin after a rebuild that came soon, narrows it after one that came
@@ -1069,15 +1071,13 @@ mod tests {
             }
             out.clear();
             list.moving_near(&p, &region, reach, &mut out);
-            for i in 200..p.len() {
-                if region.distance_m(p.position_m[i]) < p.radius_m[i] + reach {
-                    checked += 1;
-                    assert!(
-                        out.contains(&i),
-                        "step {step}: particle {i} near the box was not listed"
-                    );
-                }
-            }
+            let mut exact: Vec<usize> = (200..p.len())
+                .filter(|&i| region.distance_m(p.position_m[i]) < p.radius_m[i] + reach)
+                .collect();
+            checked += exact.len();
+            out.sort_unstable();
+            exact.sort_unstable();
+            assert_eq!(out, exact, "step {step}: the particles near the box");
         }
         assert!(
             checked > 500 && list.relists > 10,

@@ -271,19 +271,7 @@ impl Run {
         let near = &mut self.scratch.near;
         near.clear();
         near.extend_from_slice(&self.scratch.fixed_near_nozzle.1);
-        // Bubbles near the nozzle from the engine's grid, not a scan of them all.
-        let from = near.len();
         engine.moving_near(&self.nozzle, reach, near);
-        let nozzle = &self.nozzle;
-        let mut k = from;
-        for m in from..near.len() {
-            let i = near[m];
-            if nozzle.distance_m(p.position_m[i]) < p.radius_m[i] + reach {
-                near[k] = i;
-                k += 1;
-            }
-        }
-        near.truncate(k);
         for placed in 0..queued {
             let r = draw_radius(&self.config.bubble.size, &mut self.rng);
             let room = find_room(
