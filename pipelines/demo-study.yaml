@@ -35,7 +35,7 @@ base:
 output_dir: out/demo-study
 
 axes:
-  - key: sparge.nozzle_size_m
+  - key: nozzle.size_m
     name: nozzle
     values: [[0.01, 0.01, 0.01], [0.02, 0.01, 0.01]]
 

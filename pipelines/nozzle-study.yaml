@@ -30,7 +30,7 @@ set:
   sparge.max_time_s: 10.0
 
 axes:
-  - key: sparge.nozzle_size_m
+  - key: nozzle.size_m
     name: nozzle
     values:
       - [0.01, 0.01, 0.01]

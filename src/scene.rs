@@ -6,7 +6,7 @@
 //! contact parameters. To add a contact kind: a variant in `ContactKind`, an entry
 //! in the configuration table, and its arm in `ContactKind::between`.
 
-use crate::config::{Config, ContactParams};
+use crate::config::{Config, ContactParams, NozzleConfig, NozzleMode};
 use crate::math::{Aabb, Vec3};
 use crate::particles::ParticleKind;
 use crate::physics::contact_law::{ContactMaterial, ContactModel};
@@ -251,21 +251,19 @@ impl Scene {
 }
 
 /// The nozzle box (MODEL.md §5): bottom on the floor, centred at (x, y).
-pub fn nozzle_box(config: &Config) -> Aabb {
-    let s = &config.sparge;
-    let [sx, sy, sz] = s.nozzle_size_m;
-    let [cx, cy] = s.nozzle_center_xy_m;
+pub fn nozzle_box(nozzle: &NozzleConfig) -> Aabb {
+    let [sx, sy, sz] = nozzle.size_m;
+    let [cx, cy] = nozzle.center_xy_m;
     Aabb {
         min_m: Vec3::new(cx - sx / 2.0, cy - sy / 2.0, 0.0),
         max_m: Vec3::new(cx + sx / 2.0, cy + sy / 2.0, sz),
     }
 }
 
-/// The nozzle as a solid box wall when `sparge.nozzle_mode` is `kept_free`: `pack`
-/// keeps grains out of it and `settle` holds the bed off it (MODEL.md §5).
-pub fn kept_free_nozzle(config: &Config) -> Option<Wall> {
-    (config.sparge.nozzle_mode == crate::config::NozzleMode::KeptFree)
-        .then(|| Wall::solid_box("nozzle", nozzle_box(config)))
+/// The nozzle as a solid box wall when `nozzle.mode` is `kept_free`: `pack` keeps
+/// grains out of it and `settle` holds the bed off it (MODEL.md §5).
+pub fn kept_free_nozzle(nozzle: &NozzleConfig) -> Option<Wall> {
+    (nozzle.mode == NozzleMode::KeptFree).then(|| Wall::solid_box("nozzle", nozzle_box(nozzle)))
 }
 
 /// The floor and four side walls of the box (MODEL.md §4). The top is open for the

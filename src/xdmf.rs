@@ -164,7 +164,7 @@ fn outline(file: &hdf5::File) -> Option<Outline> {
     let (hx, hy) = (config.r#box.x_m / 2.0, config.r#box.y_m / 2.0);
     let mut o = Outline::default();
     o.cuboid([-hx, -hy, 0.0], [hx, hy, config.r#box.z_m], PART_BOX);
-    let nozzle = crate::scene::nozzle_box(&config);
+    let nozzle = crate::scene::nozzle_box(&config.nozzle);
     o.cuboid(nozzle.min_m.to_array(), nozzle.max_m.to_array(), PART_NOZZLE);
     if let Some(z) = config.water.surface_z_m {
         o.rectangle([-hx, -hy], [hx, hy], z, PART_WATER_SURFACE);

@@ -293,14 +293,28 @@ const SETS: &[Case] = &[
             "-c",
             "scene.yaml",
             "--set",
-            "sparge.nozzle_size_m=[0.01, -0.01, 0.01]",
+            "nozzle.size_m=[0.01, -0.01, 0.01]",
             "-o",
             "{out}",
         ],
-        Fails("sparge.nozzle_size_m"),
+        Fails("nozzle.size_m = [0.01, -0.01, 0.01]: each edge must be > 0 (m)"),
     ),
     (
         "set-nozzle-outside",
+        &[
+            "pack",
+            "-c",
+            "scene.yaml",
+            "--set",
+            "nozzle.center_xy_m=[1.0, 0.0]",
+            "-o",
+            "{out}",
+        ],
+        Fails("nozzle.center_xy_m"),
+    ),
+    (
+        // The key's old name is set at its new place; the error names both.
+        "set-nozzle-outside-by-old-name",
         &[
             "pack",
             "-c",
@@ -310,7 +324,7 @@ const SETS: &[Case] = &[
             "-o",
             "{out}",
         ],
-        Fails("sparge.nozzle_center_xy_m"),
+        Fails("--set sparge.nozzle_center_xy_m=[1.0, 0.0]: nozzle.center_xy_m = "),
     ),
     (
         "set-nozzle-short-list",
@@ -319,11 +333,11 @@ const SETS: &[Case] = &[
             "-c",
             "scene.yaml",
             "--set",
-            "sparge.nozzle_size_m=[0.01]",
+            "nozzle.size_m=[0.01]",
             "-o",
             "{out}",
         ],
-        Fails("sparge.nozzle_size_m"),
+        Fails("nozzle.size_m"),
     ),
     (
         "set-time-step-fixed-zero",
@@ -494,9 +508,9 @@ const SETS: &[Case] = &[
 
 /// Physical sense checked before a stage runs (docs in README "Refusals").
 const SENSE: &[Case] = &[
-    ("bubble-larger-than-nozzle", &["sparge", "settle.h5", "-o", "{out}", "--set", "bubble.size.radius_m=0.01"], Fails("--set bubble.size.radius_m=0.01: bubble.size.radius_m = 0.01: a bubble of this radius does not fit the nozzle box (sparge.nozzle_size_m, smallest edge 0.01 m): must be <= 0.005 (m, half the smallest edge)")),
+    ("bubble-larger-than-nozzle", &["sparge", "settle.h5", "-o", "{out}", "--set", "bubble.size.radius_m=0.01"], Fails("--set bubble.size.radius_m=0.01: bubble.size.radius_m = 0.01: a bubble of this radius does not fit the nozzle box (nozzle.size_m, smallest edge 0.01 m): must be <= 0.005 (m, half the smallest edge)")),
     ("bubble-uniform-too-large", &["sparge", "settle.h5", "-o", "{out}", "--set", "bubble.size={kind: uniform, min_radius_m: 0.001, max_radius_m: 0.006}"], Fails("bubble.size.max_radius_m = 0.006: a bubble of this radius does not fit the nozzle box")),
-    ("nozzle-flatter-than-bubble", &["sparge", "settle.h5", "-o", "{out}", "--set", "sparge.nozzle_size_m=[0.01, 0.01, 0.001]"], Fails("smallest edge 0.001 m")),
+    ("nozzle-flatter-than-bubble", &["sparge", "settle.h5", "-o", "{out}", "--set", "nozzle.size_m=[0.01, 0.01, 0.001]"], Fails("smallest edge 0.001 m")),
     ("bubble-too-large-in-pack", &["pack", "-c", "scene.yaml", "--set", "bubble.size.radius_m=0.02", "-o", "{out}"], Fails("does not fit the nozzle box")),
     ("walls-inside-bed-sparge", &["sparge", "settle.h5", "-o", "{out}", "--set", "box.x_m=0.05"], Fails("box: the walls of this configuration (box.x_m = 0.05, box.y_m = 0.04) cut the bed of settle.h5: /particles/position_m row")),
     ("walls-inside-bed-y", &["sparge", "settle.h5", "-o", "{out}", "--set", "box.y_m=0.03"], Fails("beyond wall y_")),

@@ -29,7 +29,7 @@ use support::sparge::*;
 fn determinism_config() -> Config {
     let mut c = scene_config();
     c.numerics.time_step = TimeStepConfig::Auto { safety: 0.5 };
-    c.sparge.nozzle_size_m = [0.02, 0.02, 0.01];
+    c.nozzle.size_m = [0.02, 0.02, 0.01];
     c.sparge.injection_interval_s = 1.5e-5;
     c.sparge.max_time_s = 0.02;
     c.sparge.checkpoint_interval_s = 0.004;

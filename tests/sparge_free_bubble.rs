@@ -197,7 +197,7 @@ fn single_bubble_through_the_stage_vents_once_at_the_stokes_rise_time() {
     let surface = 0.015;
     c.water.surface_z_m = Some(surface);
     c.bubble.size = SizeDistribution::Monosize { radius_m: R };
-    c.sparge.nozzle_size_m = [0.01, 0.01, 2.0 * R];
+    c.nozzle.size_m = [0.01, 0.01, 2.0 * R];
     c.sparge.injection_interval_s = 1.0;
     c.sparge.max_time_s = 0.012;
     c.sparge.counters_every_steps = 1000;

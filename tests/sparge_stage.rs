@@ -283,7 +283,7 @@ fn injection_accounting_adds_up() {
 fn remove_soil_removes_exactly_the_grains_in_the_nozzle_box() {
     let s = shared();
     assert_eq!(s.report.nozzle_mode, NozzleMode::RemoveSoil);
-    let nozzle = nozzle_box(&s.config);
+    let nozzle = nozzle_box(&s.config.nozzle);
     let before = &s.settled_ckpt.state.particles;
     let cut: BTreeSet<u64> = (0..before.len())
         .filter(|&i| nozzle.distance_m(before.position_m[i]) < before.radius_m[i])
@@ -339,7 +339,7 @@ fn remove_soil_removes_exactly_the_grains_in_the_nozzle_box() {
 fn free_space_only_removes_nothing_and_injects_only_into_free_space() {
     let dir = tempfile::tempdir().unwrap();
     let mut c = scene_config();
-    c.sparge.nozzle_mode = NozzleMode::FreeSpaceOnly;
+    c.nozzle.mode = NozzleMode::FreeSpaceOnly;
     // The default step (safety 0.05), so that a dt² term is far below the cap.
     c.numerics.time_step = sparge_pipe::config::TimeStepConfig::default();
     c.sparge.max_time_s = 0.0015;
@@ -348,7 +348,7 @@ fn free_space_only_removes_nothing_and_injects_only_into_free_space() {
     let c = checked(c);
     let settled = make_settled(dir.path(), &c);
     let before = checkpoint::read(&settled).unwrap().state.particles;
-    let nozzle = nozzle_box(&c);
+    let nozzle = nozzle_box(&c.nozzle);
     let in_nozzle = (0..before.len())
         .filter(|&i| nozzle.distance_m(before.position_m[i]) < before.radius_m[i])
         .count();
@@ -475,7 +475,7 @@ fn final_counter_row_and_snapshot_are_not_duplicated_when_the_last_step_records_
 fn kept_free_nozzle_stays_empty_through_pack_and_settle_and_takes_the_bubbles() {
     let dir = tempfile::tempdir().unwrap();
     let mut c = scene_config();
-    c.sparge.nozzle_mode = NozzleMode::KeptFree;
+    c.nozzle.mode = NozzleMode::KeptFree;
     c.sparge.max_time_s = 0.002;
     // The shared bed's 200 grains are near jamming for RSA once the nozzle is out.
     c.pack.amount = sparge_pipe::config::PackAmount::Count(180);
@@ -484,7 +484,7 @@ fn kept_free_nozzle_stays_empty_through_pack_and_settle_and_takes_the_bubbles() 
     c.settle.min_time_s = 0.1;
     let c = checked(c);
     let settled = timed("kept_free pack + settle", || make_settled(dir.path(), &c));
-    let nozzle = nozzle_box(&c);
+    let nozzle = nozzle_box(&c.nozzle);
     let packed = checkpoint::read(&dir.path().join("packed.h5"))
         .unwrap()
         .state
@@ -534,7 +534,7 @@ fn kept_free_nozzle_stays_empty_through_pack_and_settle_and_takes_the_bubbles() 
 
     let s = shared();
     let mut wanting = s.config.clone();
-    wanting.sparge.nozzle_mode = NozzleMode::KeptFree;
+    wanting.nozzle.mode = NozzleMode::KeptFree;
     let refused = sparge_pipe::stages::sparge::sparge(&options(
         &s.settled,
         &dir.path().join("refused.h5"),

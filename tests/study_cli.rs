@@ -71,7 +71,7 @@ fn a_study_runs_shares_samples_skips_what_is_done_and_collects() {
     let resolved = std::fs::read_to_string(case.join("config.yaml")).unwrap();
     let resolved = sparge_pipe::config::load_str(&resolved, "config.yaml", &[]).unwrap();
     assert_eq!(resolved.seed, 2);
-    assert_eq!(resolved.sparge.nozzle_size_m, [0.02, 0.01, 0.01]);
+    assert_eq!(resolved.nozzle.size_m, [0.02, 0.01, 0.01]);
     let same_soil = std::fs::read_link(case.join("sample")).unwrap();
     let other = std::fs::read_link(dir.join("out/demo-study/nozzle0.01x0.01x0.01-seed2/sample")).unwrap();
     assert_eq!(
@@ -117,7 +117,7 @@ fn a_study_runs_shares_samples_skips_what_is_done_and_collects() {
     let header: Vec<&str> = lines[0].split(',').collect();
     for col in [
         "case",
-        "sparge.nozzle_size_m",
+        "nozzle.size_m",
         "seed",
         "porosity",
         "bed_height_m",
@@ -247,19 +247,16 @@ fn a_paused_study_run_exits_75_and_the_next_run_finishes_it() {
 fn a_study_file_mistake_names_file_line_and_key() {
     let tmp = support::binary::tempdir();
     let dir = tmp.path();
-    write_study(dir, |t| {
-        t.replace("key: sparge.nozzle_size_m", "key: sparge.nozzle_size")
-    });
+    write_study(dir, |t| t.replace("key: nozzle.size_m", "key: nozzle.size"));
     let line = DEMO
         .lines()
-        .position(|l| l.contains("key: sparge.nozzle_size_m"))
+        .position(|l| l.contains("key: nozzle.size_m"))
         .unwrap()
         + 1;
     let e = sparge(dir, &["study", "plan", "study.yaml"]).expect_failure("bad key");
     assert!(
-        e.stderr.contains(&format!(
-            "study.yaml:{line}: sparge.nozzle_size: unknown field `nozzle_size`"
-        )),
+        e.stderr
+            .contains(&format!("study.yaml:{line}: nozzle.size: unknown field `size`")),
         "{}",
         e.stderr
     );

@@ -145,7 +145,10 @@ fn read_contents(path: &Path, file: &hdf5::File, sums: &RefCell<Digests>) -> Res
         bail!("attribute `stage` is {stage:?}, expected \"sparge\" (analyze reads sparge results)");
     }
     let config_yaml = str_attr(file, "config_yaml")?;
-    let config = Node::parse(&config_yaml).context("parsing attribute `config_yaml`")?;
+    // Keys under the names of earlier builds are found by their current names too.
+    let config = Node::parse(&config_yaml)
+        .context("parsing attribute `config_yaml`")?
+        .with_current_names();
     let time_s = f64_attr(file, "time_s")?;
     let box_m = [
         config_number(&config, "box.x_m")?,

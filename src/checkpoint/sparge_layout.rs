@@ -11,7 +11,7 @@
 pub const NOZZLE_CENTER_M: &str = "nozzle_center_m";
 /// Root attribute: edge lengths of the nozzle box, m (3).
 pub const NOZZLE_SIZE_M: &str = "nozzle_size_m";
-/// Root attribute: `sparge.nozzle_mode` as text.
+/// Root attribute: `nozzle.mode` as text.
 pub const NOZZLE_MODE: &str = "nozzle_mode";
 
 /// `/exits`: every vented bubble, once, in order of exit.

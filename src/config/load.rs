@@ -13,12 +13,16 @@
 //! file's line. Overrides are applied to the tree, the tree is written back to
 //! YAML and deserialized again; errors at that point are caused by an override
 //! and are reported against it. Validation errors name a key path, which is looked
-//! up in the overrides first and then in the file's tree.
+//! up in the overrides first and then in the file's tree. Keys written under an
+//! old name (`renamed`: old files, configurations stored by earlier builds) are
+//! moved on the tree first; such a file is read from the tree's text, its errors
+//! told at the key's line in the file.
 
 use super::error::{bare_message, plain_message, ConfigError, ErrorOrigin};
 use super::overrides::{apply_overrides, Override};
+use super::renamed;
 use super::schema::Config;
-use super::tree::{key_at, parse_tree, Node, Value};
+use super::tree::{key_at, node_yaml, parse_tree, Node, Value};
 use super::validate::{self, Violation};
 use std::path::Path;
 
@@ -76,7 +80,7 @@ pub fn key_error(
     key_path: &str,
     message: impl Into<String>,
 ) -> ConfigError {
-    let tree = text.and_then(|t| parse_tree(t).ok());
+    let tree = text.and_then(lines_tree);
     let entry = tree.as_ref().and_then(|t| t.find(key_path));
     ConfigError {
         origin: ErrorOrigin::File {
@@ -87,6 +91,12 @@ pub fn key_error(
         value: entry.and_then(|e| e.value.scalar_text()),
         message: message.into(),
     }
+}
+
+/// The tree of `text` for finding the line of a key by its current name: keys
+/// written under an old name are moved to it, keeping their lines.
+fn lines_tree(text: &str) -> Option<Node> {
+    parse_tree(text).ok().map(Node::with_current_names)
 }
 
 /// Parses `text` into any schema type `T` (e.g. a study file), with the same
@@ -130,8 +140,9 @@ impl ConfigSource {
 
     /// Parses, overrides and validates.
     pub fn load(&self) -> Result<Config, ConfigError> {
-        let tree = parse_tree(&self.text).map_err(|e| self.file_error(&e, None))?;
-        let mut config = self.deserialize_file(&tree)?;
+        let mut tree = parse_tree(&self.text).map_err(|e| self.file_error(&e, None))?;
+        let renamed = renamed::translate(&mut tree).map_err(|twice| twice.error(&self.source_name))?;
+        let mut config = self.deserialize_file(&tree, renamed)?;
         if !self.overrides.is_empty() {
             let overrides = self
                 .overrides
@@ -172,7 +183,11 @@ impl ConfigSource {
             .map(|o| o.arg)
     }
 
-    fn deserialize_file(&self, tree: &Node) -> Result<Config, ConfigError> {
+    /// The file's `Config`; `renamed`: keys under old names were moved in `tree`.
+    fn deserialize_file(&self, tree: &Node, renamed: bool) -> Result<Config, ConfigError> {
+        if renamed {
+            return self.deserialize_translated(tree);
+        }
         // An empty file means "all defaults".
         let text = if matches!(tree.value, Value::Null) {
             "{}"
@@ -180,6 +195,29 @@ impl ConfigSource {
             self.text.as_str()
         };
         serde_saphyr::from_str::<Config>(text).map_err(|e| self.file_error(&e, Some(tree)))
+    }
+
+    /// The `Config` of a tree whose old key names were moved: its text is written
+    /// out and read, and an error is told at its key's line in the file (the
+    /// moved entries keep theirs). Files without old names are read as written,
+    /// with the library's own positions.
+    fn deserialize_translated(&self, tree: &Node) -> Result<Config, ConfigError> {
+        let text = node_yaml(tree);
+        serde_saphyr::from_str::<Config>(&text).map_err(|err| {
+            let key = match (parse_tree(&text), err.location()) {
+                (Ok(written), Some(loc)) => key_at(&written, loc.line(), loc.column(), &bare_message(&err)).0,
+                _ => None,
+            };
+            ConfigError {
+                origin: ErrorOrigin::File {
+                    source_name: self.source_name.clone(),
+                    line: key.as_deref().and_then(|k| tree.find(k)).map(|e| e.key_line),
+                },
+                key,
+                value: None,
+                message: plain_message(&err),
+            }
+        })
     }
 
     /// A parse or schema error of the file's text, at the line and key it names.
@@ -207,7 +245,7 @@ impl ConfigSource {
         let origin = match self.override_for(&v.key) {
             Some(arg) => ErrorOrigin::Set { arg },
             None => {
-                let tree = parse_tree(&self.text).ok();
+                let tree = lines_tree(&self.text);
                 let line = tree.as_ref().and_then(|t| t.find(&v.key)).map(|e| e.key_line);
                 ErrorOrigin::File {
                     source_name: self.source_name.clone(),
@@ -429,6 +467,14 @@ numerics:
             src.key_error("numerics.time_step.dt_s", "above the stable limit").to_string(),
             "--set numerics.time_step={mode: fixed, dt_s: 1}: numerics.time_step.dt_s: above the stable limit"
         );
+    }
+
+    #[test]
+    fn tag_keys_are_keys_of_the_resolved_configuration() {
+        let tree = parse_tree(&to_yaml(&Config::default())).unwrap();
+        for key in crate::config::TAG_KEYS {
+            assert!(tree.find(key).is_some(), "{key}");
+        }
     }
 
     #[test]

@@ -2,17 +2,21 @@
 //! applying overrides to the resolved configuration's tree, with errors that name
 //! the argument behind them.
 //!
-//! To add an override rule (e.g. a new tag key of an internally tagged enum in
+//! A key given by its old name (`renamed`) is set at its new place.
+//!
+//! To add an override rule (e.g. the tag key of a new internally tagged enum in
 //! `schema.rs`), extend [`TAG_KEYS`].
 
 use super::error::{bare_message, plain_message, ConfigError, ErrorOrigin};
+use super::renamed;
 use super::schema::Config;
 use super::tree::{key_at, parse_tree, Entry, Node, Value};
 
 /// Keys that select the variant of an internally tagged enum in `schema.rs`
-/// (`#[serde(tag = ...)]`). A `--set` that changes one of them clears the other
-/// keys of its section, since they belonged to the old variant.
-pub const TAG_KEYS: &[&str] = &["kind", "mode"];
+/// (`#[serde(tag = ...)]`), as dotted paths. A `--set` that changes one of them
+/// clears the other keys of its section, since they belonged to the old variant.
+/// (Paths, not names: `nozzle.mode` is a plain key beside the nozzle's others.)
+pub const TAG_KEYS: &[&str] = &["soil.size.kind", "bubble.size.kind", "numerics.time_step.mode"];
 
 /// One parsed `--set` argument.
 pub(super) struct Override {
@@ -41,6 +45,7 @@ impl Override {
                  e.g. soil.size.radius_m"
             )));
         }
+        let path = renamed::current_name(&path).unwrap_or(path);
         let value = parse_tree(value).map_err(|e| {
             err(format!(
                 "value `{value}` is not a YAML value: {}",
@@ -68,7 +73,7 @@ impl Override {
     }
 
     fn is_tag(&self) -> bool {
-        self.path.last().is_some_and(|k| TAG_KEYS.contains(&k.as_str()))
+        TAG_KEYS.contains(&self.path.join(".").as_str())
     }
 }
 
@@ -117,6 +122,10 @@ pub(super) fn apply_overrides(mut tree: Node, overrides: &[Override]) -> Result<
                 .join(" --set ")
         });
         let mut message = plain_message(&err);
+        // An old key name inside a section's value (`--set 'sparge={nozzle_mode: …}'`).
+        if let Some(new) = key.as_deref().and_then(renamed::new_name_of) {
+            message.push_str(&format!(" (the key is now {new})"));
+        }
         // Keys of another variant, or a second variant key: the override meant to
         // switch variants, which takes the whole section.
         let section = match (&key, message.starts_with("missing field")) {

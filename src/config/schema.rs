@@ -40,6 +40,9 @@ pub struct Config {
     /// Air bubbles (MODEL.md §5).
     #[serde(default)]
     pub bubble: BubbleConfig,
+    /// The nozzle box where bubbles are injected (MODEL.md §5).
+    #[serde(default)]
+    pub nozzle: NozzleConfig,
     /// Contact parameters by contact kind (MODEL.md §2).
     #[serde(default)]
     pub contacts: ContactTableConfig,
@@ -70,6 +73,7 @@ impl Default for Config {
             gravity_m_s2: default_gravity(),
             soil: SoilConfig::default(),
             bubble: BubbleConfig::default(),
+            nozzle: NozzleConfig::default(),
             contacts: ContactTableConfig::default(),
             numerics: NumericsConfig::default(),
             pack: PackConfig::default(),
@@ -576,6 +580,30 @@ pub enum StageName {
     Analyze,
 }
 
+/// The nozzle: a box on the floor where `sparge` injects the bubbles (MODEL.md §5).
+/// Read by `sparge`, and by `pack` and `settle` when it is kept free of soil. Its
+/// keys were once `sparge.nozzle_*`; those are still read (`config::renamed`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NozzleConfig {
+    /// Edge lengths of the box (x, y, z), m. Default 0.01 each.
+    pub size_m: [f64; 3],
+    /// Centre in x and y, m; the bottom sits on the floor. Default (0, 0).
+    pub center_xy_m: [f64; 2],
+    /// How the nozzle meets the soil. Default `remove_soil`.
+    pub mode: NozzleMode,
+}
+
+impl Default for NozzleConfig {
+    fn default() -> Self {
+        NozzleConfig {
+            size_m: [0.01, 0.01, 0.01],
+            center_xy_m: [0.0, 0.0],
+            mode: NozzleMode::RemoveSoil,
+        }
+    }
+}
+
 /// How the nozzle box meets a settled bed that covers the floor (MODEL.md §5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -620,12 +648,6 @@ pub enum SoilMotion {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SpargeConfig {
-    /// Nozzle box edge lengths (x, y, z), m. Default 0.01 each.
-    pub nozzle_size_m: [f64; 3],
-    /// Nozzle centre in x and y, m; its bottom sits on the floor. Default (0, 0).
-    pub nozzle_center_xy_m: [f64; 2],
-    /// How the nozzle meets the soil. Default `remove_soil`.
-    pub nozzle_mode: NozzleMode,
     /// Whether the soil is fixed (MODEL.md §5, default) or integrated like any
     /// particle (`mobile`: soil–soil pairs searched and computed; offered to measure
     /// what fixing saves, BENCHMARKS.md, and to look at bed disturbance).
@@ -664,9 +686,6 @@ pub struct SpargeConfig {
 impl Default for SpargeConfig {
     fn default() -> Self {
         SpargeConfig {
-            nozzle_size_m: [0.01, 0.01, 0.01],
-            nozzle_center_xy_m: [0.0, 0.0],
-            nozzle_mode: NozzleMode::RemoveSoil,
             soil: SoilMotion::Fixed,
             injection_interval_s: 5.0e-6,
             injection_velocity_m_s: 1.0,

@@ -78,8 +78,9 @@ pub(crate) fn check(c: &Config) -> Check {
     check_numerics(&c.numerics)?;
     check_pack(&c.pack, &c.r#box, &c.soil.size)?;
     check_settle(&c.settle)?;
-    check_sparge(&c.sparge, &c.r#box)?;
-    check_bubble_fits_nozzle(&c.bubble.size, &c.sparge)?;
+    check_nozzle(&c.nozzle, &c.r#box)?;
+    check_sparge(&c.sparge)?;
+    check_bubble_fits_nozzle(&c.bubble.size, &c.nozzle)?;
     check_output(&c.output)
 }
 
@@ -336,9 +337,9 @@ fn check_settle(s: &SettleConfig) -> Check {
 
 /// The largest bubble must fit the nozzle box: it is injected wholly inside it
 /// (a larger one would never find room and every injection would be dropped).
-fn check_bubble_fits_nozzle(size: &SizeDistribution, s: &SpargeConfig) -> Check {
+fn check_bubble_fits_nozzle(size: &SizeDistribution, n: &NozzleConfig) -> Check {
     let diameter = 2.0 * size.max_radius_m();
-    let edge = s.nozzle_size_m.iter().copied().fold(f64::INFINITY, f64::min);
+    let edge = n.size_m.iter().copied().fold(f64::INFINITY, f64::min);
     if diameter > edge {
         let (key, r) = match *size {
             SizeDistribution::Monosize { radius_m } => ("bubble.size.radius_m", radius_m),
@@ -348,7 +349,7 @@ fn check_bubble_fits_nozzle(size: &SizeDistribution, s: &SpargeConfig) -> Check 
             key,
             num(r),
             format!(
-                "a bubble of this radius does not fit the nozzle box (sparge.nozzle_size_m, smallest edge {} m): \
+                "a bubble of this radius does not fit the nozzle box (nozzle.size_m, smallest edge {} m): \
                  must be <= {} (m, half the smallest edge)",
                 num(edge),
                 num(edge / 2.0)
@@ -358,16 +359,16 @@ fn check_bubble_fits_nozzle(size: &SizeDistribution, s: &SpargeConfig) -> Check 
     Ok(())
 }
 
-fn check_sparge(s: &SpargeConfig, b: &BoxConfig) -> Check {
-    let [sx, sy, sz] = s.nozzle_size_m;
-    let [cx, cy] = s.nozzle_center_xy_m;
+fn check_nozzle(n: &NozzleConfig, b: &BoxConfig) -> Check {
+    let [sx, sy, sz] = n.size_m;
+    let [cx, cy] = n.center_xy_m;
     let size_text = format!("[{}, {}, {}]", num(sx), num(sy), num(sz));
     if !(sx > 0.0 && sy > 0.0 && sz > 0.0 && sx.is_finite() && sy.is_finite() && sz.is_finite()) {
-        return fail("sparge.nozzle_size_m", size_text, "each edge must be > 0 (m)");
+        return fail("nozzle.size_m", size_text, "each edge must be > 0 (m)");
     }
     if sz > b.z_m {
         return fail(
-            "sparge.nozzle_size_m",
+            "nozzle.size_m",
             size_text,
             format!("height must be <= box.z_m = {} (m)", num(b.z_m)),
         );
@@ -376,7 +377,7 @@ fn check_sparge(s: &SpargeConfig, b: &BoxConfig) -> Check {
     let inside = |c: f64, size: f64, width: f64| c.is_finite() && c.abs() + size / 2.0 <= width / 2.0;
     if !(inside(cx, sx, b.x_m) && inside(cy, sy, b.y_m)) {
         return fail(
-            "sparge.nozzle_center_xy_m",
+            "nozzle.center_xy_m",
             format!("[{}, {}]", num(cx), num(cy)),
             format!(
                 "the nozzle must lie inside the box: |x| <= {} and |y| <= {} (m, half the box width less half the nozzle)",
@@ -385,6 +386,10 @@ fn check_sparge(s: &SpargeConfig, b: &BoxConfig) -> Check {
             ),
         );
     }
+    Ok(())
+}
+
+fn check_sparge(s: &SpargeConfig) -> Check {
     positive("sparge.injection_interval_s", s.injection_interval_s, "s")?;
     non_negative(
         "sparge.injection_velocity_m_s",
@@ -548,8 +553,8 @@ mod tests {
         assert_eq!(key_of(&c), "settle.min_time_s");
 
         let mut c = Config::default();
-        c.sparge.nozzle_center_xy_m = [0.296, 0.0];
-        assert_eq!(key_of(&c), "sparge.nozzle_center_xy_m");
+        c.nozzle.center_xy_m = [0.296, 0.0];
+        assert_eq!(key_of(&c), "nozzle.center_xy_m");
 
         let mut c = Config::default();
         c.sparge.max_vented = Some(0);

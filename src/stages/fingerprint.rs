@@ -14,15 +14,11 @@ pub fn fingerprint(config: &Config, stage: StageName) -> String {
     c.output = defaults.output.clone();
     if matches!(stage, StageName::Pack | StageName::Settle) {
         c.bubble = defaults.bubble.clone();
-        // A nozzle kept free shapes the bed: its keys then belong to pack and settle.
-        let kept_free = (c.sparge.nozzle_mode == NozzleMode::KeptFree).then(|| c.sparge.clone());
         c.sparge = defaults.sparge.clone();
-        if let Some(s) = kept_free {
-            (
-                c.sparge.nozzle_mode,
-                c.sparge.nozzle_size_m,
-                c.sparge.nozzle_center_xy_m,
-            ) = (s.nozzle_mode, s.nozzle_size_m, s.nozzle_center_xy_m);
+        // A nozzle kept free shapes the bed; one that cuts the soil out, or injects
+        // only where there is room, is sparge's alone.
+        if c.nozzle.mode != NozzleMode::KeptFree {
+            c.nozzle = defaults.nozzle.clone();
         }
         c.contacts.soil_bubble = defaults.contacts.soil_bubble.clone();
         c.contacts.bubble_bubble = defaults.contacts.bubble_bubble.clone();
@@ -43,23 +39,21 @@ mod tests {
     use super::*;
 
     #[test]
-    fn nozzle_keys_belong_to_pack_and_settle_only_when_the_nozzle_is_kept_free() {
+    fn the_nozzle_belongs_to_pack_and_settle_only_when_it_is_kept_free() {
         let resized = |mode: NozzleMode, size: f64| {
             let mut c = Config::default();
-            c.sparge.nozzle_mode = mode;
-            c.sparge.nozzle_size_m = [size; 3];
+            c.nozzle.mode = mode;
+            c.nozzle.size_m = [size; 3];
             c
         };
         for stage in [StageName::Pack, StageName::Settle] {
-            let (a, b) = (
-                resized(NozzleMode::RemoveSoil, 0.01),
-                resized(NozzleMode::RemoveSoil, 0.02),
-            );
-            assert_eq!(
-                fingerprint(&a, stage),
-                fingerprint(&b, stage),
-                "{stage:?}: remove_soil nozzle is a sparge key"
-            );
+            for mode in [NozzleMode::RemoveSoil, NozzleMode::FreeSpaceOnly] {
+                assert_eq!(
+                    fingerprint(&resized(mode, 0.01), stage),
+                    fingerprint(&resized(mode, 0.02), stage),
+                    "{stage:?}: a {mode:?} nozzle is a sparge key"
+                );
+            }
             let (a, b) = (
                 resized(NozzleMode::KeptFree, 0.01),
                 resized(NozzleMode::KeptFree, 0.02),
@@ -75,8 +69,17 @@ mod tests {
             assert_eq!(
                 before,
                 fingerprint(&c, stage),
-                "{stage:?}: other sparge keys stay sparge's"
+                "{stage:?}: the sparge keys stay sparge's"
             );
         }
+        let (a, b) = (
+            resized(NozzleMode::RemoveSoil, 0.01),
+            resized(NozzleMode::RemoveSoil, 0.02),
+        );
+        assert_ne!(
+            fingerprint(&a, StageName::Sparge),
+            fingerprint(&b, StageName::Sparge),
+            "sparge reads the nozzle"
+        );
     }
 }

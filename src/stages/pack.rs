@@ -111,7 +111,8 @@ pub fn requested_count(config: &Config, region: &Aabb) -> usize {
 
 /// Volume of the region grains may fill: all of it but a nozzle kept free, m³.
 pub fn open_volume_m3(config: &Config, region: &Aabb) -> f64 {
-    let nozzle = kept_free_nozzle(config).map_or(0.0, |_| nozzle_box(config).overlap_volume_m3(region));
+    let nozzle = kept_free_nozzle(&config.nozzle)
+        .map_or(0.0, |_| nozzle_box(&config.nozzle).overlap_volume_m3(region));
     region.volume_m3() - nozzle
 }
 
@@ -275,7 +276,7 @@ pub fn pack(config: &Config) -> Result<PackOutcome, PackError> {
     let mut grid = PlacementGrid::new(&region, 2.0 * r_max, requested);
     let mut particles = Particles::default();
     let mut solid_m3 = 0.0;
-    let nozzle = kept_free_nozzle(config);
+    let nozzle = kept_free_nozzle(&config.nozzle);
     let in_nozzle = |p: Vec3, r: f64| nozzle.as_ref().is_some_and(|w| w.signed_distance_m(p) < r);
     for next in 0..requested {
         let r = draw_radius(&config.soil.size, &mut rng);
@@ -372,7 +373,7 @@ pub fn pack_to_file(config: &Config, output: &Path, force: bool) -> anyhow::Resu
         contacts: ContactState::default(),
         walls: box_walls(config)
             .into_iter()
-            .chain(kept_free_nozzle(config))
+            .chain(kept_free_nozzle(&config.nozzle))
             .collect(),
         rng: Some(outcome.rng),
         provenance,
@@ -449,13 +450,36 @@ mod tests {
     fn a_nozzle_kept_free_takes_its_volume_out_of_the_porosity_count() {
         let mut c = small_config();
         c.pack.amount = PackAmount::Porosity(0.8);
-        c.sparge.nozzle_mode = crate::config::NozzleMode::KeptFree;
-        c.sparge.nozzle_size_m = [0.02, 0.02, 0.01];
+        c.nozzle.mode = crate::config::NozzleMode::KeptFree;
+        c.nozzle.size_m = [0.02, 0.02, 0.01];
         let region = pack_region(&c);
         // The nozzle box (bottom on the floor) lies inside the 0.05 m region.
         let expected =
             (0.2 * (0.05f64.powi(3) - 0.02 * 0.02 * 0.01) / sphere_volume_m3(0.002)).round() as usize;
         assert_eq!(requested_count(&c, &region), expected);
+    }
+
+    #[test]
+    fn pack_reads_the_nozzle_section_and_leaves_a_nozzle_kept_free_empty() {
+        use crate::config::NozzleMode;
+        let mut c = small_config();
+        c.nozzle.size_m = [0.02, 0.02, 0.015];
+        c.nozzle.center_xy_m = [0.01, -0.01];
+        let nozzle = nozzle_box(&c.nozzle);
+        let in_nozzle = |p: &Particles| {
+            (0..p.len())
+                .filter(|&i| nozzle.distance_m(p.position_m[i]) < p.radius_m[i])
+                .count()
+        };
+        c.nozzle.mode = NozzleMode::RemoveSoil;
+        assert!(
+            in_nozzle(&pack(&c).unwrap().particles) > 0,
+            "sparge cuts this one out, not pack"
+        );
+        c.nozzle.mode = NozzleMode::KeptFree;
+        let out = pack(&c).unwrap();
+        assert_eq!(out.particles.len(), 300);
+        assert_eq!(in_nozzle(&out.particles), 0);
     }
 
     #[test]

@@ -44,7 +44,7 @@ struct StudyFile {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct AxisSpec {
-    /// A dotted configuration key, e.g. `sparge.nozzle_size_m`.
+    /// A dotted configuration key, e.g. `nozzle.size_m`.
     #[serde(default)]
     key: Option<Spanned<String>>,
     /// Its values (any YAML value the key takes: numbers, vectors, sections).
@@ -419,14 +419,12 @@ fn axis_points(
                         sets.push(assignment(&e.key, &e.value, e.key_line, e.key_line));
                     }
                 }
-                Some(_) => {
-                    return Err(file_error(
-                        study,
-                        Some(c.referenced.line()),
-                        Some("set"),
-                        "expected a mapping of dotted keys to values, e.g. {sparge.nozzle_size_m: [0.02, 0.02, 0.01]}",
-                    ))
-                }
+                Some(_) => return Err(file_error(
+                    study,
+                    Some(c.referenced.line()),
+                    Some("set"),
+                    "expected a mapping of dotted keys to values, e.g. {nozzle.size_m: [0.02, 0.02, 0.01]}",
+                )),
             }
             points.push(Point {
                 labels: vec![sanitize(&c.value.name)],
@@ -594,7 +592,7 @@ output_dir: out/s
     #[test]
     fn axes_combine_as_a_product_the_last_fastest_then_seeds() {
         let s = study(
-            "axes:\n  - {key: pack.amount.count, values: [100, 200], name: n}\n  - key: sparge.nozzle_size_m\n    name: noz\n    values: [[0.01, 0.01, 0.01], [0.02, 0.02, 0.01]]\nseeds: [1, 2]\n",
+            "axes:\n  - {key: pack.amount.count, values: [100, 200], name: n}\n  - key: nozzle.size_m\n    name: noz\n    values: [[0.01, 0.01, 0.01], [0.02, 0.02, 0.01]]\nseeds: [1, 2]\n",
         )
         .unwrap();
         assert_eq!(s.cases.len(), 8);
@@ -605,10 +603,10 @@ output_dir: out/s
         let c = &s.cases[7];
         assert_eq!(c.index, 7);
         assert_eq!(c.config.pack.amount, PackAmount::Count(200));
-        assert_eq!(c.config.sparge.nozzle_size_m, [0.02, 0.02, 0.01]);
+        assert_eq!(c.config.nozzle.size_m, [0.02, 0.02, 0.01]);
         assert_eq!(c.config.seed, 2);
         assert_eq!(c.config.output.dir, "out/s/n200-noz0.02x0.02x0.01-seed2");
-        assert_eq!(s.keys, ["pack.amount.count", "sparge.nozzle_size_m", "seed"]);
+        assert_eq!(s.keys, ["pack.amount.count", "nozzle.size_m", "seed"]);
     }
 
     #[test]
@@ -622,7 +620,7 @@ output_dir: out/s
       - {name: small, set: {bubble.size.radius_m: 0.001}}
       - name: wide
         set:
-          sparge.nozzle_size_m: [0.03, 0.01, 0.01]
+          nozzle.size_m: [0.03, 0.01, 0.01]
           sparge.max_time_s: 0.2
 ",
         )
@@ -632,7 +630,7 @@ output_dir: out/s
             ["n6074-small", "n6074-wide", "n5035-small", "n5035-wide"]
         );
         assert_eq!(s.cases[2].config.settle.ratio_limit, 1e-5);
-        assert_eq!(s.cases[3].config.sparge.nozzle_size_m, [0.03, 0.01, 0.01]);
+        assert_eq!(s.cases[3].config.nozzle.size_m, [0.03, 0.01, 0.01]);
         assert_eq!(s.cases[3].config.sparge.max_time_s, 0.2);
         assert_eq!(s.cases[0].config.bubble.size.max_radius_m(), 0.001);
     }

@@ -63,7 +63,7 @@ pub struct SettleReport {
 /// take the preparation friction; a nozzle kept free is a wall.
 fn scene_for(config: &Config, phase: Phase, smallest_radius_m: f64) -> Scene {
     let mut scene = Scene::from_config(config, config.settle.local_damping, smallest_radius_m);
-    scene.walls.extend(kept_free_nozzle(config));
+    scene.walls.extend(kept_free_nozzle(&config.nozzle));
     if let (Phase::Preparation, Some(prep)) = (phase, &config.settle.preparation) {
         for kind in [ContactKind::SoilSoil, ContactKind::SoilWall] {
             let m = &mut scene.contacts.materials[kind.index()];

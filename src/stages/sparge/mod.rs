@@ -100,10 +100,10 @@ fn soil_skeleton(settled: &Particles, config: &Config) -> (Particles, u64) {
     }
     // A cavity kept free is empty: the grains that touch its box wall rest on it
     // (elastic overlaps of micrometres) and stay as its roof and sides.
-    if config.sparge.nozzle_mode != NozzleMode::RemoveSoil {
+    if config.nozzle.mode != NozzleMode::RemoveSoil {
         return (p, 0);
     }
-    let nozzle = nozzle_box(config);
+    let nozzle = nozzle_box(&config.nozzle);
     let keep: Vec<bool> = (0..p.len())
         .map(|i| nozzle.distance_m(p.position_m[i]) >= p.radius_m[i])
         .collect();
@@ -114,19 +114,15 @@ fn soil_skeleton(settled: &Particles, config: &Config) -> (Particles, u64) {
 
 /// `kept_free` needs a sample settled around the same nozzle.
 fn check_kept_free(config: &Config, settled: &Checkpoint, source: &str) -> anyhow::Result<()> {
-    let made = config::load_str(&settled.config_yaml, source, &[])?.sparge;
-    let s = &config.sparge;
-    if made.nozzle_mode != NozzleMode::KeptFree
-        || made.nozzle_size_m != s.nozzle_size_m
-        || made.nozzle_center_xy_m != s.nozzle_center_xy_m
-    {
+    let made = config::load_str(&settled.config_yaml, source, &[])?.nozzle;
+    if made != config.nozzle {
         bail!(
-            "sparge.nozzle_mode: kept_free needs a sample packed and settled with it and the same sparge.nozzle_size_m and \
-             nozzle_center_xy_m; {source} was settled with nozzle_mode {}, size {:?}, centre {:?} (use remove_soil or \
+            "nozzle.mode: kept_free needs a sample packed and settled with it and the same nozzle.size_m and \
+             nozzle.center_xy_m; {source} was settled with nozzle mode {}, size {:?}, centre {:?} (use remove_soil or \
              free_space_only with it, or pack and settle again with kept_free)",
-            nozzle_mode_name(made.nozzle_mode),
-            made.nozzle_size_m,
-            made.nozzle_center_xy_m
+            nozzle_mode_name(made.mode),
+            made.size_m,
+            made.center_xy_m
         );
     }
     Ok(())
@@ -497,7 +493,7 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
             super::resumed_provenance(&input.provenance),
         )
     } else {
-        if config.sparge.nozzle_mode == NozzleMode::KeptFree {
+        if config.nozzle.mode == NozzleMode::KeptFree {
             check_kept_free(&config, &input, &source)?;
         }
         let (soil, removed) = soil_skeleton(&std::mem::take(&mut input.state).particles, &config);
@@ -536,14 +532,14 @@ pub fn sparge(options: &SpargeOptions) -> anyhow::Result<SpargeEnd> {
     rng.set_word_pos(rng_state.word_pos);
     let b = &config.r#box;
     let nozzle_center_m = Vec3::new(
-        config.sparge.nozzle_center_xy_m[0],
-        config.sparge.nozzle_center_xy_m[1],
-        config.sparge.nozzle_size_m[2] / 2.0,
+        config.nozzle.center_xy_m[0],
+        config.nozzle.center_xy_m[1],
+        config.nozzle.size_m[2] / 2.0,
     );
     let mut run = Run {
-        nozzle: nozzle_box(&config),
+        nozzle: nozzle_box(&config.nozzle),
         nozzle_center_m,
-        nozzle_size_m: Vec3::from_array(config.sparge.nozzle_size_m),
+        nozzle_size_m: Vec3::from_array(config.nozzle.size_m),
         surface_z_m: engine.scene.water.surface_z_m,
         interior: Aabb {
             min_m: Vec3::new(-b.x_m / 2.0, -b.y_m / 2.0, 0.0),
@@ -690,7 +686,7 @@ impl DynamicStage for Run {
             .made_with
             .checkpoint(Stage::Sparge, status, engine, Some(rng), measurements);
         let (center, size) = (self.nozzle_center_m, self.nozzle_size_m);
-        let mode = nozzle_mode_name(self.config.sparge.nozzle_mode);
+        let mode = nozzle_mode_name(self.config.nozzle.mode);
         if let Some(earlier) = &self.record.earlier_snapshots {
             earlier.check_unchanged()?;
         }
@@ -722,7 +718,7 @@ fn report(
         requested: run.record.injection.requested,
         dropped: run.record.injection.dropped,
         removed_soil: run.record.injection.removed_soil,
-        nozzle_mode: run.config.sparge.nozzle_mode,
+        nozzle_mode: run.config.nozzle.mode,
         steps: engine.state.step,
         time_s: engine.state.time_s,
         dt_s: engine.state.dt_s,
