@@ -123,7 +123,8 @@ pub(super) fn apply_overrides(mut tree: Node, overrides: &[Override]) -> Result<
         });
         let mut message = plain_message(&err);
         // An old key name inside a section's value (`--set 'sparge={nozzle_mode: …}'`).
-        if let Some(new) = key.as_deref().and_then(renamed::new_name_of) {
+        let renamed_to = key.as_deref().and_then(renamed::new_name_of);
+        if let Some(new) = renamed_to {
             message.push_str(&format!(" (the key is now {new})"));
         }
         // Keys of another variant, or a second variant key: the override meant to
@@ -133,9 +134,10 @@ pub(super) fn apply_overrides(mut tree: Node, overrides: &[Override]) -> Result<
             (Some(k), false) => k.rsplit_once('.').map(|(s, _)| s.to_string()),
             (None, _) => None,
         };
-        let switching = message.starts_with("unknown field")
-            || message.starts_with("missing field")
-            || message.contains("variant key");
+        let switching = renamed_to.is_none()
+            && (message.starts_with("unknown field")
+                || message.starts_with("missing field")
+                || message.contains("variant key"));
         if let (Some(section), true) = (section, switching) {
             message.push_str(&format!(
                 " (to switch {section} to another variant, set it whole: --set '{section}={{...}}')"
