@@ -12,8 +12,8 @@
 //! length and their UTF-8 bytes. The checksum is the SHA-256 of the entries in
 //! lexicographic order of the paths. Entries are made from the values in memory
 //! as they are written or read ([`Digests`]), in any order, so the file is never
-//! read a second time for its checksum; a dataset copied from another file
-//! unread (a sparge run's earlier snapshots) brings its entry along.
+//! read a second time for its checksum (a sparge run's earlier snapshots, copied
+//! from its last checkpoint, are checked against the entries it holds for them).
 //!
 //! Files written before entries were used carry the SHA-256 of the flat stream
 //! (the values themselves in place of their SHA-256); [`verify`] accepts those
@@ -137,7 +137,7 @@ impl Digests {
         )
     }
 
-    /// Adds every entry of `other` (datasets copied unread from another file).
+    /// Adds every entry of `other`.
     pub fn extend(&mut self, other: &Digests) {
         self.0.extend(other.0.iter().map(|(p, e)| (p.clone(), e.clone())));
     }

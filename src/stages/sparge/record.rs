@@ -5,9 +5,9 @@
 //! unlimited first dimension: chunked, compressed, appendable with h5py.
 //!
 //! Snapshots already written to a checkpoint are not held in memory: each new
-//! checkpoint copies them from the last one as stored (compressed chunks, not
-//! decoded), so a long run neither grows in memory nor compresses its whole history
-//! again at every checkpoint.
+//! checkpoint copies them from the last one, one snapshot at a time, so a long run
+//! does not grow in memory (it does decode and compress its whole history again at
+//! every checkpoint).
 
 use crate::checkpoint::checksum::{Digests, Element};
 use crate::checkpoint::sparge_layout::{
@@ -17,7 +17,6 @@ use crate::checkpoint::{dataset, scalar_attr, str_attr, vec3_dataset, Stamp};
 use crate::math::Vec3;
 use hdf5::{File, Group};
 use ndarray::{Array1, Array2};
-use std::ffi::CString;
 use std::path::{Path, PathBuf};
 
 /// One vented bubble.
@@ -347,47 +346,10 @@ pub fn write_record(
     let g = file.create_group(snapshots::GROUP)?;
     let earlier = r.earlier_snapshots.as_ref().map_or(0, |e| e.count);
     if let Some(e) = &r.earlier_snapshots {
-        copy_snapshots(e, &g)?;
-        sums.extend(&e.digests);
+        copy_snapshots(sums, e, &g)?;
     }
     for (k, s) in r.snapshots.iter().enumerate() {
-        let sg = g.create_group(&snapshots::name(earlier + k))?;
-        scalar_attr(&sg, snapshots::TIME_S, s.time_s)?;
-        dataset(
-            sums,
-            &sg,
-            snapshots::ID,
-            Array1::from_vec(s.id.clone()).view(),
-            None,
-        )?;
-        dataset(
-            sums,
-            &sg,
-            snapshots::KIND,
-            Array1::from_elem(s.id.len(), 1u8).view(),
-            None,
-        )?;
-        dataset(
-            sums,
-            &sg,
-            snapshots::RADIUS_M,
-            Array1::from_vec(s.radius_m.clone()).view(),
-            Some("m"),
-        )?;
-        vec3_dataset(
-            sums,
-            &sg,
-            snapshots::POSITION_M,
-            s.position_m.iter().copied(),
-            "m",
-        )?;
-        vec3_dataset(
-            sums,
-            &sg,
-            snapshots::VELOCITY_M_S,
-            s.velocity_m_s.iter().copied(),
-            "m/s",
-        )?;
+        write_snapshot(sums, &g, earlier + k, s)?;
     }
 
     let g = file.create_group(injection::GROUP)?;
@@ -414,37 +376,72 @@ pub fn write_record(
     Ok(())
 }
 
-/// Copies the snapshot groups of `from` into `to` as stored (H5Ocopy: chunks are
-/// copied without decoding).
-fn copy_snapshots(from: &SnapshotFile, to: &Group) -> hdf5::Result<()> {
+/// Writes snapshot `s` as group `NNNN` (`k`) of `g`.
+fn write_snapshot(sums: &mut Digests, g: &Group, k: usize, s: &Snapshot) -> hdf5::Result<()> {
+    let sg = g.create_group(&snapshots::name(k))?;
+    scalar_attr(&sg, snapshots::TIME_S, s.time_s)?;
+    dataset(sums, &sg, snapshots::ID, s.id.as_slice().into(), None)?;
+    dataset(
+        sums,
+        &sg,
+        snapshots::KIND,
+        Array1::from_elem(s.id.len(), 1u8).view(),
+        None,
+    )?;
+    dataset(
+        sums,
+        &sg,
+        snapshots::RADIUS_M,
+        s.radius_m.as_slice().into(),
+        Some("m"),
+    )?;
+    vec3_dataset(
+        sums,
+        &sg,
+        snapshots::POSITION_M,
+        s.position_m.iter().copied(),
+        "m",
+    )?;
+    vec3_dataset(
+        sums,
+        &sg,
+        snapshots::VELOCITY_M_S,
+        s.velocity_m_s.iter().copied(),
+        "m/s",
+    )
+}
+
+fn read_snapshot(sg: &Group) -> hdf5::Result<Snapshot> {
+    Ok(Snapshot {
+        time_s: sg.attr(snapshots::TIME_S)?.read_scalar()?,
+        id: read_u64(sg, snapshots::ID)?,
+        radius_m: read_f64(sg, snapshots::RADIUS_M)?,
+        position_m: read_vec3(sg, snapshots::POSITION_M)?,
+        velocity_m_s: read_vec3(sg, snapshots::VELOCITY_M_S)?,
+    })
+}
+
+/// Copies the snapshots of `from` into `to` one at a time (memory stays that of one
+/// snapshot), read and written again as [`write_snapshot`] writes them. Not with
+/// H5Ocopy: libhdf5 1.10 crashes inside it when the disk fills (issue 15), while
+/// these writes fail with an error. Each copy must have the checksum entries this
+/// run holds for that snapshot: it is the one the run wrote or read.
+fn copy_snapshots(sums: &mut Digests, from: &SnapshotFile, to: &Group) -> hdf5::Result<()> {
     let source = match &from.held.0 {
         Some(file) => file.clone(),
         None => File::open(&from.path)?,
     };
+    let groups = source.group(snapshots::GROUP)?;
     for k in 0..from.count {
-        let (src, dst) = (
-            format!("{}/{}", snapshots::GROUP, snapshots::name(k)),
-            snapshots::name(k),
-        );
-        let (src_c, dst_c) = (
-            CString::new(src.as_str()).expect("no NUL"),
-            CString::new(dst).expect("no NUL"),
-        );
-        let default = hdf5_sys::h5p::H5P_DEFAULT;
-        // SAFETY: both ids are open (held by `source` and `to`), the names are
-        // NUL-terminated and live across the call; the library lock serialises it.
-        let status = hdf5::sync::sync(|| unsafe {
-            hdf5_sys::h5o::H5Ocopy(
-                source.id(),
-                src_c.as_ptr(),
-                to.id(),
-                dst_c.as_ptr(),
-                default,
-                default,
+        let name = snapshots::name(k);
+        write_snapshot(sums, to, k, &read_snapshot(&groups.group(&name)?)?)?;
+        let prefix = format!("/{}/{name}/", snapshots::GROUP);
+        if sums.under(&prefix) != from.digests.under(&prefix) {
+            return Err(format!(
+                "snapshot {name} of {} is not the one this run wrote or read (its values differ)",
+                from.path.display()
             )
-        });
-        if status < 0 {
-            return Err(format!("copying {src} from {}", from.path.display()).into());
+            .into());
         }
     }
     Ok(())
@@ -572,14 +569,7 @@ fn read_record_parts(
         names.clear();
     }
     for name in names {
-        let sg = g.group(&name)?;
-        snapshots.push(Snapshot {
-            time_s: sg.attr(snapshots::TIME_S)?.read_scalar()?,
-            id: read_u64(&sg, snapshots::ID)?,
-            radius_m: read_f64(&sg, snapshots::RADIUS_M)?,
-            position_m: read_vec3(&sg, snapshots::POSITION_M)?,
-            velocity_m_s: read_vec3(&sg, snapshots::VELOCITY_M_S)?,
-        });
+        snapshots.push(read_snapshot(&g.group(&name)?)?);
     }
     let g = file.group(injection::GROUP)?;
     let ids = read_u64(&g, injection::BUBBLE_ID)?;
