@@ -19,7 +19,7 @@
 //! To add a dynamic stage, implement the trait and call [`start`] and [`drive`].
 
 use super::{periodic_path, progress, remove_periodic, StageOptions};
-use crate::checkpoint::{Checkpoint, Models, Provenance, RngState, Stage, Status};
+use crate::checkpoint::{Checkpoint, CheckpointError, Models, Provenance, RngState, Stage, Status};
 use crate::config::Config;
 use crate::engine::{ContactState, Engine, ForceBalance, State};
 use crate::particles::Particles;
@@ -185,6 +185,32 @@ pub fn start(
     Ok((engine, made_with))
 }
 
+/// `stage.write`; a full disk before anything of this output was written leaves a
+/// resumed run the checkpoint it resumed (elsewhere) as its last good one.
+fn write<S: DynamicStage>(
+    stage: &mut S,
+    engine: &Engine,
+    options: &StageOptions,
+    path: &Path,
+    status: Status,
+    force: bool,
+) -> anyhow::Result<()> {
+    let mut result = stage.write(engine, path, status, force);
+    if let Some(CheckpointError::NoSpace { last_good, .. }) = result
+        .as_mut()
+        .err()
+        .and_then(|e| e.downcast_mut::<CheckpointError>())
+    {
+        let written = [&options.output, &periodic_path(&options.output)]
+            .iter()
+            .any(|p| p.is_file());
+        if options.resume && !written {
+            *last_good = options.input.display().to_string();
+        }
+    }
+    result
+}
+
 /// How a driven run ended, with what the driver measured of it.
 #[derive(Clone, Debug)]
 pub struct Driven {
@@ -274,7 +300,7 @@ pub fn drive<S: DynamicStage>(
             stage.on_interval(engine);
         }
         if on_interval || pause {
-            stage.write(engine, &periodic, Status::Periodic, true)?;
+            write(stage, engine, options, &periodic, Status::Periodic, true)?;
         }
         output_time += t_out.elapsed();
         if pause {
@@ -285,7 +311,14 @@ pub fn drive<S: DynamicStage>(
     bar.finish_and_clear();
     let t_out = Instant::now();
     stage.finish(engine);
-    stage.write(engine, &options.output, Status::Final, options.force)?;
+    write(
+        stage,
+        engine,
+        options,
+        &options.output,
+        Status::Final,
+        options.force,
+    )?;
     remove_periodic(&periodic)?;
     output_time += t_out.elapsed();
     Ok(driven(None, &options.output, output_time))
