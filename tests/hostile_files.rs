@@ -494,6 +494,122 @@ fn a_full_disk_ends_each_stage_with_one_line_and_resumes_after() {
     assert_eq!(verify.code, Some(0), "{verify:?}");
 }
 
+/// A disk that fills while a sparge checkpoint copies the earlier snapshots into
+/// itself (libhdf5's H5Ocopy crashed there, issue 15) ends the run with one line
+/// naming the last good checkpoint and leaves no temporary file; once space is
+/// free, the same resume writes the checkpoint with every snapshot. Deterministic:
+/// the run resumes a periodic checkpoint holding 50 snapshots into a disk with room
+/// for its state but not for the snapshots (sizes from the files), and pauses at
+/// its first step, writing one checkpoint.
+#[test]
+fn a_full_disk_while_snapshots_are_copied_ends_with_one_line_and_resumes_after() {
+    let tmp = tempdir();
+    let d = tmp.path();
+    std::fs::copy(fixtures().join("settle.h5"), d.join("settle.h5")).unwrap();
+    // The same state at step 900, with a snapshot every 0.00002 s and with none.
+    for (output, interval) in [("full.h5", "0.00002"), ("bare.h5", "1")] {
+        let interval = format!("sparge.checkpoint_interval_s={interval}");
+        let args = [
+            "sparge",
+            "settle.h5",
+            "-o",
+            output,
+            "--set",
+            &interval,
+            "--stop-at-step",
+            "900",
+        ];
+        let run = run_in(d, &args, &[]);
+        assert_eq!(run.code, Some(75), "{run:?}");
+    }
+    let source = d.join("full.periodic.h5");
+    let snapshots = |f: &Path| {
+        hdf5::File::open(f)
+            .unwrap()
+            .group("snapshots")
+            .unwrap()
+            .member_names()
+            .unwrap()
+    };
+    assert!(snapshots(&source).len() >= 40, "{:?}", snapshots(&source));
+    assert!(snapshots(&d.join("bare.periodic.h5")).is_empty());
+    let len = |f: &str| std::fs::metadata(d.join(f)).unwrap().len();
+    let (state, whole) = (len("bare.periodic.h5"), len("full.periodic.h5"));
+    let room = (state + whole) / 2;
+    assert!(whole - state > 100 * 1024, "snapshots of {} bytes", whole - state);
+
+    let Some(disk) = SmallDisk::mount(1024) else {
+        return;
+    };
+    let small = disk.path().to_path_buf();
+    let free = sparge_free(&small);
+    std::fs::write(filler_path(&small), vec![1u8; (free - room) as usize]).unwrap();
+    let resume = [
+        "sparge",
+        "--resume",
+        source.to_str().unwrap(),
+        "-o",
+        "g.h5",
+        "--wall-time-limit-s",
+        "0",
+    ];
+    let run = run_in(&small, &resume, &[]);
+    assert_eq!(run.code, Some(1), "{run:?}");
+    let errors: Vec<&str> = run
+        .stderr
+        .lines()
+        .filter(|l| l.contains("no space left on tmpfs"))
+        .collect();
+    assert_eq!(errors.len(), 1, "one line: {}", run.stderr);
+    assert!(
+        errors[0].contains(&format!("the last good checkpoint is {}", source.display())),
+        "{}",
+        run.stderr
+    );
+    assert!(
+        !run.stderr.contains("HDF5") && !run.stderr.contains("panicked"),
+        "{}",
+        run.stderr
+    );
+    assert!(
+        leftovers(&small).is_empty(),
+        "temporary files left: {:?}",
+        leftovers(&small)
+    );
+    assert!(!small.join("g.periodic.h5").exists());
+
+    std::fs::remove_file(filler_path(&small)).unwrap();
+    let run = run_in(&small, &resume, &[]);
+    assert_eq!(run.code, Some(75), "{run:?}");
+    let written = small.join("g.periodic.h5");
+    let verify = run_in(&small, &["inspect", "--verify", "g.periodic.h5"], &[]);
+    assert_eq!(verify.code, Some(0), "{verify:?}");
+    assert_eq!(snapshots(&written), snapshots(&source));
+    let (a, b) = (
+        hdf5::File::open(&written).unwrap(),
+        hdf5::File::open(&source).unwrap(),
+    );
+    for n in snapshots(&source) {
+        let g = |f: &hdf5::File| f.group(&format!("snapshots/{n}")).unwrap();
+        let bits = |f: &hdf5::File, name: &str| {
+            let ds = g(f).dataset(name).unwrap();
+            match name {
+                "id" => ds.read_raw::<u64>().unwrap(),
+                "kind" => ds.read_raw::<u8>().unwrap().into_iter().map(u64::from).collect(),
+                _ => ds
+                    .read_raw::<f64>()
+                    .unwrap()
+                    .into_iter()
+                    .map(f64::to_bits)
+                    .collect(),
+            }
+        };
+        for name in g(&b).member_names().unwrap() {
+            assert_eq!(bits(&a, &name), bits(&b, &name), "snapshot {n}: {name}");
+        }
+    }
+}
+
 fn filler_path(dir: &Path) -> std::path::PathBuf {
     dir.join("filler")
 }
