@@ -122,7 +122,12 @@ pub fn write_xdmf_sidecar(h5_path: &Path) -> Result<PathBuf> {
     let out = h5_path.with_extension("xdmf");
     let text = xdmf_text(h5_path).with_context(|| format!("XDMF sidecar for {}", h5_path.display()))?;
     let tmp = out.with_extension("xdmf.tmp");
-    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
+    if let Err(e) = std::fs::write(&tmp, text) {
+        // A full disk must not keep the part written (a periodic sidecar's failure
+        // is only a warning: the run goes on).
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e).with_context(|| format!("writing {}", tmp.display()));
+    }
     std::fs::rename(&tmp, &out).with_context(|| format!("renaming to {}", out.display()))?;
     Ok(out)
 }
