@@ -195,7 +195,7 @@ pub fn start(
 /// resumed run the checkpoint it resumed (elsewhere) as its last good one.
 fn write<S: DynamicStage>(
     stage: &mut S,
-    engine: &Engine,
+    engine: &mut Engine,
     options: &StageOptions,
     path: &Path,
     status: Status,
