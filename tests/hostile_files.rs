@@ -365,6 +365,29 @@ fn leftovers(dir: &Path) -> Vec<String> {
         .collect()
 }
 
+/// A full disk ended `what` with one line naming the device and `last_good` as the
+/// last good checkpoint, no HDF5 dump or panic, and no temporary file left in `dir`.
+fn assert_one_full_disk_line(what: &str, stderr: &str, last_good: &str, dir: &Path) {
+    let errors: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.contains("no space left on tmpfs"))
+        .collect();
+    assert_eq!(errors.len(), 1, "{what}: one line: {stderr}");
+    assert!(
+        errors[0].contains(&format!("the last good checkpoint is {last_good}")),
+        "{what}: {stderr}"
+    );
+    assert!(
+        !stderr.contains("HDF5") && !stderr.contains("panicked"),
+        "{what}: {stderr}"
+    );
+    assert!(
+        leftovers(dir).is_empty(),
+        "{what}: temporary files left: {:?}",
+        leftovers(dir)
+    );
+}
+
 /// Every stage on a disk too small for its result ends with one line naming the
 /// device, the file and the last good checkpoint, leaves no temporary file, and
 /// a sparge run that filled the disk mid-way resumes once space is free.
@@ -411,27 +434,7 @@ fn a_full_disk_ends_each_stage_with_one_line_and_resumes_after() {
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
         let run = run_in(f, &args, &[]);
         assert_eq!(run.code, Some(1), "{stage}: {run:?}");
-        let errors: Vec<&str> = run
-            .stderr
-            .lines()
-            .filter(|l| l.contains("no space left on tmpfs"))
-            .collect();
-        assert_eq!(errors.len(), 1, "{stage}: one line: {}", run.stderr);
-        assert!(
-            errors[0].contains("the last good checkpoint is none"),
-            "{stage}: {}",
-            run.stderr
-        );
-        assert!(
-            !run.stderr.contains("HDF5") && !run.stderr.contains("panicked"),
-            "{stage}: {}",
-            run.stderr
-        );
-        assert!(
-            leftovers(&small).is_empty(),
-            "{stage}: temporary files left: {:?}",
-            leftovers(&small)
-        );
+        assert_one_full_disk_line(stage, &run.stderr, "none", &small);
     }
     std::fs::remove_file(&filler).unwrap();
     drop(disk);
@@ -555,27 +558,7 @@ fn a_full_disk_while_snapshots_are_copied_ends_with_one_line_and_resumes_after()
     ];
     let run = run_in(&small, &resume, &[]);
     assert_eq!(run.code, Some(1), "{run:?}");
-    let errors: Vec<&str> = run
-        .stderr
-        .lines()
-        .filter(|l| l.contains("no space left on tmpfs"))
-        .collect();
-    assert_eq!(errors.len(), 1, "one line: {}", run.stderr);
-    assert!(
-        errors[0].contains(&format!("the last good checkpoint is {}", source.display())),
-        "{}",
-        run.stderr
-    );
-    assert!(
-        !run.stderr.contains("HDF5") && !run.stderr.contains("panicked"),
-        "{}",
-        run.stderr
-    );
-    assert!(
-        leftovers(&small).is_empty(),
-        "temporary files left: {:?}",
-        leftovers(&small)
-    );
+    assert_one_full_disk_line("resume", &run.stderr, &source.display().to_string(), &small);
     assert!(!small.join("g.periodic.h5").exists());
 
     std::fs::remove_file(filler_path(&small)).unwrap();
