@@ -260,7 +260,7 @@ pub enum Verdict {
 
 /// The stored checksum of `file`, if any.
 pub fn stored(file: &hdf5::File) -> hdf5::Result<Option<String>> {
-    if !super::read::attr_exists(file, CHECKSUM_ATTR)? {
+    if !super::attribute::exists(file, CHECKSUM_ATTR)? {
         return Ok(None);
     }
     let a = file.attr(CHECKSUM_ATTR)?;

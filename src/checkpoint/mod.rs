@@ -179,6 +179,7 @@ pub struct Checkpoint {
     pub measurements: BTreeMap<String, f64>,
 }
 
+mod attribute;
 pub mod checksum;
 mod layout;
 pub mod lock;

@@ -345,20 +345,6 @@ pub(super) fn read_provenance(r: &Reader, file: &hdf5::File) -> Result<Provenanc
 /// (about 1032:1), rounded up.
 const MAX_EXPANSION: u128 = 1100;
 
-/// Whether `loc` has the attribute `name`, asked by name (`H5Aexists`), not by
-/// listing every attribute: a listing decodes every attribute message of the
-/// object, and libhdf5 can crash on a damaged one (issue 15, fuzzing).
-pub(super) fn attr_exists(loc: &Location, name: &str) -> hdf5::Result<bool> {
-    let c = std::ffi::CString::new(name)
-        .map_err(|_| hdf5::Error::from(format!("attribute name {name:?} holds a NUL")))?;
-    // SAFETY: the id is open (held by `loc`) and the name NUL-terminated for the call.
-    let found = hdf5::sync::sync(|| unsafe { hdf5_sys::h5a::H5Aexists(loc.id(), c.as_ptr()) });
-    if found < 0 {
-        return Err(format!("asking for attribute {name}").into());
-    }
-    Ok(found > 0)
-}
-
 /// Reading helpers that turn every failure into an error naming the file and the
 /// object (`/group/name`).
 pub(super) struct Reader<'p> {
@@ -407,7 +393,7 @@ impl<'p> Reader<'p> {
     }
 
     fn has_attr(&self, loc: &Location, group: &str, name: &str) -> Result<bool, CheckpointError> {
-        attr_exists(loc, name).map_err(|e| self.hdf5(&full_name(group, name), e))
+        super::attribute::exists(loc, name).map_err(|e| self.hdf5(&full_name(group, name), e))
     }
 
     /// A required scalar attribute of `loc` (group `group`, "" for the root).
