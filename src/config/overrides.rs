@@ -10,7 +10,7 @@
 use super::error::{bare_message, plain_message, ConfigError, ErrorOrigin};
 use super::renamed;
 use super::schema::Config;
-use super::tree::{key_at, parse_tree, Entry, Node, Value};
+use super::tree::{key_at, parse_tree, Entry, Node};
 
 /// Keys that select the variant of an internally tagged enum in `schema.rs`
 /// (`#[serde(tag = ...)]`), as dotted paths. A `--set` that changes one of them
@@ -155,54 +155,29 @@ pub(super) fn apply_overrides(mut tree: Node, overrides: &[Override]) -> Result<
 /// Sets `path` in `tree` to `value`, creating sections as needed. When `reset`
 /// (a tag key) and the value changes, the section's other keys are dropped.
 fn set_path(tree: &mut Node, path: &[String], value: Node, reset: bool) -> Result<(), String> {
-    let mut node = tree;
-    for (depth, segment) in path.iter().enumerate() {
-        if matches!(node.value, Value::Null) {
-            node.value = Value::Map(Vec::new());
-        }
-        let Value::Map(entries) = &mut node.value else {
-            return Err(format!(
-                "`{}` is a value, not a section: it has no key `{segment}`",
-                path[..depth].join(".")
-            ));
-        };
-        let last = depth + 1 == path.len();
-        if last {
-            if reset {
-                let same = entries
-                    .iter()
-                    .any(|e| &e.key == segment && e.value.scalar_text() == value.scalar_text());
-                if !same {
-                    entries.clear();
-                }
-            }
-            entries.retain(|e| &e.key != segment);
-            entries.push(Entry {
-                key: segment.clone(),
-                key_line: 0,
-                key_col: 0,
-                value,
-            });
-            return Ok(());
-        }
-        let index = match entries.iter().position(|e| &e.key == segment) {
-            Some(i) => i,
-            None => {
-                entries.push(Entry {
-                    key: segment.clone(),
-                    key_line: 0,
-                    key_col: 0,
-                    value: Node {
-                        value: Value::Map(Vec::new()),
-                        line: 0,
-                        col: 0,
-                    },
-                });
-                entries.len() - 1
-            }
-        };
-        node = &mut entries[index].value;
-    }
     // An empty path is rejected by `Override::parse`.
-    Err("empty key".into())
+    let (segment, section) = path.split_last().ok_or("empty key")?;
+    let entries = tree.section_mut(section, 0).map_err(|depth| {
+        format!(
+            "`{}` is a value, not a section: it has no key `{}`",
+            path[..depth].join("."),
+            path[depth]
+        )
+    })?;
+    if reset {
+        let same = entries
+            .iter()
+            .any(|e| &e.key == segment && e.value.scalar_text() == value.scalar_text());
+        if !same {
+            entries.clear();
+        }
+    }
+    entries.retain(|e| &e.key != segment);
+    entries.push(Entry {
+        key: segment.clone(),
+        key_line: 0,
+        key_col: 0,
+        value,
+    });
+    Ok(())
 }

@@ -147,39 +147,8 @@ fn take(tree: &mut Node, key: &str) -> Option<Entry> {
 /// The entries of the section at a dotted path (`""`: the root), made (at `line`)
 /// where missing or empty; `None` where a value that is not a mapping is in the way.
 fn section_mut<'a>(tree: &'a mut Node, section: &str, line: u64) -> Option<&'a mut Vec<Entry>> {
-    let mut node = tree;
-    for segment in section.split('.').filter(|s| !s.is_empty()) {
-        if matches!(node.value, Value::Null) {
-            node.value = Value::Map(Vec::new());
-        }
-        let Value::Map(entries) = &mut node.value else {
-            return None;
-        };
-        let index = match entries.iter().position(|e| e.key == segment) {
-            Some(i) => i,
-            None => {
-                entries.push(Entry {
-                    key: segment.to_string(),
-                    key_line: line,
-                    key_col: 0,
-                    value: Node {
-                        value: Value::Map(Vec::new()),
-                        line,
-                        col: 0,
-                    },
-                });
-                entries.len() - 1
-            }
-        };
-        node = &mut entries[index].value;
-    }
-    if matches!(node.value, Value::Null) {
-        node.value = Value::Map(Vec::new());
-    }
-    match &mut node.value {
-        Value::Map(entries) => Some(entries),
-        _ => None,
-    }
+    let path: Vec<&str> = section.split('.').filter(|s| !s.is_empty()).collect();
+    tree.section_mut(&path, line).ok()
 }
 
 #[cfg(test)]

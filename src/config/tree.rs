@@ -154,6 +154,47 @@ impl Node {
         Some(entry)
     }
 
+    /// The entries of the section at `path` (empty: the root), where the sections
+    /// missing on the way are made (their keys at `line`) and a null value counts as
+    /// an empty section; `Err(depth)` where the value at `path[..depth]` is not a
+    /// mapping.
+    pub(crate) fn section_mut<S: AsRef<str>>(
+        &mut self,
+        path: &[S],
+        line: u64,
+    ) -> Result<&mut Vec<Entry>, usize> {
+        let mut node = self;
+        for depth in 0..=path.len() {
+            if matches!(node.value, Value::Null) {
+                node.value = Value::Map(Vec::new());
+            }
+            let Value::Map(entries) = &mut node.value else {
+                return Err(depth);
+            };
+            let Some(segment) = path.get(depth).map(AsRef::as_ref) else {
+                return Ok(entries);
+            };
+            let index = match entries.iter().position(|e| e.key == segment) {
+                Some(i) => i,
+                None => {
+                    entries.push(Entry {
+                        key: segment.to_string(),
+                        key_line: line,
+                        key_col: 0,
+                        value: Node {
+                            value: Value::Map(Vec::new()),
+                            line,
+                            col: 0,
+                        },
+                    });
+                    entries.len() - 1
+                }
+            };
+            node = &mut entries[index].value;
+        }
+        unreachable!("the loop returns at depth path.len()")
+    }
+
     fn child(&self, key: &str) -> Option<&Entry> {
         match &self.value {
             Value::Map(entries) => entries.iter().find(|e| e.key == key),
