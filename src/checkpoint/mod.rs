@@ -92,6 +92,16 @@ pub struct Provenance {
 }
 
 impl Provenance {
+    /// The recorded parent as a path, a relative one taken against the directory of
+    /// `child`, the checkpoint it was read from.
+    pub fn parent_from(&self, child: &Path) -> Option<PathBuf> {
+        let recorded = Path::new(self.parent_path.as_deref()?);
+        Some(match child.parent() {
+            Some(dir) if !recorded.is_absolute() => dir.join(recorded),
+            _ => recorded.to_path_buf(),
+        })
+    }
+
     /// The wall time to record in a checkpoint written now, s: earlier
     /// invocations plus this one so far (`None` when neither is known).
     pub fn wall_time_now_s(&self) -> Option<f64> {

@@ -128,7 +128,7 @@ fn chain(out: &mut String, path: &Path, provenance: &Provenance) -> std::fmt::Re
             }
             return Ok(());
         };
-        let resolved = resolve(&child, &recorded);
+        let resolved = prov.parent_from(&child).expect("a parent path was recorded");
         let shown = if resolved == Path::new(&recorded) {
             recorded.clone()
         } else {
@@ -166,18 +166,6 @@ fn chain(out: &mut String, path: &Path, provenance: &Provenance) -> std::fmt::Re
         prov = parent_prov;
     }
     writeln!(out, "  (chain longer than {MAX_CHAIN}; stopping)")
-}
-
-/// A recorded parent path, relative paths taken against the child's directory.
-fn resolve(child: &Path, recorded: &str) -> PathBuf {
-    let recorded = Path::new(recorded);
-    if recorded.is_absolute() {
-        return recorded.to_path_buf();
-    }
-    match child.parent() {
-        Some(dir) if !dir.as_os_str().is_empty() => dir.join(recorded),
-        _ => recorded.to_path_buf(),
-    }
 }
 
 /// Stage, status and provenance of a parent, without reading its arrays.

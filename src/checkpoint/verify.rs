@@ -100,12 +100,8 @@ impl std::fmt::Display for ParentChanged {
 /// recorded SHA-256, when both the SHA-256 and the file are there: `Some` when it
 /// changed. A missing or unreadable parent is no finding (it is not used).
 pub fn parent_changed(child: &Path, prov: &super::Provenance) -> Option<ParentChanged> {
-    let (Some(parent), Some(recorded)) = (&prov.parent_path, &prov.parent_sha256) else {
+    let (Some(parent), Some(recorded)) = (prov.parent_from(child), &prov.parent_sha256) else {
         return None;
-    };
-    let parent = match Path::new(parent) {
-        p if p.is_absolute() => p.to_path_buf(),
-        p => child.parent().map_or(p.to_path_buf(), |d| d.join(p)),
     };
     let now = file_sha256(&parent).ok()?;
     (&now != recorded).then(|| ParentChanged {

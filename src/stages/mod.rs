@@ -155,12 +155,9 @@ pub fn check_models(input: &Checkpoint, source: &str, config: &Config, resuming:
 /// still names its sample).
 pub fn resumed_provenance(stored: &Provenance, resumed_from: &Path, output: &Path) -> Provenance {
     let mut provenance = stored.clone();
-    provenance.parent_path = stored.parent_path.as_ref().map(|parent| {
-        let stored_dir = resumed_from.parent().unwrap_or(Path::new(""));
-        relative_to_dir_of(output, &stored_dir.join(parent))
-            .display()
-            .to_string()
-    });
+    provenance.parent_path = stored
+        .parent_from(resumed_from)
+        .map(|parent| relative_to_dir_of(output, &parent).display().to_string());
     provenance
         .resumed_by
         .push(format!("{PROGRAM_VERSION}: {}", command_line()));
