@@ -92,13 +92,19 @@ const OUTPUTS: &[Case] = &[
     ),
 ];
 
+/// A fresh directory holding copies of these fixture files.
+fn with_fixtures(files: &[&str]) -> tempfile::TempDir {
+    let tmp = tempdir();
+    for f in files {
+        std::fs::copy(fixtures().join(f), tmp.path().join(f)).unwrap();
+    }
+    tmp
+}
+
 #[test]
 fn outputs_that_are_the_input_or_a_directory_are_refused() {
-    let tmp = tempdir();
+    let tmp = with_fixtures(&["scene.yaml", "pack.h5", "settle.h5"]);
     let d = tmp.path();
-    for f in ["scene.yaml", "pack.h5", "settle.h5"] {
-        std::fs::copy(fixtures().join(f), d.join(f)).unwrap();
-    }
     std::fs::create_dir(d.join("adir")).unwrap();
     std::os::unix::fs::symlink("pack.h5", d.join("link.h5")).unwrap();
     let before = std::fs::read(d.join("pack.h5")).unwrap();
@@ -160,10 +166,8 @@ fn stop(mut child: Child) -> std::process::Output {
 /// holder's pid; the first run is not disturbed. After it ends, the lock is gone.
 #[test]
 fn a_second_writer_of_one_output_is_refused_naming_the_holder() {
-    let tmp = tempdir();
+    let tmp = with_fixtures(&["pack.h5", "scene.yaml"]);
     let d = tmp.path();
-    std::fs::copy(fixtures().join("pack.h5"), d.join("pack.h5")).unwrap();
-    std::fs::copy(fixtures().join("scene.yaml"), d.join("scene.yaml")).unwrap();
     let first = start_long_settle(d, "out.h5");
     let pid = first.id();
     wait_for("the lock file", Duration::from_secs(60), || {
@@ -217,9 +221,8 @@ fn a_second_writer_of_one_output_is_refused_naming_the_holder() {
 /// start (with a line saying so); those of live processes and other names are kept.
 #[test]
 fn stale_temporary_files_of_dead_processes_are_removed() {
-    let tmp = tempdir();
+    let tmp = with_fixtures(&["scene.yaml"]);
     let d = tmp.path();
-    std::fs::copy(fixtures().join("scene.yaml"), d.join("scene.yaml")).unwrap();
     let me = std::process::id();
     let dead = ".p.h5.tmp-999999999-0";
     let dead_periodic = ".p.periodic.h5.tmp-999999998-3";
@@ -249,10 +252,8 @@ fn stale_temporary_files_of_dead_processes_are_removed() {
 /// itself: the same result as the run left alone (the fixture).
 #[test]
 fn a_periodic_checkpoint_removed_or_replaced_during_a_run_is_rewritten_from_what_the_run_wrote() {
-    let tmp = tempdir();
+    let tmp = with_fixtures(&["settle.h5", "pack.h5"]);
     let d = tmp.path();
-    std::fs::copy(fixtures().join("settle.h5"), d.join("settle.h5")).unwrap();
-    std::fs::copy(fixtures().join("pack.h5"), d.join("pack.h5")).unwrap();
     let args = [
         "sparge",
         "settle.h5",
@@ -506,9 +507,8 @@ fn a_full_disk_ends_each_stage_with_one_line_and_resumes_after() {
 /// its first step, writing one checkpoint.
 #[test]
 fn a_full_disk_while_snapshots_are_copied_ends_with_one_line_and_resumes_after() {
-    let tmp = tempdir();
+    let tmp = with_fixtures(&["settle.h5"]);
     let d = tmp.path();
-    std::fs::copy(fixtures().join("settle.h5"), d.join("settle.h5")).unwrap();
     // The same state at step 900, with a snapshot every 0.00002 s and with none.
     for (output, interval) in [("full.h5", "0.00002"), ("bare.h5", "1")] {
         let interval = format!("sparge.checkpoint_interval_s={interval}");
@@ -621,10 +621,8 @@ fn sparge_free(dir: &Path) -> u64 {
 /// checkpoint holds snapshots, so the overwrite falls between two checkpoints.
 #[test]
 fn a_periodic_checkpoint_overwritten_in_place_ends_the_run_naming_it() {
-    let tmp = tempdir();
+    let tmp = with_fixtures(&["settle.h5", "pack.h5"]);
     let d = tmp.path();
-    std::fs::copy(fixtures().join("settle.h5"), d.join("settle.h5")).unwrap();
-    std::fs::copy(fixtures().join("pack.h5"), d.join("pack.h5")).unwrap();
     let mut child = start(
         d,
         &[
