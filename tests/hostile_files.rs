@@ -559,6 +559,10 @@ fn a_full_disk_while_snapshots_are_copied_ends_with_one_line_and_resumes_after()
     let run = run_in(&small, &resume, &[]);
     assert_eq!(run.code, Some(1), "{run:?}");
     assert_one_full_disk_line("resume", &run.stderr, &source.display().to_string(), &small);
+    // The need quoted is what the write had reached when the disk filled (the
+    // estimate before the write knew nothing of the snapshots to copy).
+    let quoted = quoted_need_bytes(&run.stderr);
+    assert!(quoted + 64 * 1024 >= room, "quoted {quoted} bytes needed, the disk had {room}: {}", run.stderr);
     assert!(!small.join("g.periodic.h5").exists());
 
     std::fs::remove_file(filler_path(&small)).unwrap();
@@ -591,6 +595,14 @@ fn a_full_disk_while_snapshots_are_copied_ends_with_one_line_and_resumes_after()
             assert_eq!(bits(&a, &name), bits(&b, &name), "snapshot {n}: {name}");
         }
     }
+}
+
+/// The bytes the "no space left" line says the file needs.
+fn quoted_need_bytes(stderr: &str) -> u64 {
+    let line = stderr.lines().find(|l| l.contains("no space left on")).unwrap();
+    let after = line.split(" bytes free, needs ").nth(1).unwrap();
+    let number = after.split_whitespace().find_map(|w| w.parse::<u64>().ok());
+    number.unwrap_or_else(|| panic!("no byte count in {line}"))
 }
 
 fn filler_path(dir: &Path) -> std::path::PathBuf {

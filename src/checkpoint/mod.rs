@@ -302,7 +302,7 @@ pub enum CheckpointError {
     /// The file system is full (or nearly): nothing was written under the real
     /// name, the temporary file is removed.
     #[error(
-        "no space left on {device} writing {}: {free} bytes free, about {needed} needed; the last good checkpoint is \
+        "no space left on {device} writing {}: {free} bytes free, needs {needed}; the last good checkpoint is \
          {last_good}",
         path.display()
     )]
@@ -313,8 +313,9 @@ pub enum CheckpointError {
         device: String,
         /// Free bytes.
         free: u64,
-        /// Estimated bytes needed.
-        needed: u64,
+        /// What the file needs: the estimate made before writing, or, when the
+        /// disk filled during the write, more than the bytes it had reached.
+        needed: space::Needed,
         /// The last complete checkpoint left.
         last_good: String,
     },

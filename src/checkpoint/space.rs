@@ -54,6 +54,37 @@ pub fn last_good(path: &Path) -> String {
     "none (nothing was written yet)".to_string()
 }
 
+/// The space a checkpoint needs, as the "no space left" message quotes it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Needed {
+    /// The estimate made before writing ([`estimate_bytes`]), bytes.
+    About(u64),
+    /// The disk filled during the write when the file took this many bytes on
+    /// disk: it needs more (the estimate was too low, or the disk filled meanwhile).
+    MoreThan(u64),
+}
+
+impl Needed {
+    /// What to quote when the disk filled with `written` bytes of a file estimated
+    /// at `estimate` on disk: the estimate while the write had not yet reached it.
+    pub fn after_failed_write(estimate: u64, written: u64) -> Self {
+        if written < estimate {
+            Needed::About(estimate)
+        } else {
+            Needed::MoreThan(written)
+        }
+    }
+}
+
+impl std::fmt::Display for Needed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Needed::About(bytes) => write!(f, "about {bytes} bytes"),
+            Needed::MoreThan(bytes) => write!(f, "more than {bytes} bytes (the write had used that much when the disk filled)"),
+        }
+    }
+}
+
 /// A rough size of the file to write, bytes: per particle and contact, plus the
 /// larger of the files it replaces or extends (the sparge record and snapshots
 /// grow with the run; the last version is the best guess of the next).
@@ -65,4 +96,23 @@ pub fn estimate_bytes(path: &Path, particles: usize, contacts: usize) -> u64 {
         .max()
         .unwrap_or(0);
     existing + 160 * particles as u64 + 80 * contacts as u64 + 64 * 1024
+}
+
+/// The bytes `path` takes on disk (its allocated blocks; 0 if it cannot be read).
+pub fn allocated_bytes(path: &Path) -> u64 {
+    use std::os::unix::fs::MetadataExt;
+    std::fs::metadata(path).map_or(0, |m| m.blocks() * 512)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Needed;
+
+    #[test]
+    fn a_write_that_outgrew_its_estimate_quotes_what_it_had_reached() {
+        assert_eq!(Needed::after_failed_write(104_000, 20_000), Needed::About(104_000));
+        assert_eq!(Needed::after_failed_write(104_000, 270_000), Needed::MoreThan(270_000));
+        assert_eq!(Needed::About(5).to_string(), "about 5 bytes");
+        assert!(Needed::MoreThan(7).to_string().starts_with("more than 7 bytes "));
+    }
 }

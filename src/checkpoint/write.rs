@@ -3,6 +3,7 @@
 //! directory) so that a crash never leaves a half-written file under the real name.
 
 use super::checksum::{Digests, Element};
+use super::space::Needed;
 use super::layout as l;
 use super::{Checkpoint, CheckpointError, SCHEMA_VERSION};
 use crate::math::Vec3;
@@ -104,7 +105,7 @@ fn write_inner(
         });
     }
     let needed = super::space::estimate_bytes(path, ckpt.state.particles.len(), ckpt.contacts.pairs.len());
-    let no_space = |free: u64| CheckpointError::NoSpace {
+    let no_space = |free: u64, needed: Needed| CheckpointError::NoSpace {
         path: path.to_path_buf(),
         device: super::space::device_of(parent_dir(path)),
         free,
@@ -112,14 +113,18 @@ fn write_inner(
         last_good: super::space::last_good(path),
     };
     if let Some(free) = super::space::free_bytes(parent_dir(path)).filter(|&f| f < needed) {
-        return Err(no_space(free));
+        return Err(no_space(free, Needed::About(needed)));
     }
     let temp = TempFile::new(path)?;
+    let temp_path = temp.path.as_path();
     // A failure of HDF5 on a full file system is reported as that, in one line.
     let hdf5_err = |action: &str| {
         let action = action.to_string();
         move |cause| match super::space::free_bytes(parent_dir(path)) {
-            Some(free) if free < 64 * 1024 => no_space(free),
+            Some(free) if free < 64 * 1024 => {
+                let written = super::space::allocated_bytes(temp_path);
+                no_space(free, Needed::after_failed_write(needed, written))
+            }
             _ => CheckpointError::Hdf5 {
                 path: path.to_path_buf(),
                 action,
