@@ -562,7 +562,11 @@ fn a_full_disk_while_snapshots_are_copied_ends_with_one_line_and_resumes_after()
     // The need quoted is what the write had reached when the disk filled (the
     // estimate before the write knew nothing of the snapshots to copy).
     let quoted = quoted_need_bytes(&run.stderr);
-    assert!(quoted + 64 * 1024 >= room, "quoted {quoted} bytes needed, the disk had {room}: {}", run.stderr);
+    assert!(
+        quoted + 64 * 1024 >= room,
+        "quoted {quoted} bytes needed, the disk had {room}: {}",
+        run.stderr
+    );
     assert!(!small.join("g.periodic.h5").exists());
 
     std::fs::remove_file(filler_path(&small)).unwrap();

@@ -80,7 +80,10 @@ impl std::fmt::Display for Needed {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Needed::About(bytes) => write!(f, "about {bytes} bytes"),
-            Needed::MoreThan(bytes) => write!(f, "more than {bytes} bytes (the write had used that much when the disk filled)"),
+            Needed::MoreThan(bytes) => write!(
+                f,
+                "more than {bytes} bytes (the write had used that much when the disk filled)"
+            ),
         }
     }
 }
@@ -110,8 +113,14 @@ mod tests {
 
     #[test]
     fn a_write_that_outgrew_its_estimate_quotes_what_it_had_reached() {
-        assert_eq!(Needed::after_failed_write(104_000, 20_000), Needed::About(104_000));
-        assert_eq!(Needed::after_failed_write(104_000, 270_000), Needed::MoreThan(270_000));
+        assert_eq!(
+            Needed::after_failed_write(104_000, 20_000),
+            Needed::About(104_000)
+        );
+        assert_eq!(
+            Needed::after_failed_write(104_000, 270_000),
+            Needed::MoreThan(270_000)
+        );
         assert_eq!(Needed::About(5).to_string(), "about 5 bytes");
         assert!(Needed::MoreThan(7).to_string().starts_with("more than 7 bytes "));
     }

@@ -3,8 +3,8 @@
 //! directory) so that a crash never leaves a half-written file under the real name.
 
 use super::checksum::{Digests, Element};
-use super::space::Needed;
 use super::layout as l;
+use super::space::Needed;
 use super::{Checkpoint, CheckpointError, SCHEMA_VERSION};
 use crate::math::Vec3;
 use crate::physics::contact_law::{ContactHistory, HistoryField};

@@ -19,7 +19,7 @@
 use super::neighbour::NeighbourList;
 use super::shares::{Disjoint, Shares};
 use crate::math::Vec3;
-use crate::particles::Particles;
+use crate::particles::{ParticleKind, Particles};
 use crate::physics::contact_law::{
     with_contact_law, ContactCoefficients, ContactHistory, ContactKinematics, ContactLaw,
 };
@@ -68,7 +68,7 @@ impl NormalTerms {
 /// The coefficients of a new slot as the slot table keeps them: all of them, their
 /// normal terms, and whether the law's frictionless shortcut applies. Made by
 /// [`SlotCoefficients::of`], the one place a law decides its shortcut.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 struct SlotCoefficients {
     all: ContactCoefficients,
     normal: NormalTerms,
@@ -88,27 +88,196 @@ impl SlotCoefficients {
     }
 }
 
+/// A particle as the coefficients of its contacts see it. Two particles alike in
+/// kind, fixedness, radius and mass have contacts of equal coefficients.
+#[derive(Clone, Copy, Debug)]
+struct Body {
+    kind: ParticleKind,
+    fixed: bool,
+    radius_m: f64,
+    mass_kg: f64,
+}
+
+/// Particles are grouped by kind and fixedness into this many coefficient classes.
+const CLASSES: usize = 4;
+
+impl Body {
+    fn of(p: &Particles, i: usize) -> Self {
+        Body {
+            kind: p.kind[i],
+            fixed: p.fixed[i],
+            radius_m: p.radius_m[i],
+            mass_kg: p.mass_kg[i],
+        }
+    }
+
+    /// Its coefficient class, `0..CLASSES`.
+    fn class(&self) -> usize {
+        class_of(self.kind, self.fixed)
+    }
+
+    /// The same radius and mass, to the bit (the class gives kind and fixedness).
+    fn alike(&self, other: &Body) -> bool {
+        self.radius_m.to_bits() == other.radius_m.to_bits()
+            && self.mass_kg.to_bits() == other.mass_kg.to_bits()
+    }
+}
+
+#[inline]
+fn class_of(kind: ParticleKind, fixed: bool) -> usize {
+    kind as usize * 2 + fixed as usize
+}
+
+/// A pair slot's index into its class terms: `CLASSES * class(i) + class(j)`.
+#[inline]
+fn pair_class(p: &Particles, (i, j): (u32, u32)) -> u8 {
+    let class = |k: u32| class_of(p.kind[k as usize], p.fixed[k as usize]);
+    (CLASSES * class(i) + class(j)) as u8
+}
+
+/// A wall slot's index into its class terms: the particle's class.
+#[inline]
+fn wall_class(p: &Particles, (i, _): (u32, u32)) -> u8 {
+    class_of(p.kind[i as usize], p.fixed[i as usize]) as u8
+}
+
+/// Coefficients per class pair, for particle sets in which every particle of a
+/// class is alike (monosize soil, monosize bubbles: every scene of the source):
+/// a slot then keeps one byte, its class pair, instead of 73 bytes of
+/// coefficients (issue 16, memory). The values are those a slot of its own would
+/// compute (the same function of the same radii and masses), so either keeping
+/// gives the same bits.
+#[derive(Clone, Debug, Default)]
+struct ClassTable {
+    /// The particle every member of class c is like (`None`: no member yet).
+    like: [Option<Body>; CLASSES],
+    /// By [`pair_class`]; a fixed–fixed entry is never read (such pairs are not listed).
+    pair: [SlotCoefficients; CLASSES * CLASSES],
+    /// By [`wall_class`].
+    wall: [SlotCoefficients; CLASSES],
+}
+
+impl ClassTable {
+    /// The table of `p`, or `None` when two members of a class differ.
+    fn of<L: ContactLaw>(p: &Particles, scene: &Scene) -> Option<Self> {
+        let mut table = ClassTable::default();
+        for i in 0..p.len() {
+            if !table.admit::<L>(Body::of(p, i), scene) {
+                return None;
+            }
+        }
+        Some(table)
+    }
+
+    /// Takes `body` into its class (computing the class's entries if it is the
+    /// first member); false when the class's members are not like it.
+    fn admit<L: ContactLaw>(&mut self, body: Body, scene: &Scene) -> bool {
+        let c = body.class();
+        if let Some(like) = &self.like[c] {
+            return like.alike(&body);
+        }
+        self.like[c] = Some(body);
+        self.wall[c] = SlotCoefficients::of::<L>(wall_coefficients::<L>(body, scene));
+        for other in self.like.into_iter().flatten() {
+            for (a, b) in [(body, other), (other, body)] {
+                if !(a.fixed && b.fixed) {
+                    self.pair[CLASSES * a.class() + b.class()] =
+                        SlotCoefficients::of::<L>(pair_coefficients::<L>(a, b, scene));
+                }
+            }
+        }
+        true
+    }
+}
+
 /// Candidate contacts as parallel arrays, entry k of each belonging to slot k.
+/// Their coefficients are kept per class pair (`class_terms` and `class_pair`,
+/// see [`ClassTable`]) or per slot (`frictionless`, `normal`, `coefficients`);
+/// the arrays of the other way are empty.
 #[derive(Debug, Default)]
 struct SlotTable<K> {
     /// (i, j): for pairs the two particle indices, i < j; for walls (particle, wall).
     body: Vec<(u32, u32)>,
     key: Vec<K>,
     touching: Vec<bool>,
-    /// `ContactLaw::is_frictionless(&coefficients[k])`.
+    /// Per class: the terms of each class pair (a copy of the [`ClassTable`]'s).
+    class_terms: Vec<SlotCoefficients>,
+    /// Per class: slot k's index into `class_terms`.
+    class_pair: Vec<u8>,
+    /// Per slot: `ContactLaw::is_frictionless(&coefficients[k])`.
     frictionless: Vec<bool>,
-    /// The normal terms of `coefficients[k]`.
+    /// Per slot: the normal terms of `coefficients[k]`.
     normal: Vec<NormalTerms>,
-    /// Not kept for a frictionless slot after a merge (see `merge_slots_by_body`):
-    /// read only when `frictionless[k]` is false.
+    /// Per slot. Not kept for a frictionless slot after a merge (see
+    /// `merge_slots_by_body`): read only when `frictionless[k]` is false.
     coefficients: Vec<ContactCoefficients>,
     /// As `coefficients` (a frictionless contact has no history).
     history: Vec<ContactHistory>,
 }
 
+/// A new slot's coefficients: its class pair (the table keeps them per class) or
+/// its own.
+#[derive(Clone, Copy, Debug)]
+enum NewTerms {
+    Class(u8),
+    Own(SlotCoefficients),
+}
+
 impl<K: Copy> SlotTable<K> {
     fn len(&self) -> usize {
         self.body.len()
+    }
+
+    fn per_class(&self) -> bool {
+        !self.class_terms.is_empty()
+    }
+
+    /// Whether slot k's contact is frictionless.
+    #[inline]
+    fn is_frictionless(&self, k: usize) -> bool {
+        if self.per_class() {
+            self.class_terms[self.class_pair[k] as usize].frictionless
+        } else {
+            self.frictionless[k]
+        }
+    }
+
+    /// Takes the class terms `terms` (the table's class entries grew).
+    fn keep_class_terms(&mut self, terms: &[SlotCoefficients]) {
+        self.class_terms.clear();
+        self.class_terms.extend_from_slice(terms);
+    }
+
+    /// Keeps the coefficients per class from now on (`terms`, by [`pair_class`] or
+    /// [`wall_class`]), or per slot (`None`), freeing the arrays of the other way:
+    /// for a table a merge is about to fill.
+    fn keep_terms(&mut self, terms: Option<&[SlotCoefficients]>) {
+        self.class_terms.clear();
+        match terms {
+            Some(t) => {
+                self.class_terms.extend_from_slice(t);
+                (self.frictionless, self.normal, self.coefficients) = Default::default();
+            }
+            None => self.class_pair = Vec::new(),
+        }
+    }
+
+    /// Gives every slot its own coefficients (the class table stops applying: a
+    /// particle unlike its class joined); the same values.
+    fn keep_own_terms(&mut self) {
+        if !self.per_class() {
+            return;
+        }
+        let n = self.len();
+        let terms = |k: usize| self.class_terms[self.class_pair[k] as usize];
+        let (frictionless, normal, coefficients) = (
+            (0..n).map(|k| terms(k).frictionless).collect(),
+            (0..n).map(|k| terms(k).normal).collect(),
+            (0..n).map(|k| terms(k).all).collect(),
+        );
+        (self.frictionless, self.normal, self.coefficients) = (frictionless, normal, coefficients);
+        self.class_terms.clear();
+        self.class_pair = Vec::new();
     }
 
     /// Indices of the touching slots.
@@ -117,37 +286,43 @@ impl<K: Copy> SlotTable<K> {
     }
 
     #[inline]
-    fn push(
-        &mut self,
-        body: (u32, u32),
-        key: K,
-        touching: bool,
-        c: SlotCoefficients,
-        history: ContactHistory,
-    ) {
+    fn push(&mut self, body: (u32, u32), key: K, touching: bool, terms: NewTerms, history: ContactHistory) {
         self.body.push(body);
         self.key.push(key);
         self.touching.push(touching);
-        self.frictionless.push(c.frictionless);
-        self.normal.push(c.normal);
-        self.coefficients.push(c.all);
+        match terms {
+            NewTerms::Class(c) => self.class_pair.push(c),
+            NewTerms::Own(c) => {
+                self.frictionless.push(c.frictionless);
+                self.normal.push(c.normal);
+                self.coefficients.push(c.all);
+            }
+        }
         self.history.push(history);
     }
 
     /// Keeps the slots whose bodies pass `keep`, in order, and renumbers them.
     fn retain(&mut self, keep: impl Fn((u32, u32)) -> bool, renumber: impl Fn((u32, u32)) -> (u32, u32)) {
         let mut kept = 0;
+        let per_class = self.per_class();
         for k in 0..self.len() {
             if keep(self.body[k]) {
                 self.body[kept] = renumber(self.body[k]);
                 self.key[kept] = self.key[k];
                 self.touching[kept] = self.touching[k];
-                self.frictionless[kept] = self.frictionless[k];
-                self.normal[kept] = self.normal[k];
+                let frictionless = self.is_frictionless(k);
+                if per_class {
+                    self.class_pair[kept] = self.class_pair[k];
+                } else {
+                    self.frictionless[kept] = frictionless;
+                    self.normal[kept] = self.normal[k];
+                }
                 // A frictionless slot's coefficients and history are never read (as in
                 // the merge): moving them would be most of the bytes moved.
-                if !self.frictionless[k] {
-                    self.coefficients[kept] = self.coefficients[k];
+                if !frictionless {
+                    if !per_class {
+                        self.coefficients[kept] = self.coefficients[k];
+                    }
                     self.history[kept] = self.history[k];
                 }
                 kept += 1;
@@ -156,9 +331,13 @@ impl<K: Copy> SlotTable<K> {
         self.body.truncate(kept);
         self.key.truncate(kept);
         self.touching.truncate(kept);
-        self.frictionless.truncate(kept);
-        self.normal.truncate(kept);
-        self.coefficients.truncate(kept);
+        if per_class {
+            self.class_pair.truncate(kept);
+        } else {
+            self.frictionless.truncate(kept);
+            self.normal.truncate(kept);
+            self.coefficients.truncate(kept);
+        }
         self.history.truncate(kept);
     }
 }
@@ -262,6 +441,9 @@ pub struct ContactSlots {
     walls: SlotTable<(u64, u16)>,
     spare_pairs: SlotTable<[u64; 2]>,
     spare_walls: SlotTable<(u64, u16)>,
+    /// The coefficients per class, while every particle of a class is alike
+    /// (then both tables keep their slots' coefficients so).
+    classes: Option<ClassTable>,
     /// Contact history waiting for its slots (there are none meanwhile): attached
     /// by the next rebuild.
     pending: Option<PendingHistory>,
@@ -322,15 +504,27 @@ fn attach<K: Ord + Copy>(table: &mut SlotTable<K>, pending: &[(K, ContactHistory
     }
 }
 
-/// A slot table's arrays over a range of slots, written by index by a merge.
+/// A slot table's arrays over a range of slots, written by index by a merge (the
+/// arrays of the way its coefficients are not kept are empty).
 struct SlotsOut<'a, K> {
     body: &'a mut [(u32, u32)],
     key: &'a mut [K],
     touching: &'a mut [bool],
+    class_terms: &'a [SlotCoefficients],
+    class_pair: &'a mut [u8],
     frictionless: &'a mut [bool],
     normal: &'a mut [NormalTerms],
     coefficients: &'a mut [ContactCoefficients],
     history: &'a mut [ContactHistory],
+}
+
+/// `v[..k]` and `v[k..]`, or two empty slices for an empty `v`.
+fn split_or_empty<T>(v: &mut [T], k: usize) -> (&mut [T], &mut [T]) {
+    if v.is_empty() {
+        v.split_at_mut(0)
+    } else {
+        v.split_at_mut(k)
+    }
 }
 
 impl<'a, K> SlotsOut<'a, K> {
@@ -339,15 +533,18 @@ impl<'a, K> SlotsOut<'a, K> {
         let (body, body_b) = self.body.split_at_mut(k);
         let (key, key_b) = self.key.split_at_mut(k);
         let (touching, touching_b) = self.touching.split_at_mut(k);
-        let (frictionless, frictionless_b) = self.frictionless.split_at_mut(k);
-        let (normal, normal_b) = self.normal.split_at_mut(k);
-        let (coefficients, coefficients_b) = self.coefficients.split_at_mut(k);
+        let (class_pair, class_pair_b) = split_or_empty(self.class_pair, k);
+        let (frictionless, frictionless_b) = split_or_empty(self.frictionless, k);
+        let (normal, normal_b) = split_or_empty(self.normal, k);
+        let (coefficients, coefficients_b) = split_or_empty(self.coefficients, k);
         let (history, history_b) = self.history.split_at_mut(k);
         (
             SlotsOut {
                 body,
                 key,
                 touching,
+                class_terms: self.class_terms,
+                class_pair,
                 frictionless,
                 normal,
                 coefficients,
@@ -357,12 +554,32 @@ impl<'a, K> SlotsOut<'a, K> {
                 body: body_b,
                 key: key_b,
                 touching: touching_b,
+                class_terms: self.class_terms,
+                class_pair: class_pair_b,
                 frictionless: frictionless_b,
                 normal: normal_b,
                 coefficients: coefficients_b,
                 history: history_b,
             },
         )
+    }
+
+    /// Slot k's coefficients: `class` (its class pair) when kept per class, else
+    /// `own()`; whether it is frictionless.
+    #[inline]
+    fn set_terms(&mut self, k: usize, class: u8, own: impl FnOnce() -> SlotCoefficients) -> bool {
+        if self.class_terms.is_empty() {
+            let c = own();
+            self.frictionless[k] = c.frictionless;
+            self.normal[k] = c.normal;
+            if !c.frictionless {
+                self.coefficients[k] = c.all;
+            }
+            c.frictionless
+        } else {
+            self.class_pair[k] = class;
+            self.class_terms[class as usize].frictionless
+        }
     }
 }
 
@@ -373,18 +590,37 @@ impl<K: Copy + Default> SlotTable<K> {
         self.body.resize(n, (0, 0));
         self.key.resize(n, K::default());
         self.touching.resize(n, false);
-        self.frictionless.resize(n, false);
-        self.normal.resize(n, NormalTerms::default());
-        self.coefficients.resize(n, ContactCoefficients::default());
+        if self.per_class() {
+            self.class_pair.resize(n, 0);
+        } else {
+            self.frictionless.resize(n, false);
+            self.normal.resize(n, NormalTerms::default());
+            self.coefficients.resize(n, ContactCoefficients::default());
+        }
         self.history.resize(n, ContactHistory::default());
         SlotsOut {
             body: &mut self.body,
             key: &mut self.key,
             touching: &mut self.touching,
+            class_terms: &self.class_terms,
+            class_pair: &mut self.class_pair,
             frictionless: &mut self.frictionless,
             normal: &mut self.normal,
             coefficients: &mut self.coefficients,
             history: &mut self.history,
+        }
+    }
+
+    /// Slot k's own coefficients (from its class pair when kept per class).
+    fn own_terms(&self, k: usize) -> SlotCoefficients {
+        if self.per_class() {
+            self.class_terms[self.class_pair[k] as usize]
+        } else {
+            SlotCoefficients {
+                all: self.coefficients[k],
+                normal: self.normal[k],
+                frictionless: self.frictionless[k],
+            }
         }
     }
 }
@@ -401,59 +637,70 @@ fn merge_slots_by_body<K: Copy + Default + Send + Sync>(
     old: &SlotTable<K>,
     out: &mut SlotTable<K>,
     bodies: &[(u32, u32)],
-    order: impl Fn((u32, u32)) -> u64 + Sync,
-    key: impl Fn((u32, u32)) -> K + Sync,
-    fresh: impl Fn((u32, u32)) -> SlotCoefficients + Sync,
+    rule: &MergeRule<
+        impl Fn((u32, u32)) -> u64 + Sync,
+        impl Fn((u32, u32)) -> K + Sync,
+        impl Fn((u32, u32)) -> SlotCoefficients + Sync,
+        impl Fn((u32, u32)) -> u8 + Sync,
+    >,
 ) {
     let out = out.resized(bodies.len());
     if rayon::current_num_threads() < 2 || bodies.len() < 4 * super::shares::MIN_CHUNK {
-        merge_range::<K>(old, 0, bodies, out, &order, &key, &fresh);
+        merge_range::<K>(old, 0, bodies, out, rule);
         return;
     }
     let mid = bodies.len() / 2;
-    let old_mid = old.body.partition_point(|&b| order(b) < order(bodies[mid]));
+    let old_mid = old
+        .body
+        .partition_point(|&b| (rule.order)(b) < (rule.order)(bodies[mid]));
     let (first, second) = out.split_at(mid);
     rayon::join(
-        || merge_range::<K>(old, 0, &bodies[..mid], first, &order, &key, &fresh),
-        || merge_range::<K>(old, old_mid, &bodies[mid..], second, &order, &key, &fresh),
+        || merge_range::<K>(old, 0, &bodies[..mid], first, rule),
+        || merge_range::<K>(old, old_mid, &bodies[mid..], second, rule),
     );
+}
+
+/// What a merge needs of a slot from its bodies: its rank in the key order, its
+/// key, fresh coefficients of its own, its class pair.
+struct MergeRule<O, K, F, C> {
+    order: O,
+    key: K,
+    fresh: F,
+    class: C,
 }
 
 /// One stretch of [`merge_slots_by_body`]: `bodies` into `out` (as long), the old
 /// slots searched from `o`, the first whose order is not below `bodies[0]`'s.
-fn merge_range<K: Copy>(
+fn merge_range<K: Copy + Default>(
     old: &SlotTable<K>,
     mut o: usize,
     bodies: &[(u32, u32)],
-    out: SlotsOut<'_, K>,
-    order: &impl Fn((u32, u32)) -> u64,
-    key: &impl Fn((u32, u32)) -> K,
-    fresh: &impl Fn((u32, u32)) -> SlotCoefficients,
+    mut out: SlotsOut<'_, K>,
+    rule: &MergeRule<
+        impl Fn((u32, u32)) -> u64,
+        impl Fn((u32, u32)) -> K,
+        impl Fn((u32, u32)) -> SlotCoefficients,
+        impl Fn((u32, u32)) -> u8,
+    >,
 ) {
     for (k, &b) in bodies.iter().enumerate() {
-        let rank = order(b);
-        while o < old.len() && order(old.body[o]) < rank {
+        let rank = (rule.order)(b);
+        while o < old.len() && (rule.order)(old.body[o]) < rank {
             o += 1;
         }
         out.body[k] = b;
         if o < old.len() && old.body[o] == b {
             out.key[k] = old.key[o];
             out.touching[k] = old.touching[o];
-            out.normal[k] = old.normal[o];
-            let frictionless = old.frictionless[o];
-            out.frictionless[k] = frictionless;
-            if !frictionless {
-                out.coefficients[k] = old.coefficients[o];
+            // A kept slot keeps its coefficients (its own, or its class's: the same values).
+            if !out.set_terms(k, (rule.class)(b), || old.own_terms(o)) {
                 out.history[k] = old.history[o];
             }
             o += 1;
         } else {
-            let c = fresh(b);
-            out.key[k] = key(b);
+            out.key[k] = (rule.key)(b);
             out.touching[k] = false;
-            out.normal[k] = c.normal;
-            out.frictionless[k] = c.frictionless;
-            out.coefficients[k] = c.all;
+            out.set_terms(k, (rule.class)(b), || (rule.fresh)(b));
             out.history[k] = ContactHistory::default();
         }
     }
@@ -477,33 +724,36 @@ impl ContactSlots {
 
     fn rebuild_with<L: ContactLaw>(&mut self, list: &NeighbourList, particles: &Particles, scene: &Scene) {
         let p = particles;
-        let pair_key = |(i, j): (u32, u32)| [p.id[j as usize], p.id[i as usize]];
-        let wall_key = |(i, w): (u32, u32)| (p.id[i as usize], w as u16);
-        let pair_fresh =
-            |(i, j): (u32, u32)| SlotCoefficients::of::<L>(pair_coefficients::<L>(i, j, p, scene));
-        let wall_fresh = |(i, _): (u32, u32)| SlotCoefficients::of::<L>(wall_coefficients::<L>(i, p, scene));
+        let body = |i: u32| Body::of(p, i as usize);
+        let pairs = MergeRule {
+            order: |(i, j): (u32, u32)| ((j as u64) << 32) | i as u64,
+            key: |(i, j): (u32, u32)| [p.id[j as usize], p.id[i as usize]],
+            fresh: |(i, j): (u32, u32)| {
+                SlotCoefficients::of::<L>(pair_coefficients::<L>(body(i), body(j), scene))
+            },
+            class: |b| pair_class(p, b),
+        };
+        let walls = MergeRule {
+            order: |(i, w): (u32, u32)| ((i as u64) << 32) | w as u64,
+            key: |(i, w): (u32, u32)| (p.id[i as usize], w as u16),
+            fresh: |(i, _): (u32, u32)| SlotCoefficients::of::<L>(wall_coefficients::<L>(body(i), scene)),
+            class: |b| wall_class(p, b),
+        };
         self.wall_bodies_scratch.clear();
         self.wall_bodies_scratch
             .extend(list.wall_pairs.iter().map(|&(i, w)| (i, w as u32)));
         std::mem::swap(&mut self.pairs, &mut self.spare_pairs);
         std::mem::swap(&mut self.walls, &mut self.spare_walls);
-        let pair_order = |(i, j): (u32, u32)| ((j as u64) << 32) | i as u64;
-        let wall_order = |(i, w): (u32, u32)| ((i as u64) << 32) | w as u64;
-        merge_slots_by_body(
-            &self.spare_pairs,
-            &mut self.pairs,
-            &list.pairs,
-            pair_order,
-            pair_key,
-            pair_fresh,
-        );
+        // Per class when the particles allow it (checked at each rebuild: O(N), as the grid).
+        self.classes = ClassTable::of::<L>(p, scene);
+        self.pairs.keep_terms(self.classes.as_ref().map(|c| &c.pair[..]));
+        self.walls.keep_terms(self.classes.as_ref().map(|c| &c.wall[..]));
+        merge_slots_by_body(&self.spare_pairs, &mut self.pairs, &list.pairs, &pairs);
         merge_slots_by_body(
             &self.spare_walls,
             &mut self.walls,
             &self.wall_bodies_scratch,
-            wall_order,
-            wall_key,
-            wall_fresh,
+            &walls,
         );
         // Pending history waited for exactly these slots (there were none before).
         if let Some(pending) = self.pending.take() {
@@ -540,16 +790,42 @@ impl ContactSlots {
             "lists appended to before the slots were made"
         );
         let p = particles;
+        // The new particle (the last) joins its class, or ends keeping coefficients per class.
+        if let Some(classes) = &mut self.classes {
+            if classes.admit::<L>(Body::of(p, p.len() - 1), scene) {
+                self.pairs.keep_class_terms(&classes.pair);
+                self.walls.keep_class_terms(&classes.wall);
+            } else {
+                self.classes = None;
+                self.pairs.keep_own_terms();
+                self.walls.keep_own_terms();
+            }
+        }
+        let per_class = self.classes.is_some();
+        let body = |i: u32| Body::of(p, i as usize);
         for &(i, j) in &list.pairs[pairs_from..] {
             let key = [p.id[j as usize], p.id[i as usize]];
-            let c = SlotCoefficients::of::<L>(pair_coefficients::<L>(i, j, p, scene));
-            self.pairs.push((i, j), key, false, c, ContactHistory::default());
+            let terms = if per_class {
+                NewTerms::Class(pair_class(p, (i, j)))
+            } else {
+                NewTerms::Own(SlotCoefficients::of::<L>(pair_coefficients::<L>(
+                    body(i),
+                    body(j),
+                    scene,
+                )))
+            };
+            self.pairs
+                .push((i, j), key, false, terms, ContactHistory::default());
         }
         for &(i, w) in &list.wall_pairs[walls_from..] {
             let key = (p.id[i as usize], w);
-            let c = SlotCoefficients::of::<L>(wall_coefficients::<L>(i, p, scene));
+            let terms = if per_class {
+                NewTerms::Class(wall_class(p, (i, w as u32)))
+            } else {
+                NewTerms::Own(SlotCoefficients::of::<L>(wall_coefficients::<L>(body(i), scene)))
+            };
             self.walls
-                .push((i, w as u32), key, false, c, ContactHistory::default());
+                .push((i, w as u32), key, false, terms, ContactHistory::default());
         }
     }
 
@@ -616,11 +892,13 @@ impl ContactSlots {
         let t = &mut self.pairs;
         let (body, terms) = (
             &t.body,
-            SlotTerms {
-                frictionless: &t.frictionless,
-                normal: &t.normal,
-                coefficients: &t.coefficients,
-            },
+            SlotTerms::new(
+                &t.class_terms,
+                &t.class_pair,
+                &t.frictionless,
+                &t.normal,
+                &t.coefficients,
+            ),
         );
         let (history, touching, owed) = (
             Disjoint::new(&mut t.history),
@@ -669,11 +947,13 @@ impl ContactSlots {
         let t = &mut self.walls;
         let (body, terms) = (
             &t.body,
-            SlotTerms {
-                frictionless: &t.frictionless,
-                normal: &t.normal,
-                coefficients: &t.coefficients,
-            },
+            SlotTerms::new(
+                &t.class_terms,
+                &t.class_pair,
+                &t.frictionless,
+                &t.normal,
+                &t.coefficients,
+            ),
         );
         let (history, touching, owed) = (
             Disjoint::new(&mut t.history),
@@ -736,13 +1016,13 @@ impl ContactSlots {
             pairs: pairs
                 .touching_slots()
                 .map(|k| {
-                    let h = history(pairs.frictionless[k], &pairs.history[k]);
+                    let h = history(pairs.is_frictionless(k), &pairs.history[k]);
                     ([pairs.key[k][1], pairs.key[k][0]], h)
                 })
                 .collect(),
             walls: walls
                 .touching_slots()
-                .map(|k| (walls.key[k], history(walls.frictionless[k], &walls.history[k])))
+                .map(|k| (walls.key[k], history(walls.is_frictionless(k), &walls.history[k])))
                 .collect(),
         }
     }
@@ -778,22 +1058,68 @@ impl ContactSlots {
     }
 }
 
-/// The coefficient arrays of a slot table, read by the step.
+/// The coefficient arrays of a slot table, read by the step: per class pair or per
+/// slot (see [`SlotTable`]).
 #[derive(Clone, Copy)]
-struct SlotTerms<'a> {
-    frictionless: &'a [bool],
-    normal: &'a [NormalTerms],
-    coefficients: &'a [ContactCoefficients],
+enum SlotTerms<'a> {
+    PerClass {
+        class_pair: &'a [u8],
+        class_terms: &'a [SlotCoefficients],
+    },
+    PerSlot {
+        frictionless: &'a [bool],
+        normal: &'a [NormalTerms],
+        coefficients: &'a [ContactCoefficients],
+    },
 }
 
 impl<'a> SlotTerms<'a> {
+    /// A table's arrays (by field, so that its history can be lent meanwhile).
+    fn new(
+        class_terms: &'a [SlotCoefficients],
+        class_pair: &'a [u8],
+        frictionless: &'a [bool],
+        normal: &'a [NormalTerms],
+        coefficients: &'a [ContactCoefficients],
+    ) -> Self {
+        if class_terms.is_empty() {
+            SlotTerms::PerSlot {
+                frictionless,
+                normal,
+                coefficients,
+            }
+        } else {
+            SlotTerms::PerClass {
+                class_pair,
+                class_terms,
+            }
+        }
+    }
+
     /// Slot k's terms (its whole coefficients are read only if it has friction).
     #[inline]
     fn at(&self, k: usize) -> Terms<'a> {
-        Terms {
-            frictionless: self.frictionless[k],
-            normal: &self.normal[k],
-            coefficients: &self.coefficients[k],
+        match *self {
+            SlotTerms::PerClass {
+                class_pair,
+                class_terms,
+            } => {
+                let c = &class_terms[class_pair[k] as usize];
+                Terms {
+                    frictionless: c.frictionless,
+                    normal: &c.normal,
+                    coefficients: &c.all,
+                }
+            }
+            SlotTerms::PerSlot {
+                frictionless,
+                normal,
+                coefficients,
+            } => Terms {
+                frictionless: frictionless[k],
+                normal: &normal[k],
+                coefficients: &coefficients[k],
+            },
         }
     }
 }
@@ -909,36 +1235,22 @@ fn wall_force<L: ContactLaw>(
 }
 
 /// The coefficients of a new pair (i, j), i < j.
-fn pair_coefficients<L: ContactLaw>(i: u32, j: u32, p: &Particles, scene: &Scene) -> ContactCoefficients {
-    let (iu, ju) = (i as usize, j as usize);
-    let kind = ContactKind::between(p.kind[iu], Some(p.kind[ju]));
-    let mass_if_moving = |k: usize| if p.fixed[k] { None } else { Some(p.mass_kg[k]) };
+fn pair_coefficients<L: ContactLaw>(i: Body, j: Body, scene: &Scene) -> ContactCoefficients {
+    let kind = ContactKind::between(i.kind, Some(j.kind));
+    let mass_if_moving = |b: Body| (!b.fixed).then_some(b.mass_kg);
     // A fixed body acts as infinitely heavy: the contact mass is the moving one's.
-    let (mi, mj) = match (mass_if_moving(iu), mass_if_moving(ju)) {
+    let (mi, mj) = match (mass_if_moving(i), mass_if_moving(j)) {
         (Some(mi), mj) => (mi, mj),
         (None, Some(mj)) => (mj, None),
         (None, None) => unreachable!("fixed–fixed pairs are never listed"),
     };
-    L::coefficients(
-        scene.contacts.get(kind),
-        p.radius_m[iu],
-        Some(p.radius_m[ju]),
-        mi,
-        mj,
-    )
+    L::coefficients(scene.contacts.get(kind), i.radius_m, Some(j.radius_m), mi, mj)
 }
 
 /// The coefficients of a new contact of particle i with a wall.
-fn wall_coefficients<L: ContactLaw>(i: u32, p: &Particles, scene: &Scene) -> ContactCoefficients {
-    let iu = i as usize;
-    let kind = ContactKind::between(p.kind[iu], None);
-    L::coefficients(
-        scene.contacts.get(kind),
-        p.radius_m[iu],
-        None,
-        p.mass_kg[iu],
-        None,
-    )
+fn wall_coefficients<L: ContactLaw>(i: Body, scene: &Scene) -> ContactCoefficients {
+    let kind = ContactKind::between(i.kind, None);
+    L::coefficients(scene.contacts.get(kind), i.radius_m, None, i.mass_kg, None)
 }
 
 /// A contact that is not touching this step: no force, and its history is dropped
@@ -1030,11 +1342,13 @@ mod tests {
             if let Some(s) = pair_force::<RollingResistanceLinear>(
                 &p,
                 (i, j),
-                SlotTerms {
-                    frictionless: &pairs.frictionless,
-                    normal: &pairs.normal,
-                    coefficients: &pairs.coefficients,
-                }
+                SlotTerms::new(
+                    &pairs.class_terms,
+                    &pairs.class_pair,
+                    &pairs.frictionless,
+                    &pairs.normal,
+                    &pairs.coefficients,
+                )
                 .at(k),
                 &mut pairs.history[k],
                 &mut pairs.touching[k],
@@ -1062,11 +1376,13 @@ mod tests {
                 &p,
                 &scene.walls,
                 (i, w),
-                SlotTerms {
-                    frictionless: &walls.frictionless,
-                    normal: &walls.normal,
-                    coefficients: &walls.coefficients,
-                }
+                SlotTerms::new(
+                    &walls.class_terms,
+                    &walls.class_pair,
+                    &walls.frictionless,
+                    &walls.normal,
+                    &walls.coefficients,
+                )
                 .at(k),
                 &mut walls.history[k],
                 &mut walls.touching[k],
@@ -1165,12 +1481,16 @@ mod tests {
         b.rebuild(&list, &p, &scene);
         let (x, y) = (&a.pairs, &b.pairs);
         assert_eq!((&x.body, &x.key, &x.touching), (&y.body, &y.key, &y.touching));
-        assert_eq!((&x.frictionless, &x.normal), (&y.frictionless, &y.normal));
-        assert!(x.frictionless.iter().any(|&f| f) && x.frictionless.iter().any(|&f| !f));
-        for k in (0..x.len()).filter(|&k| !x.frictionless[k]) {
+        let frictionless =
+            |t: &SlotTable<[u64; 2]>| (0..t.len()).map(|k| t.is_frictionless(k)).collect::<Vec<_>>();
+        let normal =
+            |t: &SlotTable<[u64; 2]>| (0..t.len()).map(|k| t.own_terms(k).normal).collect::<Vec<_>>();
+        assert_eq!((frictionless(x), normal(x)), (frictionless(y), normal(y)));
+        assert!(frictionless(x).iter().any(|&f| f) && frictionless(x).iter().any(|&f| !f));
+        for k in (0..x.len()).filter(|&k| !x.is_frictionless(k)) {
             assert_eq!(
-                (x.coefficients[k], x.history[k]),
-                (y.coefficients[k], y.history[k])
+                (x.own_terms(k).all, x.history[k]),
+                (y.own_terms(k).all, y.history[k])
             );
         }
         assert_eq!(a.walls.body, b.walls.body);
@@ -1261,5 +1581,108 @@ mod tests {
         let mut fresh = ContactSlots::from_history(after);
         fresh.rebuild(&list, &p, &scene);
         assert_eq!(step(&mut slots, &p), step(&mut fresh, &p), "the next step's bits");
+    }
+
+    /// One step's force and torque sums of `p` (bits, moving particles), with slots
+    /// made by a rebuild and `steps` steps, on one thread.
+    fn step_bits(slots: &mut ContactSlots, p: &Particles, scene: &Scene, steps: usize) -> Vec<u64> {
+        let mut shares = Shares::default();
+        shares.plan_with(
+            p.fixed_prefix_len(),
+            p.len(),
+            slots.pair_bodies(),
+            slots.wall_bodies(),
+            1,
+            1,
+        );
+        let mut sums = ContactSums::default();
+        sums.resize(p.len());
+        for _ in 0..steps {
+            slots.step(p, scene, 1e-6, &mut sums, true, &shares);
+        }
+        sums.force_n[p.fixed_prefix_len()..]
+            .iter()
+            .chain(&sums.torque_n_m[p.fixed_prefix_len()..])
+            .flat_map(|x| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()])
+            .chain(sums.magnitude_sum_n.iter().map(|m| m.to_bits()))
+            .collect()
+    }
+
+    /// Coefficients kept per class pair give the bits of coefficients kept per
+    /// slot: the crowd (every grain alike, every bubble alike) against the same
+    /// crowd with one bubble of another radius far away from it, which makes the
+    /// table keep every slot's own.
+    #[test]
+    fn coefficients_per_class_give_the_bits_of_coefficients_per_slot() {
+        let config = Config::default();
+        let scene = Scene::from_config(&config, 0.0, 0.001);
+        let velocity = |rng: &mut rand_chacha::ChaCha8Rng| {
+            Vec3::new(
+                rng.random::<f64>() - 0.5,
+                rng.random::<f64>() - 0.5,
+                rng.random::<f64>() - 0.5,
+            )
+        };
+        let (alike, _) = crowd(2000, 3, velocity);
+        let mut unlike = alike.clone();
+        let far = Vec3::new(0.0, 0.0, 0.5);
+        unlike.push(10_000, ParticleKind::Bubble, 0.0012, 1e-6, far, Vec3::ZERO, false);
+        let run = |p: &Particles| {
+            let mut list = NeighbourList::default();
+            list.rebuild(p, &scene.walls, scene.skin_m);
+            let mut slots = ContactSlots::default();
+            slots.rebuild(&list, p, &scene);
+            let per_class = (slots.pairs.per_class(), slots.walls.per_class());
+            let mut bits = step_bits(&mut slots, p, &scene, 3);
+            // The far bubble's own entries (it touches nothing) are not compared.
+            if p.len() > 2000 {
+                let n = p.len() - p.fixed_prefix_len();
+                let (f, rest) = bits.split_at(3 * n);
+                let (t, m) = rest.split_at(3 * n);
+                bits = [&f[..3 * n - 3], &t[..3 * n - 3], &m[..2000]].concat();
+            }
+            (per_class, bits)
+        };
+        let (a, b) = (run(&alike), run(&unlike));
+        assert_eq!((a.0, b.0), ((true, true), (false, false)));
+        assert!(a.1.iter().any(|&x| x != 0));
+        assert_eq!(a.1, b.1);
+    }
+
+    /// A particle unlike its class appended between rebuilds turns the tables to
+    /// coefficients per slot, with the bits a rebuild gives.
+    #[test]
+    fn an_unlike_particle_appended_keeps_the_bits_of_a_rebuild() {
+        let config = Config::default();
+        let scene = Scene::from_config(&config, 0.0, 0.001);
+        let (mut p, _) = crowd(1500, 4, |_| Vec3::new(0.0, 0.0, 0.1));
+        let mut list = NeighbourList::default();
+        list.rebuild(&p, &scene.walls, scene.skin_m);
+        let mut slots = ContactSlots::default();
+        slots.rebuild(&list, &p, &scene);
+        step_bits(&mut slots, &p, &scene, 2);
+        assert!(slots.pairs.per_class());
+        let beside = p.position_m[300] + Vec3::new(0.0015, 0.0, 0.0);
+        p.push(
+            5000,
+            ParticleKind::Bubble,
+            0.0013,
+            2e-6,
+            beside,
+            Vec3::ZERO,
+            false,
+        );
+        let (pairs_from, walls_from) = (list.pairs.len(), list.wall_pairs.len());
+        assert!(list.append_last(&p, &scene.walls, scene.skin_m));
+        assert!(list.pairs.len() > pairs_from, "the new bubble has candidates");
+        slots.append(&list, pairs_from, walls_from, &p, &scene);
+        assert!(!slots.pairs.per_class() && !slots.walls.per_class());
+        let mut fresh = ContactSlots::from_history(slots.export());
+        fresh.rebuild(&list, &p, &scene);
+        assert!(!fresh.pairs.per_class());
+        assert_eq!(
+            step_bits(&mut slots, &p, &scene, 2),
+            step_bits(&mut fresh, &p, &scene, 2)
+        );
     }
 }
