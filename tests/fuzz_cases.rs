@@ -11,7 +11,8 @@
 //! damaged metadata, which no check of the caller can rule out): the reader
 //! probes them in a child process and names the object being read when it
 //! crashed (`src/checkpoint/probe.rs`). Another libhdf5 version may refuse them
-//! with an HDF5 error instead: both are accepted for those.
+//! with an HDF5 error instead: both are accepted for those. One makes libhdf5 loop
+//! for ever: the probe kills its reader after the stall limit.
 
 mod support;
 
@@ -41,10 +42,17 @@ const CASES: &[(&str, Option<&str>)] = &[
     ("attribute-close.h5", None),
     ("attribute-exists.h5", None),
     ("double-free.h5", None),
+    // libhdf5 loops for ever reading the `/format` attribute: killed by the probe
+    // after its stall limit (set short here, below).
+    ("format-read-loop.h5", Some("libhdf5 read /format for 5 s without finishing")),
 ];
 
+/// The probe's limit on one object's read, s, for these runs (the default, 120 s,
+/// is for real files).
+const STALL_S: &str = "5";
+
 fn check(dir: &Path, name: &str, args: &[&str], want: Option<&str>, failures: &mut Vec<String>) {
-    let run = run_in(dir, args, &[]);
+    let run = run_in(dir, args, &[(sparge_pipe::checkpoint::STALL_ENV, STALL_S)]);
     let errors: Vec<&str> = run.stderr.lines().filter(|l| l.starts_with("error: ")).collect();
     let said = |text: &str| run.stderr.contains(text) || run.stdout.contains(text);
     let expected = match want {

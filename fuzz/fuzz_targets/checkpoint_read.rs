@@ -15,6 +15,8 @@ fn path() -> &'static PathBuf {
     PATH.get_or_init(|| {
         std::env::set_var("HDF5_USE_FILE_LOCKING", "FALSE");
         sparge_pipe::checkpoint::enable_crash_probe();
+        // A loop in libhdf5 ends as a stalled read well before the fuzzer's timeout.
+        std::env::set_var(sparge_pipe::checkpoint::STALL_ENV, "5");
         std::env::temp_dir().join(format!("sparge-pipe-fuzz-{}.h5", std::process::id()))
     })
 }

@@ -196,6 +196,7 @@ pub mod lock;
 mod probe;
 /// Reads are probed in a child process only once the program asks (`probe::enable`).
 pub use probe::enable as enable_crash_probe;
+pub use probe::STALL_ENV;
 mod read;
 pub mod settle_state;
 pub mod space;
@@ -343,6 +344,22 @@ pub enum CheckpointError {
         object: String,
         /// The signal that ended the reading.
         signal: String,
+    },
+    /// libhdf5 read one object of the file (in a probe's child process) for longer
+    /// than the probe allows without finishing it: a damaged structure it loops on.
+    #[error(
+        "{}: damaged HDF5 structure: libhdf5 read {object} for {seconds} s without finishing (a loop in \
+         damaged metadata); the file cannot be read (restore it, or rerun the stage that wrote it; \
+         {STALL_ENV} sets the limit)",
+        path.display()
+    )]
+    Stalled {
+        /// The file.
+        path: PathBuf,
+        /// The object being read.
+        object: String,
+        /// The limit, s.
+        seconds: u64,
     },
     /// The HDF5 library reported an error.
     #[error("{}: HDF5 error while {action}: {cause}", path.display())]

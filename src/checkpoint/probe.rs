@@ -14,10 +14,14 @@
 //! behaves as the child did. The child notes each object before reading it
 //! ([`note`]), through a pipe: the last note names where the library crashed.
 //!
+//! A read that does not end (libhdf5 looping on damaged metadata, found by
+//! fuzzing as well) is caught by time: when the child has read one object for
+//! [`STALL_ENV`] seconds (default [`DEFAULT_STALL_S`]) without a note of the next,
+//! it is killed and the read is [`CheckpointError::Stalled`]. The child dies with
+//! its parent, so an interrupted program leaves no reader spinning.
+//!
 //! What it costs: the file is read twice (the probe in a child, then for real).
 //! Only where the program asks for it ([`enable`]: the command line does).
-//! What it cannot catch: a read that never ends (libhdf5 looping on a damaged
-//! B-tree), which is left to the user to interrupt.
 
 use super::CheckpointError;
 use std::path::Path;
@@ -33,6 +37,22 @@ static TRAIL: AtomicI32 = AtomicI32::new(-1);
 /// binaries do) can wait on it for ever. The command line turns it on at start,
 /// where one thread reads at a time.
 static ENABLED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// The environment variable with the seconds one object's read may take in the
+/// probe before the file is taken as damaged.
+pub const STALL_ENV: &str = "SPARGE_PIPE_PROBE_STALL_S";
+
+/// The default of [`STALL_ENV`]: far longer than any object of a checkpoint takes
+/// to read (the largest, a long run's trajectory record, about a second).
+pub const DEFAULT_STALL_S: u64 = 120;
+
+fn stall_limit_s() -> u64 {
+    std::env::var(STALL_ENV)
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok())
+        .filter(|&s| s > 0)
+        .unwrap_or(DEFAULT_STALL_S)
+}
 
 /// Turns the probe on for this process (the `sparge-pipe` binary does, at start).
 pub fn enable() {
@@ -65,6 +85,8 @@ pub(super) fn probe<T, E>(path: &Path, work: impl FnOnce() -> Result<T, E>) -> R
         return Ok(());
     }
     let [read_end, write_end] = fds;
+    // SAFETY: no preconditions.
+    let parent = unsafe { libc::getpid() };
     // Forked holding the library's lock: no other thread of this process is inside
     // libhdf5 (or holds its lock) at the fork, so the child's copy is consistent.
     // SAFETY: fork has no preconditions; the child only reads and then `_exit`s.
@@ -73,6 +95,11 @@ pub(super) fn probe<T, E>(path: &Path, work: impl FnOnce() -> Result<T, E>) -> R
         // SAFETY: the child's own copies of the descriptors. Its stderr goes to
         // /dev/null: what glibc or a panic would print there is the parent's to say.
         unsafe {
+            // Dies with the parent (killed or interrupted while the child reads).
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+            if libc::getppid() != parent {
+                libc::_exit(3);
+            }
             libc::close(read_end);
             let null = libc::open(c"/dev/null".as_ptr(), libc::O_WRONLY);
             if null >= 0 {
@@ -126,17 +153,16 @@ pub(super) fn probe<T, E>(path: &Path, work: impl FnOnce() -> Result<T, E>) -> R
         unsafe { libc::close(read_end) };
         return Ok(());
     }
-    // Read the notes to the end before waiting: a child blocked on a full pipe
-    // would never exit.
-    let trail = {
-        use std::io::Read;
-        use std::os::fd::FromRawFd;
-        // SAFETY: `read_end` is open and owned by this `File` from here on.
-        let mut f = unsafe { std::fs::File::from_raw_fd(read_end) };
-        let mut all = Vec::new();
-        let _ = f.read_to_end(&mut all);
-        all
-    };
+    // Read the notes to the end before waiting (a child blocked on a full pipe
+    // would never exit), each within the stall limit of the one before.
+    let limit_s = stall_limit_s();
+    let (trail, stalled) = read_trail(read_end, limit_s);
+    // SAFETY: our descriptor, read to its end or given up.
+    unsafe { libc::close(read_end) };
+    if stalled {
+        // SAFETY: `pid` is our child, not yet waited for.
+        unsafe { libc::kill(pid, libc::SIGKILL) };
+    }
     let mut status = 0;
     loop {
         // SAFETY: `pid` is our child; `status` a valid out-pointer.
@@ -148,19 +174,61 @@ pub(super) fn probe<T, E>(path: &Path, work: impl FnOnce() -> Result<T, E>) -> R
             return Ok(());
         }
     }
-    if !libc::WIFSIGNALED(status) {
-        return Ok(());
-    }
-    let signal = libc::WTERMSIG(status);
     let last = String::from_utf8_lossy(&trail)
         .lines()
         .last()
         .map_or_else(|| "the file's first bytes".to_string(), str::to_string);
+    if stalled {
+        return Err(CheckpointError::Stalled {
+            path: path.to_path_buf(),
+            object: last,
+            seconds: limit_s,
+        });
+    }
+    if !libc::WIFSIGNALED(status) {
+        return Ok(());
+    }
+    let signal = libc::WTERMSIG(status);
     Err(CheckpointError::Damaged {
         path: path.to_path_buf(),
         object: last,
         signal: signal_name(signal),
     })
+}
+
+/// The child's notes from `fd` until it closes, and whether it stalled instead:
+/// nothing arrived (neither a note nor the end) for `limit_s` seconds.
+fn read_trail(fd: i32, limit_s: u64) -> (Vec<u8>, bool) {
+    let mut trail = Vec::new();
+    let mut buf = [0u8; 4096];
+    let limit_ms = i32::try_from(limit_s.saturating_mul(1000)).unwrap_or(i32::MAX);
+    loop {
+        let mut ready = libc::pollfd {
+            fd,
+            events: libc::POLLIN,
+            revents: 0,
+        };
+        // SAFETY: one valid pollfd.
+        let rc = unsafe { libc::poll(&mut ready, 1, limit_ms) };
+        if rc == 0 {
+            return (trail, true);
+        }
+        let interrupted = || std::io::Error::last_os_error().kind() == std::io::ErrorKind::Interrupted;
+        if rc < 0 {
+            if interrupted() {
+                continue;
+            }
+            return (trail, false);
+        }
+        // SAFETY: `buf` is valid for its length.
+        let n = unsafe { libc::read(fd, buf.as_mut_ptr().cast(), buf.len()) };
+        match n {
+            0 => return (trail, false),
+            n if n < 0 && interrupted() => continue,
+            n if n < 0 => return (trail, false),
+            n => trail.extend_from_slice(&buf[..n as usize]),
+        }
+    }
 }
 
 fn signal_name(signal: i32) -> String {
