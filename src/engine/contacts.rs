@@ -242,6 +242,19 @@ impl<K: Copy> SlotTable<K> {
         }
     }
 
+    /// What the step reads (bodies, coefficients) and writes (history, touching).
+    #[allow(clippy::type_complexity, reason = "four arrays of one table, lent apart")]
+    fn lend(&mut self) -> (&[(u32, u32)], SlotTerms<'_>, &mut [ContactHistory], &mut [bool]) {
+        let terms = SlotTerms::new(
+            &self.class_terms,
+            &self.class_pair,
+            &self.frictionless,
+            &self.normal,
+            &self.coefficients,
+        );
+        (&self.body, terms, &mut self.history, &mut self.touching)
+    }
+
     /// Takes the class terms `terms` (the table's class entries grew).
     fn keep_class_terms(&mut self, terms: &[SlotCoefficients]) {
         self.class_terms.clear();
@@ -889,20 +902,10 @@ impl ContactSlots {
         let magnitude = |f: &SlotForce| with_magnitudes.then(|| f.force_on_i_n.norm());
         self.owed.resize_with(shares.list().len(), Vec::new);
         let sums = sums.disjoint();
-        let t = &mut self.pairs;
-        let (body, terms) = (
-            &t.body,
-            SlotTerms::new(
-                &t.class_terms,
-                &t.class_pair,
-                &t.frictionless,
-                &t.normal,
-                &t.coefficients,
-            ),
-        );
+        let (body, terms, history, touching) = self.pairs.lend();
         let (history, touching, owed) = (
-            Disjoint::new(&mut t.history),
-            Disjoint::new(&mut t.touching),
+            Disjoint::new(history),
+            Disjoint::new(touching),
             Disjoint::new(&mut self.owed),
         );
         shares.run(|s, share| {
@@ -944,22 +947,8 @@ impl ContactSlots {
                 own.add(j, -f.force_on_i_n, f.torque_on_j_n_m, m);
             }
         });
-        let t = &mut self.walls;
-        let (body, terms) = (
-            &t.body,
-            SlotTerms::new(
-                &t.class_terms,
-                &t.class_pair,
-                &t.frictionless,
-                &t.normal,
-                &t.coefficients,
-            ),
-        );
-        let (history, touching, owed) = (
-            Disjoint::new(&mut t.history),
-            Disjoint::new(&mut t.touching),
-            &self.owed,
-        );
+        let (body, terms, history, touching) = self.walls.lend();
+        let (history, touching, owed) = (Disjoint::new(history), Disjoint::new(touching), &self.owed);
         shares.run(|s, share| {
             let slots = share.wall_slots.clone();
             // SAFETY: as above.
@@ -1336,22 +1325,15 @@ mod tests {
         slots.rebuild(&list, &p, &scene);
         let n = p.len();
         let (mut f, mut t, mut m) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], vec![0.0; n]);
-        let pairs = &mut slots.pairs;
-        for k in 0..pairs.len() {
-            let (i, j) = pairs.body[k];
+        let (body, terms, history, touching) = slots.pairs.lend();
+        for k in 0..body.len() {
+            let (i, j) = body[k];
             if let Some(s) = pair_force::<RollingResistanceLinear>(
                 &p,
                 (i, j),
-                SlotTerms::new(
-                    &pairs.class_terms,
-                    &pairs.class_pair,
-                    &pairs.frictionless,
-                    &pairs.normal,
-                    &pairs.coefficients,
-                )
-                .at(k),
-                &mut pairs.history[k],
-                &mut pairs.touching[k],
+                terms.at(k),
+                &mut history[k],
+                &mut touching[k],
                 dt,
             ) {
                 let (i, j) = (i as usize, j as usize);
@@ -1369,23 +1351,16 @@ mod tests {
                 );
             }
         }
-        let walls = &mut slots.walls;
-        for k in 0..walls.len() {
-            let (i, w) = walls.body[k];
+        let (body, terms, history, touching) = slots.walls.lend();
+        for k in 0..body.len() {
+            let (i, w) = body[k];
             if let Some(s) = wall_force::<RollingResistanceLinear>(
                 &p,
                 &scene.walls,
                 (i, w),
-                SlotTerms::new(
-                    &walls.class_terms,
-                    &walls.class_pair,
-                    &walls.frictionless,
-                    &walls.normal,
-                    &walls.coefficients,
-                )
-                .at(k),
-                &mut walls.history[k],
-                &mut walls.touching[k],
+                terms.at(k),
+                &mut history[k],
+                &mut touching[k],
                 dt,
             ) {
                 let i = i as usize;
@@ -1533,25 +1508,7 @@ mod tests {
         list.rebuild(&p, &scene.walls, scene.skin_m);
         let mut slots = ContactSlots::default();
         slots.rebuild(&list, &p, &scene);
-        let step = |slots: &mut ContactSlots, p: &Particles| {
-            let mut shares = Shares::default();
-            shares.plan_with(
-                p.fixed_prefix_len(),
-                p.len(),
-                slots.pair_bodies(),
-                slots.wall_bodies(),
-                1,
-                1,
-            );
-            let mut sums = ContactSums::default();
-            sums.resize(p.len());
-            slots.step(p, &scene, 1e-6, &mut sums, false, &shares);
-            sums.force_n[p.fixed_prefix_len()..]
-                .iter()
-                .chain(&sums.torque_n_m[p.fixed_prefix_len()..])
-                .flat_map(|x| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()])
-                .collect::<Vec<_>>()
-        };
+        let step = |slots: &mut ContactSlots, p: &Particles| step_bits(slots, p, &scene, 1);
         for _ in 0..3 {
             step(&mut slots, &p);
         }
@@ -1583,8 +1540,8 @@ mod tests {
         assert_eq!(step(&mut slots, &p), step(&mut fresh, &p), "the next step's bits");
     }
 
-    /// One step's force and torque sums of `p` (bits, moving particles), with slots
-    /// made by a rebuild and `steps` steps, on one thread.
+    /// The force, torque and magnitude sums of `p` (bits; forces and torques of the
+    /// moving particles) after `steps` steps of `slots`, on one thread.
     fn step_bits(slots: &mut ContactSlots, p: &Particles, scene: &Scene, steps: usize) -> Vec<u64> {
         let mut shares = Shares::default();
         shares.plan_with(
