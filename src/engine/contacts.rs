@@ -577,10 +577,15 @@ impl<'a, K> SlotsOut<'a, K> {
         )
     }
 
-    /// Slot k's coefficients: `class` (its class pair) when kept per class, else
+    /// Slot k's coefficients: `class()` (its class pair) when kept per class, else
     /// `own()`; whether it is frictionless.
     #[inline]
-    fn set_terms(&mut self, k: usize, class: u8, own: impl FnOnce() -> SlotCoefficients) -> bool {
+    fn set_terms(
+        &mut self,
+        k: usize,
+        class: impl FnOnce() -> u8,
+        own: impl FnOnce() -> SlotCoefficients,
+    ) -> bool {
         if self.class_terms.is_empty() {
             let c = own();
             self.frictionless[k] = c.frictionless;
@@ -590,6 +595,7 @@ impl<'a, K> SlotsOut<'a, K> {
             }
             c.frictionless
         } else {
+            let class = class();
             self.class_pair[k] = class;
             self.class_terms[class as usize].frictionless
         }
@@ -706,14 +712,21 @@ fn merge_range<K: Copy + Default>(
             out.key[k] = old.key[o];
             out.touching[k] = old.touching[o];
             // A kept slot keeps its coefficients (its own, or its class's: the same values).
-            if !out.set_terms(k, (rule.class)(b), || old.own_terms(o)) {
+            let class = || {
+                if old.per_class() {
+                    old.class_pair[o]
+                } else {
+                    (rule.class)(b)
+                }
+            };
+            if !out.set_terms(k, class, || old.own_terms(o)) {
                 out.history[k] = old.history[o];
             }
             o += 1;
         } else {
             out.key[k] = (rule.key)(b);
             out.touching[k] = false;
-            out.set_terms(k, (rule.class)(b), || (rule.fresh)(b));
+            out.set_terms(k, || (rule.class)(b), || (rule.fresh)(b));
             out.history[k] = ContactHistory::default();
         }
     }
