@@ -162,19 +162,23 @@ impl ClassTable {
     fn of<L: ContactLaw>(p: &Particles, scene: &Scene) -> Option<Self> {
         let mut table = ClassTable::default();
         for i in 0..p.len() {
-            if !table.admit::<L>(Body::of(p, i), scene) {
+            if table.admit::<L>(Body::of(p, i), scene) == Admitted::Unlike {
                 return None;
             }
         }
         Some(table)
     }
 
-    /// Takes `body` into its class (computing the class's entries if it is the
-    /// first member); false when the class's members are not like it.
-    fn admit<L: ContactLaw>(&mut self, body: Body, scene: &Scene) -> bool {
+    /// Takes `body` into its class, computing the class's entries if it is the
+    /// first member.
+    fn admit<L: ContactLaw>(&mut self, body: Body, scene: &Scene) -> Admitted {
         let c = body.class();
         if let Some(like) = &self.like[c] {
-            return like.alike(&body);
+            return if like.alike(&body) {
+                Admitted::Member
+            } else {
+                Admitted::Unlike
+            };
         }
         self.like[c] = Some(body);
         self.wall[c] = SlotCoefficients::of::<L>(wall_coefficients::<L>(body, scene));
@@ -186,8 +190,19 @@ impl ClassTable {
                 }
             }
         }
-        true
+        Admitted::FirstMember
     }
+}
+
+/// What [`ClassTable::admit`] made of a particle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Admitted {
+    /// Like its class's members: the entries stand.
+    Member,
+    /// The first of its class: the class's entries are new.
+    FirstMember,
+    /// Not like its class's members: the table does not apply.
+    Unlike,
 }
 
 /// Candidate contacts as parallel arrays, entry k of each belonging to slot k.
@@ -816,15 +831,21 @@ impl ContactSlots {
             "lists appended to before the slots were made"
         );
         let p = particles;
-        // The new particle (the last) joins its class, or ends keeping coefficients per class.
+        // The new particle (the last) joins its class, or ends keeping coefficients per
+        // class; the tables copy the class entries only when they change (not at every
+        // injected bubble).
         if let Some(classes) = &mut self.classes {
-            if classes.admit::<L>(Body::of(p, p.len() - 1), scene) {
-                self.pairs.keep_class_terms(&classes.pair);
-                self.walls.keep_class_terms(&classes.wall);
-            } else {
-                self.classes = None;
-                self.pairs.keep_own_terms();
-                self.walls.keep_own_terms();
+            match classes.admit::<L>(Body::of(p, p.len() - 1), scene) {
+                Admitted::Member => {}
+                Admitted::FirstMember => {
+                    self.pairs.keep_class_terms(&classes.pair);
+                    self.walls.keep_class_terms(&classes.wall);
+                }
+                Admitted::Unlike => {
+                    self.classes = None;
+                    self.pairs.keep_own_terms();
+                    self.walls.keep_own_terms();
+                }
             }
         }
         let per_class = self.classes.is_some();
@@ -1654,5 +1675,34 @@ mod tests {
             step_bits(&mut slots, &p, &scene, 2),
             step_bits(&mut fresh, &p, &scene, 2)
         );
+    }
+
+    /// The first bubble appended to a bed of fixed grains adds its class's entries
+    /// to the tables, a second bubble uses them: both keep coefficients per class,
+    /// with the bits a rebuild gives.
+    #[test]
+    fn bubbles_appended_to_a_bed_extend_its_class_table() {
+        let config = Config::default();
+        let scene = Scene::from_config(&config, 0.0, 0.001);
+        let (mut p, _) = crowd(200, 5, |_| Vec3::ZERO);
+        let mut list = NeighbourList::default();
+        list.rebuild(&p, &scene.walls, scene.skin_m);
+        let mut slots = ContactSlots::default();
+        slots.rebuild(&list, &p, &scene);
+        for (id, grain) in [(5000, 17), (5001, 18)] {
+            let beside = p.position_m[grain] + Vec3::new(0.0045, 0.0, 0.0);
+            let v = Vec3::new(0.0, 0.0, 0.1);
+            p.push(id, ParticleKind::Bubble, 0.001, 1e-6, beside, v, false);
+            let (pairs_from, walls_from) = (list.pairs.len(), list.wall_pairs.len());
+            assert!(list.append_last(&p, &scene.walls, scene.skin_m));
+            assert!(list.pairs.len() > pairs_from, "bubble {id} has candidates");
+            slots.append(&list, pairs_from, walls_from, &p, &scene);
+            assert!(slots.pairs.per_class() && slots.walls.per_class());
+        }
+        let mut fresh = ContactSlots::from_history(slots.export());
+        fresh.rebuild(&list, &p, &scene);
+        let bits = step_bits(&mut slots, &p, &scene, 2);
+        assert!(bits.iter().any(|&x| x != 0), "the bubbles touch grains");
+        assert_eq!(bits, step_bits(&mut fresh, &p, &scene, 2));
     }
 }
