@@ -88,6 +88,17 @@ impl SlotCoefficients {
     }
 }
 
+/// `$body` with `$terms` the one way of a [`SlotTerms`], matched once for a whole
+/// pass rather than at each slot (the pass compiles once for each way).
+macro_rules! with_slot_terms {
+    ($slot_terms:expr, $terms:ident => $body:expr) => {
+        match $slot_terms {
+            SlotTerms::PerClass($terms) => $body,
+            SlotTerms::PerSlot($terms) => $body,
+        }
+    };
+}
+
 /// A particle as the coefficients of its contacts see it. Two particles alike in
 /// kind, fixedness, radius and mass have contacts of equal coefficients.
 #[derive(Clone, Copy, Debug)]
@@ -431,10 +442,16 @@ struct ShareSums<'s> {
 }
 
 impl ShareSums<'_> {
-    fn zero(&mut self) {
+    /// Zeroes the sums a step reads: the force always, the torque and the
+    /// magnitudes when `kept` says something reads them (the others are left stale).
+    fn zero(&mut self, kept: KeptSums) {
         self.force_n.fill(Vec3::ZERO);
-        self.torque_n_m.fill(Vec3::ZERO);
-        self.magnitude_sum_n.fill(0.0);
+        if kept.torque {
+            self.torque_n_m.fill(Vec3::ZERO);
+        }
+        if kept.magnitude {
+            self.magnitude_sum_n.fill(0.0);
+        }
     }
 
     #[inline]
@@ -449,6 +466,16 @@ impl ShareSums<'_> {
             self.magnitude_sum_n[k] += m;
         }
     }
+}
+
+/// Which sums besides the force a step keeps: a sum nothing reads is not zeroed
+/// (for frictionless bubbles among fixed grains that is 4/7 of the bytes).
+#[derive(Clone, Copy, Debug)]
+struct KeptSums {
+    /// Some moving particle may spin, so the integration reads its torque.
+    torque: bool,
+    /// The force balance is measured this step.
+    magnitude: bool,
 }
 
 /// A pair force on a particle of an earlier share, added there after that share's
@@ -935,6 +962,10 @@ impl ContactSlots {
         let first_moving = shares.first_moving();
         let magnitude = |f: &SlotForce| with_magnitudes.then(|| f.force_on_i_n.norm());
         self.owed.resize_with(shares.list().len(), Vec::new);
+        let kept = KeptSums {
+            torque: self.moving_may_spin(scene),
+            magnitude: with_magnitudes,
+        };
         let sums = sums.disjoint();
         let (body, terms, history, touching) = self.pairs.lend();
         let (history, touching, owed) = (
@@ -953,33 +984,35 @@ impl ContactSlots {
                     &mut owed.range(s..s + 1)[0],
                 )
             };
-            own.zero();
+            own.zero(kept);
             owed.clear();
-            for (k, slot) in slots.enumerate() {
-                let Some(f) = pair_force::<L>(
-                    p,
-                    body[slot],
-                    terms.at(slot),
-                    &mut history[k],
-                    &mut touching[k],
-                    dt_s,
-                ) else {
-                    continue;
-                };
-                let (i, j) = (body[slot].0 as usize, body[slot].1 as usize);
-                let m = magnitude(&f);
-                if i >= share.particles.start {
-                    own.add(i, f.force_on_i_n, f.torque_on_i_n_m, m);
-                } else if i >= first_moving {
-                    owed.push(Owed {
-                        particle: i as u32,
-                        force_n: f.force_on_i_n,
-                        torque_n_m: f.torque_on_i_n_m,
-                        magnitude_n: m,
-                    });
+            with_slot_terms!(terms, terms => {
+                for (k, slot) in slots.enumerate() {
+                    let Some(f) = pair_force::<L>(
+                        p,
+                        body[slot],
+                        terms.at(slot),
+                        &mut history[k],
+                        &mut touching[k],
+                        dt_s,
+                    ) else {
+                        continue;
+                    };
+                    let (i, j) = (body[slot].0 as usize, body[slot].1 as usize);
+                    let m = magnitude(&f);
+                    if i >= share.particles.start {
+                        own.add(i, f.force_on_i_n, f.torque_on_i_n_m, m);
+                    } else if i >= first_moving {
+                        owed.push(Owed {
+                            particle: i as u32,
+                            force_n: f.force_on_i_n,
+                            torque_n_m: f.torque_on_i_n_m,
+                            magnitude_n: m,
+                        });
+                    }
+                    own.add(j, -f.force_on_i_n, f.torque_on_j_n_m, m);
                 }
-                own.add(j, -f.force_on_i_n, f.torque_on_j_n_m, m);
-            }
+            });
         });
         let (body, terms, history, touching) = self.walls.lend();
         let (history, touching, owed) = (Disjoint::new(history), Disjoint::new(touching), &self.owed);
@@ -1000,26 +1033,39 @@ impl ContactSlots {
             {
                 own.add(o.particle as usize, o.force_n, o.torque_n_m, o.magnitude_n);
             }
-            for (k, slot) in slots.enumerate() {
-                let Some(f) = wall_force::<L>(
-                    p,
-                    &scene.walls,
-                    body[slot],
-                    terms.at(slot),
-                    &mut history[k],
-                    &mut touching[k],
-                    dt_s,
-                ) else {
-                    continue;
-                };
-                own.add(
-                    body[slot].0 as usize,
-                    f.force_on_i_n,
-                    f.torque_on_i_n_m,
-                    magnitude(&f),
-                );
-            }
+            with_slot_terms!(terms, terms => {
+                for (k, slot) in slots.enumerate() {
+                    let Some(f) = wall_force::<L>(
+                        p,
+                        &scene.walls,
+                        body[slot],
+                        terms.at(slot),
+                        &mut history[k],
+                        &mut touching[k],
+                        dt_s,
+                    ) else {
+                        continue;
+                    };
+                    own.add(
+                        body[slot].0 as usize,
+                        f.force_on_i_n,
+                        f.torque_on_i_n_m,
+                        magnitude(&f),
+                    );
+                }
+            });
         });
+    }
+
+    /// Whether a moving particle may spin (`Scene::can_spin` of its kind): known
+    /// from the class table's members, else assumed.
+    fn moving_may_spin(&self, scene: &Scene) -> bool {
+        let Some(classes) = &self.classes else {
+            return true;
+        };
+        [ParticleKind::Soil, ParticleKind::Bubble]
+            .into_iter()
+            .any(|kind| classes.like[class_of(kind, false)].is_some() && scene.contacts.can_spin(kind))
     }
 
     /// History of the touching contacts, by id (zero for a frictionless one).
@@ -1085,15 +1131,8 @@ impl ContactSlots {
 /// slot (see [`SlotTable`]).
 #[derive(Clone, Copy)]
 enum SlotTerms<'a> {
-    PerClass {
-        class_pair: &'a [u8],
-        class_terms: &'a [SlotCoefficients],
-    },
-    PerSlot {
-        frictionless: &'a [bool],
-        normal: &'a [NormalTerms],
-        coefficients: &'a [ContactCoefficients],
-    },
+    PerClass(PerClassTerms<'a>),
+    PerSlot(PerSlotTerms<'a>),
 }
 
 impl<'a> SlotTerms<'a> {
@@ -1106,43 +1145,62 @@ impl<'a> SlotTerms<'a> {
         coefficients: &'a [ContactCoefficients],
     ) -> Self {
         if class_terms.is_empty() {
-            SlotTerms::PerSlot {
+            SlotTerms::PerSlot(PerSlotTerms {
                 frictionless,
                 normal,
                 coefficients,
-            }
+            })
         } else {
-            SlotTerms::PerClass {
+            SlotTerms::PerClass(PerClassTerms {
                 class_pair,
                 class_terms,
-            }
+            })
         }
     }
 
+    /// Slot k's terms, whichever the way (the step matches the way once instead).
+    #[cfg(test)]
+    fn at(&self, k: usize) -> Terms<'a> {
+        with_slot_terms!(self, terms => terms.at(k))
+    }
+}
+
+/// Terms kept per class pair.
+#[derive(Clone, Copy)]
+struct PerClassTerms<'a> {
+    class_pair: &'a [u8],
+    class_terms: &'a [SlotCoefficients],
+}
+
+impl<'a> PerClassTerms<'a> {
     /// Slot k's terms (its whole coefficients are read only if it has friction).
     #[inline]
     fn at(&self, k: usize) -> Terms<'a> {
-        match *self {
-            SlotTerms::PerClass {
-                class_pair,
-                class_terms,
-            } => {
-                let c = &class_terms[class_pair[k] as usize];
-                Terms {
-                    frictionless: c.frictionless,
-                    normal: &c.normal,
-                    coefficients: &c.all,
-                }
-            }
-            SlotTerms::PerSlot {
-                frictionless,
-                normal,
-                coefficients,
-            } => Terms {
-                frictionless: frictionless[k],
-                normal: &normal[k],
-                coefficients: &coefficients[k],
-            },
+        let c = &self.class_terms[self.class_pair[k] as usize];
+        Terms {
+            frictionless: c.frictionless,
+            normal: &c.normal,
+            coefficients: &c.all,
+        }
+    }
+}
+
+/// Terms kept per slot.
+#[derive(Clone, Copy)]
+struct PerSlotTerms<'a> {
+    frictionless: &'a [bool],
+    normal: &'a [NormalTerms],
+    coefficients: &'a [ContactCoefficients],
+}
+
+impl<'a> PerSlotTerms<'a> {
+    /// Slot k's terms (as [`PerClassTerms::at`]).
+    #[inline]
+    fn at(&self, k: usize) -> Terms<'a> {
+        Terms {
+            frictionless: self.frictionless[k],
+            normal: &self.normal[k],
+            coefficients: &self.coefficients[k],
         }
     }
 }
@@ -1157,7 +1215,9 @@ struct Terms<'a> {
 
 /// The law `L` on pair (i, j) this step: `None` when apart (see [`separate`]),
 /// else the force on both bodies.
-#[inline]
+// Always: the step compiles its passes once per way of keeping terms
+// (`with_slot_terms!`), and each copy must inline the law as one pass did.
+#[inline(always)]
 fn pair_force<L: ContactLaw>(
     p: &Particles,
     (i, j): (u32, u32),
@@ -1212,7 +1272,9 @@ fn pair_force<L: ContactLaw>(
 }
 
 /// The law on particle i against wall w this step, as [`pair_force`].
-#[inline]
+// Always: the step compiles its passes once per way of keeping terms
+// (`with_slot_terms!`), and each copy must inline the law as one pass did.
+#[inline(always)]
 fn wall_force<L: ContactLaw>(
     p: &Particles,
     walls: &[Wall],
@@ -1704,5 +1766,35 @@ mod tests {
         let bits = step_bits(&mut slots, &p, &scene, 2);
         assert!(bits.iter().any(|&x| x != 0), "the bubbles touch grains");
         assert_eq!(bits, step_bits(&mut fresh, &p, &scene, 2));
+    }
+
+    /// The torque sums are kept exactly when a moving particle may spin: bubbles
+    /// with friction, or a moving grain among frictionless bubbles (soil–soil
+    /// friction); not for frictionless bubbles among fixed grains.
+    #[test]
+    fn torque_sums_are_kept_when_a_moving_particle_may_spin() {
+        let mut frictionless = Config::default();
+        for c in [
+            &mut frictionless.contacts.bubble_bubble,
+            &mut frictionless.contacts.soil_bubble,
+            &mut frictionless.contacts.bubble_wall,
+        ] {
+            (c.friction, c.rolling_friction) = (0.0, 0.0);
+        }
+        let may_spin = |config: &Config, p: &Particles| {
+            let scene = Scene::from_config(config, 0.0, 0.001);
+            let mut list = NeighbourList::default();
+            list.rebuild(p, &scene.walls, scene.skin_m);
+            let mut slots = ContactSlots::default();
+            slots.rebuild(&list, p, &scene);
+            slots.moving_may_spin(&scene)
+        };
+        let (bubbles, _) = crowd(300, 6, |_| Vec3::ZERO);
+        let mut with_grain = bubbles.clone();
+        let at = Vec3::new(0.0, 0.0, 0.02);
+        with_grain.push(9000, ParticleKind::Soil, 0.004, 1e-3, at, Vec3::ZERO, false);
+        assert!(may_spin(&Config::default(), &bubbles));
+        assert!(!may_spin(&frictionless, &bubbles));
+        assert!(may_spin(&frictionless, &with_grain));
     }
 }
