@@ -744,10 +744,34 @@ fn merge_range<K: Copy + Default>(
         impl Fn((u32, u32)) -> u8,
     >,
 ) {
-    for (k, &b) in bodies.iter().enumerate() {
+    // Both tables per class: a stretch of kept slots is copied as a whole (the same
+    // values slot by slot would write). After a re-listing nearly all slots are kept.
+    let per_class = old.per_class() && !out.class_terms.is_empty();
+    let mut k = 0;
+    while k < bodies.len() {
+        let b = bodies[k];
         let rank = (rule.order)(b);
         while o < old.len() && (rule.order)(old.body[o]) < rank {
             o += 1;
+        }
+        if per_class && o < old.len() && old.body[o] == b {
+            let run = bodies[k..]
+                .iter()
+                .zip(&old.body[o..])
+                .take_while(|(new, kept)| new == kept)
+                .count();
+            let (new, kept) = (k..k + run, o..o + run);
+            out.body[new.clone()].copy_from_slice(&old.body[kept.clone()]);
+            out.key[new.clone()].copy_from_slice(&old.key[kept.clone()]);
+            out.touching[new.clone()].copy_from_slice(&old.touching[kept.clone()]);
+            out.class_pair[new.clone()].copy_from_slice(&old.class_pair[kept.clone()]);
+            for (n, c) in new.zip(kept) {
+                if !out.class_terms[out.class_pair[n] as usize].frictionless {
+                    out.history[n] = old.history[c];
+                }
+            }
+            (k, o) = (k + run, o + run);
+            continue;
         }
         out.body[k] = b;
         if o < old.len() && old.body[o] == b {
@@ -771,6 +795,7 @@ fn merge_range<K: Copy + Default>(
             out.set_terms(k, || (rule.class)(b), || (rule.fresh)(b));
             out.history[k] = ContactHistory::default();
         }
+        k += 1;
     }
 }
 
