@@ -15,6 +15,11 @@
 //! a particle of an earlier share is owed to it and added there afterwards. So
 //! every particle adds its contacts in slot order (pairs, then walls), the bits of
 //! one serial sweep whatever the threads, and no force is stored and read back.
+//!
+//! Coefficients are kept per class pair (kind and fixedness of both bodies) while
+//! every particle of a class is alike, as in every scene of the source, and per slot
+//! otherwise: the same values either way, so the same bits. The step matches which
+//! way once per pass (`with_slot_terms!`), and zeroes only the sums something reads.
 
 use super::neighbour::NeighbourList;
 use super::shares::{Disjoint, Shares};
