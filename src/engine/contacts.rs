@@ -783,14 +783,8 @@ fn merge_range<K: Copy + Default>(
             out.key[k] = old.key[o];
             out.touching[k] = old.touching[o];
             // A kept slot keeps its coefficients (its own, or its class's: the same values).
-            let class = || {
-                if old.per_class() {
-                    old.class_pair[o]
-                } else {
-                    (rule.class)(b)
-                }
-            };
-            if !out.set_terms(k, class, || old.own_terms(o)) {
+            // Here the tables keep them different ways (both per class took the stretch above).
+            if !out.set_terms(k, || (rule.class)(b), || old.own_terms(o)) {
                 out.history[k] = old.history[o];
             }
             o += 1;
