@@ -963,6 +963,53 @@ mod tests {
         );
     }
 
+    /// A partner that is not re-listed may turn back: its reference is its
+    /// displacement d_j behind it, so a re-listing must reach at least skin + d_j
+    /// beyond the radii (it reaches 2·skin). Here j drifts away from f (just under a
+    /// quarter skin), f is re-listed at skin + 0.12 skin beyond the radii, then j turns
+    /// back past its reference and f closes in with the lists kept (the two
+    /// displacements sum to less than a skin): the two touch, and must have been
+    /// listed. (A reach of R_i + R_j + skin misses them.)
+    #[test]
+    fn a_partner_that_turns_back_after_a_relisting_is_listed() {
+        let (r, skin) = (0.001, 0.0004);
+        let gap = 2.0 * r + 1.12 * skin;
+        let mut p = Particles::default();
+        let at = |x: f64| Vec3::new(x, 0.0, 0.0);
+        p.push(0, ParticleKind::Bubble, r, 1.0, at(0.0), Vec3::ZERO, false); // j
+        p.push(
+            1,
+            ParticleKind::Bubble,
+            r,
+            1.0,
+            at(-(gap + 0.06 * skin)),
+            Vec3::ZERO,
+            false,
+        ); // f
+        p.push(
+            2,
+            ParticleKind::Bubble,
+            r,
+            1.0,
+            Vec3::new(0.0, 0.1, 0.0),
+            Vec3::ZERO,
+            false,
+        ); // z
+        let mut list = NeighbourList::default();
+        list.rebuild(&p, &[], skin);
+        assert!(list.pairs.is_empty());
+        p.position_m[0].x += 0.24 * skin;
+        p.position_m[1].x += 0.3 * skin;
+        p.position_m[2].y += 0.8 * skin;
+        assert_eq!(list.refresh(&p, &[], skin, None), Refresh::Relisted);
+        p.position_m[0].x -= 0.74 * skin;
+        p.position_m[1].x += 0.4 * skin;
+        assert_eq!(list.refresh(&p, &[], skin, None), Refresh::Kept);
+        let distance = (p.position_m[0] - p.position_m[1]).norm();
+        assert!(distance < 2.0 * r, "the two touch ({distance} m)");
+        assert_eq!(list.pairs, [(0, 1)], "and are listed");
+    }
+
     /// Re-listing searches the moving grid of the last rebuild, so it must stay exact
     /// while particles are appended (not in the grid), removed (the grid renumbered)
     /// and re-listed again (out of their cells) between rebuilds.
