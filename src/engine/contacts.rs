@@ -163,7 +163,7 @@ fn wall_class(p: &Particles, (i, _): (u32, u32)) -> u8 {
 /// coefficients (issue 16, memory). The values are those a slot of its own would
 /// compute (the same function of the same radii and masses), so either keeping
 /// gives the same bits.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 struct ClassTable {
     /// The particle every member of class c is like (`None`: no member yet).
     like: [Option<Body>; CLASSES],
@@ -171,6 +171,23 @@ struct ClassTable {
     pair: [SlotCoefficients; CLASSES * CLASSES],
     /// By [`wall_class`].
     wall: [SlotCoefficients; CLASSES],
+}
+
+impl Default for ClassTable {
+    /// No class yet. The entries no slot can name (a class without members, two
+    /// fixed classes) are never read; they say frictionless, so that whether a table
+    /// has friction is whether some slot's class pair has (`merge_range`).
+    fn default() -> Self {
+        let unused = SlotCoefficients {
+            frictionless: true,
+            ..SlotCoefficients::default()
+        };
+        ClassTable {
+            like: [None; CLASSES],
+            pair: [unused; CLASSES * CLASSES],
+            wall: [unused; CLASSES],
+        }
+    }
 }
 
 impl ClassTable {
@@ -504,6 +521,11 @@ pub struct ContactSlots {
     /// The coefficients per class, while every particle of a class is alike
     /// (then both tables keep their slots' coefficients so).
     classes: Option<ClassTable>,
+    /// `classes` was found from the particles (at the first rebuild of these slots)
+    /// and followed since: an append admits the new particle, a removal leaves every
+    /// class alike. Any other change of the particles or the scene makes new slots
+    /// (`Engine::particles_changed`).
+    classes_found: bool,
     /// Contact history waiting for its slots (there are none meanwhile): attached
     /// by the next rebuild.
     pending: Option<PendingHistory>,
@@ -752,6 +774,9 @@ fn merge_range<K: Copy + Default>(
     // Both tables per class: a stretch of kept slots is copied as a whole (the same
     // values slot by slot would write). After a re-listing nearly all slots are kept.
     let per_class = old.per_class() && !out.class_terms.is_empty();
+    // Only a slot with friction has history to keep; with frictionless class pairs
+    // alone (free bubbles among fixed grains) a stretch copies none.
+    let any_friction = out.class_terms.iter().any(|c| !c.frictionless);
     let mut k = 0;
     while k < bodies.len() {
         let b = bodies[k];
@@ -770,9 +795,11 @@ fn merge_range<K: Copy + Default>(
             out.key[new.clone()].copy_from_slice(&old.key[kept.clone()]);
             out.touching[new.clone()].copy_from_slice(&old.touching[kept.clone()]);
             out.class_pair[new.clone()].copy_from_slice(&old.class_pair[kept.clone()]);
-            for (n, c) in new.zip(kept) {
-                if !out.class_terms[out.class_pair[n] as usize].frictionless {
-                    out.history[n] = old.history[c];
+            if any_friction {
+                for (n, c) in new.zip(kept) {
+                    if !out.class_terms[out.class_pair[n] as usize].frictionless {
+                        out.history[n] = old.history[c];
+                    }
                 }
             }
             (k, o) = (k + run, o + run);
@@ -836,8 +863,11 @@ impl ContactSlots {
             .extend(list.wall_pairs.iter().map(|&(i, w)| (i, w as u32)));
         std::mem::swap(&mut self.pairs, &mut self.spare_pairs);
         std::mem::swap(&mut self.walls, &mut self.spare_walls);
-        // Per class when the particles allow it (checked at each rebuild: O(N), as the grid).
-        self.classes = ClassTable::of::<L>(p, scene);
+        // Per class when the particles allow it (a scan of them all, once).
+        if !self.classes_found {
+            self.classes = ClassTable::of::<L>(p, scene);
+            self.classes_found = true;
+        }
         self.pairs.keep_terms(self.classes.as_ref().map(|c| &c.pair[..]));
         self.walls.keep_terms(self.classes.as_ref().map(|c| &c.wall[..]));
         merge_slots_by_body(&self.spare_pairs, &mut self.pairs, &list.pairs, &pairs);
@@ -1790,6 +1820,58 @@ mod tests {
         let bits = step_bits(&mut slots, &p, &scene, 2);
         assert!(bits.iter().any(|&x| x != 0), "the bubbles touch grains");
         assert_eq!(bits, step_bits(&mut fresh, &p, &scene, 2));
+    }
+
+    /// The class table is found once per set of slots and followed through appends
+    /// and removals: a bubble unlike the others turns the slots to coefficients of
+    /// their own, and they stay so after it is removed (a rescan would find the classes
+    /// alike again); both ways give the bits of slots made afresh.
+    #[test]
+    fn the_class_table_follows_appends_and_removals_between_rebuilds() {
+        let config = Config::default();
+        let scene = Scene::from_config(&config, 0.0, 0.001);
+        let (mut p, _) = crowd(400, 8, |rng| {
+            Vec3::new(rng.random(), rng.random(), rng.random()) * 0.05
+        });
+        let mut list = NeighbourList::default();
+        list.rebuild(&p, &scene.walls, scene.skin_m);
+        let mut slots = ContactSlots::default();
+        slots.rebuild(&list, &p, &scene);
+        assert!(slots.classes.is_some());
+        let same_as_fresh = |slots: &mut ContactSlots, list: &NeighbourList, p: &Particles| {
+            let mut fresh = ContactSlots::from_history(slots.export());
+            fresh.rebuild(list, p, &scene);
+            let bits = step_bits(slots, p, &scene, 2);
+            assert!(bits.iter().any(|&x| x != 0), "contacts act");
+            assert_eq!(bits, step_bits(&mut fresh, p, &scene, 2));
+        };
+        let beside = p.position_m[250] + Vec3::new(0.0025, 0.0, 0.0);
+        p.push(
+            7000,
+            ParticleKind::Bubble,
+            0.0015,
+            1e-6,
+            beside,
+            Vec3::ZERO,
+            false,
+        );
+        let (pairs_from, walls_from) = (list.pairs.len(), list.wall_pairs.len());
+        assert!(list.append_last(&p, &scene.walls, scene.skin_m));
+        slots.append(&list, pairs_from, walls_from, &p, &scene);
+        assert!(slots.classes.is_none() && !slots.pairs.per_class());
+        list.rebuild(&p, &scene.walls, scene.skin_m);
+        slots.rebuild(&list, &p, &scene);
+        assert!(slots.classes.is_none(), "the rebuild does not rescan");
+        same_as_fresh(&mut slots, &list, &p);
+        let keep: Vec<bool> = (0..p.len()).map(|i| i + 1 < p.len()).collect();
+        let new_index: Vec<u32> = (0..p.len() as u32).collect();
+        assert!(list.remove(&keep, &new_index));
+        slots.remove(&keep, &new_index);
+        p.retain_mask(&keep);
+        list.rebuild(&p, &scene.walls, scene.skin_m);
+        slots.rebuild(&list, &p, &scene);
+        assert!(slots.classes.is_none() && !slots.pairs.per_class());
+        same_as_fresh(&mut slots, &list, &p);
     }
 
     /// The torque sums are kept exactly when a moving particle may spin: bubbles
