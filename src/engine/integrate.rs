@@ -96,29 +96,28 @@ impl BodyTerms {
     }
 
     /// The terms of a particle, from `last` when that was an equal particle and
-    /// both are wholly under water. A particle partly or wholly out of the water
-    /// leaves `last` as it was: in a freshly packed sample such particles alternate
+    /// both are wholly under water (by reference: a run of bubbles copies nothing).
+    /// A particle partly or wholly out of the water leaves `last` as it was (its
+    /// terms go to `fresh`): in a freshly packed sample such particles alternate
     /// with immersed ones along the arrays.
     #[inline]
-    fn of(
-        last: &mut Option<BodyTerms>,
+    fn of<'a>(
+        last: &'a mut Option<BodyTerms>,
+        fresh: &'a mut Option<BodyTerms>,
         mass_kg: f64,
         radius_m: f64,
         z_m: f64,
         scene: &Scene,
         dt_s: f64,
-    ) -> BodyTerms {
+    ) -> &'a BodyTerms {
         let immersed = fully_immersed(radius_m, z_m, scene.water.surface_z_m);
-        match *last {
-            Some(t) if immersed && t.mass_kg == mass_kg && t.radius_m == radius_m => t,
-            _ => {
-                let t = BodyTerms::new(mass_kg, radius_m, z_m, scene, dt_s);
-                if immersed {
-                    *last = Some(t);
-                }
-                t
-            }
+        let reuse = matches!(last, Some(t) if t.mass_kg == mass_kg && t.radius_m == radius_m);
+        if immersed && reuse {
+            return last.as_ref().expect("matched above");
         }
+        let t = BodyTerms::new(mass_kg, radius_m, z_m, scene, dt_s);
+        let slot = if immersed { last } else { fresh };
+        slot.insert(t)
     }
 }
 
@@ -183,13 +182,13 @@ pub fn advance(
                 &mut top_displacement_sq.range(s..s + 1)[0],
             )
         };
-        let mut last = None;
+        let (mut last, mut fresh) = (None, None);
         for (k, i) in range.clone().enumerate() {
             if fixed[i] {
                 (unbalanced[k], applied[k]) = (0.0, 0.0);
                 continue;
             }
-            let terms = BodyTerms::of(&mut last, mass[i], radius[i], x[k].z, scene, dt);
+            let terms = BodyTerms::of(&mut last, &mut fresh, mass[i], radius[i], x[k].z, scene, dt);
             let force = c.force_n[i] + terms.body_force_n;
             if measure {
                 let drag = terms.drag_coefficient_n_s_m;
@@ -285,5 +284,50 @@ pub fn instability(state: &State, scene: &Scene, i: usize) -> Instability {
         particle_id: p.id[i],
         kind: p.kind[i].name(),
         what,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+
+    fn bits(t: &BodyTerms) -> Vec<u64> {
+        let v = |x: Vec3| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()];
+        let mut out = vec![t.mass_kg.to_bits(), t.radius_m.to_bits(), t.spin_gain.to_bits()];
+        out.extend(v(t.body_force_n));
+        out.push(t.drag_coefficient_n_s_m.to_bits());
+        out.extend(v(t
+            .drag_step
+            .velocity_after(Vec3::new(1.0, 2.0, 3.0), Vec3::new(0.5, 0.0, -1.0))));
+        out
+    }
+
+    /// Equal bubbles below, astride and above the surface, in turns: each gets the
+    /// terms it would get alone (one astride must not leave its buoyancy to the next
+    /// immersed one).
+    #[test]
+    fn equal_particles_in_and_out_of_the_water_get_their_own_terms() {
+        let config = Config::default();
+        let scene = Scene::from_config(&config, 0.0, 0.001);
+        let (r, m, dt) = (0.001, 1e-8, 1e-6);
+        let surface = scene.water.surface_z_m;
+        let heights = [
+            surface - 0.1,
+            surface,
+            surface - 0.2,
+            surface + 0.1,
+            surface - 0.3,
+            surface - 0.05,
+        ];
+        let (mut last, mut fresh) = (None, None);
+        let mut buoyant = 0;
+        for z in heights {
+            let memo = bits(BodyTerms::of(&mut last, &mut fresh, m, r, z, &scene, dt));
+            let alone = BodyTerms::new(m, r, z, &scene, dt);
+            buoyant += (alone.body_force_n.z > 0.0) as usize;
+            assert_eq!(memo, bits(&alone), "at z = {z}");
+        }
+        assert!((1..heights.len()).contains(&buoyant), "some rise, some fall");
     }
 }
