@@ -521,11 +521,13 @@ pub struct ContactSlots {
     /// The coefficients per class, while every particle of a class is alike
     /// (then both tables keep their slots' coefficients so).
     classes: Option<ClassTable>,
-    /// `classes` was found from the particles (at the first rebuild of these slots)
-    /// and followed since: an append admits the new particle, a removal leaves every
-    /// class alike. Any other change of the particles or the scene makes new slots
-    /// (`Engine::particles_changed`).
-    classes_found: bool,
+    /// How many particles `classes` holds: found from them all (at the first rebuild
+    /// of these slots, or when the count is not the particles'), then followed: an
+    /// append admits the new particle, a removal leaves every class alike. A particle
+    /// added without `append` (the lists were stale) changes the count, so the next
+    /// rebuild looks again; a change of the particles in place or of the scene makes
+    /// new slots (`Engine::particles_changed`).
+    classes_cover: Option<usize>,
     /// Contact history waiting for its slots (there are none meanwhile): attached
     /// by the next rebuild.
     pending: Option<PendingHistory>,
@@ -864,9 +866,9 @@ impl ContactSlots {
         std::mem::swap(&mut self.pairs, &mut self.spare_pairs);
         std::mem::swap(&mut self.walls, &mut self.spare_walls);
         // Per class when the particles allow it (a scan of them all, once).
-        if !self.classes_found {
+        if self.classes_cover != Some(p.len()) {
             self.classes = ClassTable::of::<L>(p, scene);
-            self.classes_found = true;
+            self.classes_cover = Some(p.len());
         }
         self.pairs.keep_terms(self.classes.as_ref().map(|c| &c.pair[..]));
         self.walls.keep_terms(self.classes.as_ref().map(|c| &c.wall[..]));
@@ -915,6 +917,7 @@ impl ContactSlots {
         // The new particle (the last) joins its class, or ends keeping coefficients per
         // class; the tables copy the class entries only when they change (not at every
         // injected bubble).
+        self.classes_cover = self.classes_cover.filter(|&n| n + 1 == p.len()).map(|n| n + 1);
         if let Some(classes) = &mut self.classes {
             match classes.admit::<L>(Body::of(p, p.len() - 1), scene) {
                 Admitted::Member => {}
@@ -970,6 +973,10 @@ impl ContactSlots {
             |(i, j)| (renumbered(i), renumbered(j)),
         );
         self.walls.retain(|(i, _)| kept(i), |(i, w)| (renumbered(i), w));
+        self.classes_cover = self
+            .classes_cover
+            .filter(|&n| n == keep.len())
+            .map(|_| keep.iter().filter(|&&k| k).count());
     }
 
     /// The pair slots' bodies (i, j), sorted by j, from which the step's shares
@@ -1825,7 +1832,8 @@ mod tests {
     /// The class table is found once per set of slots and followed through appends
     /// and removals: a bubble unlike the others turns the slots to coefficients of
     /// their own, and they stay so after it is removed (a rescan would find the classes
-    /// alike again); both ways give the bits of slots made afresh.
+    /// alike again), until a particle comes that the slots did not see appended; every
+    /// way gives the bits of slots made afresh.
     #[test]
     fn the_class_table_follows_appends_and_removals_between_rebuilds() {
         let config = Config::default();
@@ -1871,6 +1879,14 @@ mod tests {
         list.rebuild(&p, &scene.walls, scene.skin_m);
         slots.rebuild(&list, &p, &scene);
         assert!(slots.classes.is_none() && !slots.pairs.per_class());
+        same_as_fresh(&mut slots, &list, &p);
+        // A bubble added while the slots did not see it (no `append`, as with stale
+        // lists): the next rebuild looks at the particles again, all alike now.
+        let beside = p.position_m[260] + Vec3::new(0.0, 0.0021, 0.0);
+        p.push(7001, ParticleKind::Bubble, 0.001, 1e-6, beside, Vec3::ZERO, false);
+        list.rebuild(&p, &scene.walls, scene.skin_m);
+        slots.rebuild(&list, &p, &scene);
+        assert!(slots.classes.is_some() && slots.pairs.per_class(), "found again");
         same_as_fresh(&mut slots, &list, &p);
     }
 
