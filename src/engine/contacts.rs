@@ -1697,6 +1697,20 @@ mod tests {
         assert_eq!(step(&mut slots, &p), step(&mut fresh, &p), "the next step's bits");
     }
 
+    /// Lists the candidates of the particle last pushed to `p` and gives them slots,
+    /// as `Engine::push_particle` does; returns how many pair candidates it got.
+    fn append_last(
+        p: &Particles,
+        list: &mut NeighbourList,
+        slots: &mut ContactSlots,
+        scene: &Scene,
+    ) -> usize {
+        let (pairs_from, walls_from) = (list.pairs.len(), list.wall_pairs.len());
+        assert!(list.append_last(p, &scene.walls, scene.skin_m));
+        slots.append(list, pairs_from, walls_from, p, scene);
+        list.pairs.len() - pairs_from
+    }
+
     /// The force, torque and magnitude sums of `p` (bits; forces and torques of the
     /// moving particles) after `steps` steps of `slots`, on one thread.
     fn step_bits(slots: &mut ContactSlots, p: &Particles, scene: &Scene, steps: usize) -> Vec<u64> {
@@ -1786,10 +1800,8 @@ mod tests {
             Vec3::ZERO,
             false,
         );
-        let (pairs_from, walls_from) = (list.pairs.len(), list.wall_pairs.len());
-        assert!(list.append_last(&p, &scene.walls, scene.skin_m));
-        assert!(list.pairs.len() > pairs_from, "the new bubble has candidates");
-        slots.append(&list, pairs_from, walls_from, &p, &scene);
+        let candidates = append_last(&p, &mut list, &mut slots, &scene);
+        assert!(candidates > 0, "the new bubble has candidates");
         assert!(!slots.pairs.per_class() && !slots.walls.per_class());
         let mut fresh = ContactSlots::from_history(slots.export());
         fresh.rebuild(&list, &p, &scene);
@@ -1816,10 +1828,8 @@ mod tests {
             let beside = p.position_m[grain] + Vec3::new(0.0045, 0.0, 0.0);
             let v = Vec3::new(0.0, 0.0, 0.1);
             p.push(id, ParticleKind::Bubble, 0.001, 1e-6, beside, v, false);
-            let (pairs_from, walls_from) = (list.pairs.len(), list.wall_pairs.len());
-            assert!(list.append_last(&p, &scene.walls, scene.skin_m));
-            assert!(list.pairs.len() > pairs_from, "bubble {id} has candidates");
-            slots.append(&list, pairs_from, walls_from, &p, &scene);
+            let candidates = append_last(&p, &mut list, &mut slots, &scene);
+            assert!(candidates > 0, "bubble {id} has candidates");
             assert!(slots.pairs.per_class() && slots.walls.per_class());
         }
         let mut fresh = ContactSlots::from_history(slots.export());
@@ -1863,9 +1873,7 @@ mod tests {
             Vec3::ZERO,
             false,
         );
-        let (pairs_from, walls_from) = (list.pairs.len(), list.wall_pairs.len());
-        assert!(list.append_last(&p, &scene.walls, scene.skin_m));
-        slots.append(&list, pairs_from, walls_from, &p, &scene);
+        append_last(&p, &mut list, &mut slots, &scene);
         assert!(slots.classes.is_none() && !slots.pairs.per_class());
         list.rebuild(&p, &scene.walls, scene.skin_m);
         slots.rebuild(&list, &p, &scene);
