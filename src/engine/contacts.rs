@@ -1047,19 +1047,18 @@ impl ContactSlots {
             };
             own.zero(kept);
             owed.clear();
+            // Zipped, not indexed: the share's slot arrays are walked without a bounds
+            // check per array and slot.
+            let slot_arrays = body[slots.clone()]
+                .iter()
+                .zip(history.iter_mut())
+                .zip(touching.iter_mut());
             with_slot_terms!(terms, terms => {
-                for (k, slot) in slots.enumerate() {
-                    let Some(f) = pair_force::<L>(
-                        p,
-                        body[slot],
-                        terms.at(slot),
-                        &mut history[k],
-                        &mut touching[k],
-                        dt_s,
-                    ) else {
+                for (((&pair, history), touching), slot) in slot_arrays.zip(slots) {
+                    let Some(f) = pair_force::<L>(p, pair, || terms.at(slot), history, touching, dt_s) else {
                         continue;
                     };
-                    let (i, j) = (body[slot].0 as usize, body[slot].1 as usize);
+                    let (i, j) = (pair.0 as usize, pair.1 as usize);
                     let m = magnitude(&f);
                     if i >= share.particles.start {
                         own.add(i, f.force_on_i_n, f.torque_on_i_n_m, m);
@@ -1094,21 +1093,25 @@ impl ContactSlots {
             {
                 own.add(o.particle as usize, o.force_n, o.torque_n_m, o.magnitude_n);
             }
+            let slot_arrays = body[slots.clone()]
+                .iter()
+                .zip(history.iter_mut())
+                .zip(touching.iter_mut());
             with_slot_terms!(terms, terms => {
-                for (k, slot) in slots.enumerate() {
+                for (((&wall_pair, history), touching), slot) in slot_arrays.zip(slots) {
                     let Some(f) = wall_force::<L>(
                         p,
                         &scene.walls,
-                        body[slot],
-                        terms.at(slot),
-                        &mut history[k],
-                        &mut touching[k],
+                        wall_pair,
+                        || terms.at(slot),
+                        history,
+                        touching,
                         dt_s,
                     ) else {
                         continue;
                     };
                     own.add(
-                        body[slot].0 as usize,
+                        wall_pair.0 as usize,
                         f.force_on_i_n,
                         f.torque_on_i_n_m,
                         magnitude(&f),
@@ -1275,14 +1278,15 @@ struct Terms<'a> {
 }
 
 /// The law `L` on pair (i, j) this step: `None` when apart (see [`separate`]),
-/// else the force on both bodies.
+/// else the force on both bodies. `terms` is called only for a touching pair (most
+/// candidates are apart, and their class lookup was 2.5 % of a crowded step).
 // Always: the step compiles its passes once per way of keeping terms
 // (`with_slot_terms!`), and each copy must inline the law as one pass did.
 #[inline(always)]
-fn pair_force<L: ContactLaw>(
+fn pair_force<'t, L: ContactLaw>(
     p: &Particles,
     (i, j): (u32, u32),
-    terms: Terms<'_>,
+    terms: impl FnOnce() -> Terms<'t>,
     history: &mut ContactHistory,
     touching: &mut bool,
     dt_s: f64,
@@ -1304,6 +1308,7 @@ fn pair_force<L: ContactLaw>(
     }
     let n = d / dist;
     *touching = true;
+    let terms = terms();
     if terms.frictionless {
         // No shear, rolling or torque: the history stays zero and the spin is not read.
         let normal_speed = (p.velocity_m_s[j] - p.velocity_m_s[i]).dot(n);
@@ -1336,11 +1341,11 @@ fn pair_force<L: ContactLaw>(
 // Always: the step compiles its passes once per way of keeping terms
 // (`with_slot_terms!`), and each copy must inline the law as one pass did.
 #[inline(always)]
-fn wall_force<L: ContactLaw>(
+fn wall_force<'t, L: ContactLaw>(
     p: &Particles,
     walls: &[Wall],
     (i, w): (u32, u32),
-    terms: Terms<'_>,
+    terms: impl FnOnce() -> Terms<'t>,
     history: &mut ContactHistory,
     touching: &mut bool,
     dt_s: f64,
@@ -1355,6 +1360,7 @@ fn wall_force<L: ContactLaw>(
     }
     let n = -inward;
     *touching = true;
+    let terms = terms();
     if terms.frictionless {
         let normal_speed = (-p.velocity_m_s[i]).dot(n);
         let (k_n, c_n) = (terms.normal.stiffness_n_m, terms.normal.damping_n_s_m);
@@ -1488,7 +1494,7 @@ mod tests {
             if let Some(s) = pair_force::<RollingResistanceLinear>(
                 &p,
                 (i, j),
-                terms.at(k),
+                || terms.at(k),
                 &mut history[k],
                 &mut touching[k],
                 dt,
@@ -1515,7 +1521,7 @@ mod tests {
                 &p,
                 &scene.walls,
                 (i, w),
-                terms.at(k),
+                || terms.at(k),
                 &mut history[k],
                 &mut touching[k],
                 dt,
