@@ -225,6 +225,29 @@ impl CellGrid {
     }
 }
 
+/// `out` = the elements of `old` that `keep` keeps and all of `new`, in the order of
+/// `key`; both inputs sorted by it and no key in both. The kept runs between two new
+/// elements are found by bisection: a re-listing adds a few thousand pairs to hundreds
+/// of thousands, and a merge that compared every pair was 3 % of a crowded step.
+fn merge_sorted<T: Copy, K: Ord>(
+    old: &[T],
+    keep: impl Fn(&T) -> bool,
+    new: &[T],
+    key: impl Fn(&T) -> K,
+    out: &mut Vec<T>,
+) {
+    out.clear();
+    out.reserve(old.len() + new.len());
+    let mut rest = old;
+    for n in new {
+        let at = rest.partition_point(|o| key(o) < key(n));
+        out.extend(rest[..at].iter().filter(|o| keep(o)));
+        out.push(*n);
+        rest = &rest[at..];
+    }
+    out.extend(rest.iter().filter(|o| keep(o)));
+}
+
 /// `top` (largest first) with `x` taken in. The result does not depend on the
 /// order in which values are taken in (it keeps values, it sums nothing).
 #[inline]
@@ -276,6 +299,8 @@ pub struct NeighbourList {
     relisted_mark: Vec<bool>,
     new_pairs: Vec<(u32, u32)>,
     merged_pairs: Vec<(u32, u32)>,
+    new_wall_pairs: Vec<(u32, u16)>,
+    merged_wall_pairs: Vec<(u32, u16)>,
     /// How many times the lists were built.
     pub builds: u64,
     /// How many times a few particles were re-listed instead.
@@ -427,32 +452,34 @@ impl NeighbourList {
             new.extend_from_slice(chunk);
         }
         new.sort_unstable_by_key(|&(i, j)| (j, i));
-        let kept = self
-            .pairs
-            .iter()
-            .copied()
-            .filter(|&(i, j)| !mark[i as usize] && !mark[j as usize]);
-        self.merged_pairs.clear();
-        let mut new_iter = new.iter().copied().peekable();
-        for pair in kept {
-            while let Some(n) = new_iter.next_if(|&(i, j)| (j, i) < (pair.1, pair.0)) {
-                self.merged_pairs.push(n);
-            }
-            self.merged_pairs.push(pair);
-        }
-        self.merged_pairs.extend(new_iter);
+        merge_sorted(
+            &self.pairs,
+            |&(i, j)| !mark[i as usize] && !mark[j as usize],
+            new,
+            |&(i, j)| (j, i),
+            &mut self.merged_pairs,
+        );
         std::mem::swap(&mut self.pairs, &mut self.merged_pairs);
 
-        self.wall_pairs.retain(|&(i, _)| !mark[i as usize]);
+        // Found in order (the re-listed particles ascend, the walls too).
+        let new_walls = &mut self.new_wall_pairs;
+        new_walls.clear();
         for &f in &self.relisted {
             let (pf, rf) = (p.position_m[f as usize], p.radius_m[f as usize]);
             for (w, wall) in walls.iter().enumerate() {
                 if wall.signed_distance_m(pf) < rf + skin {
-                    self.wall_pairs.push((f, w as u16));
+                    new_walls.push((f, w as u16));
                 }
             }
         }
-        self.wall_pairs.sort_unstable();
+        merge_sorted(
+            &self.wall_pairs,
+            |&(i, _)| !mark[i as usize],
+            new_walls,
+            |&pair| pair,
+            &mut self.merged_wall_pairs,
+        );
+        std::mem::swap(&mut self.wall_pairs, &mut self.merged_wall_pairs);
         for &f in &self.relisted {
             self.reference_positions_m[f as usize] = p.position_m[f as usize];
             self.relisted_mark[f as usize] = false;
@@ -762,6 +789,38 @@ mod tests {
             rng.random::<f64>() - 0.5,
         );
         d / d.norm()
+    }
+
+    #[test]
+    fn a_merge_keeps_the_order_of_a_filter_and_a_sort() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut all: Vec<(u32, u32)> = (0..3000)
+            .map(|_| (rng.gen_range(0..500), rng.gen_range(0..500)))
+            .collect();
+        all.sort_unstable_by_key(|&(i, j)| (j, i));
+        all.dedup();
+        // Every fifth pair is new; the old ones with i divisible by 7 are dropped.
+        let (new, old): (Vec<_>, Vec<_>) = all.iter().enumerate().partition(|(k, _)| k % 5 == 0);
+        let (new, old): (Vec<(u32, u32)>, Vec<(u32, u32)>) = (
+            new.into_iter().map(|(_, &p)| p).collect(),
+            old.into_iter().map(|(_, &p)| p).collect(),
+        );
+        let keep = |&(i, _): &(u32, u32)| i % 7 != 0;
+        let mut out = vec![(9, 9)];
+        merge_sorted(&old, keep, &new, |&(i, j)| (j, i), &mut out);
+        let mut expected: Vec<_> = old
+            .iter()
+            .copied()
+            .filter(keep)
+            .chain(new.iter().copied())
+            .collect();
+        expected.sort_unstable_by_key(|&(i, j)| (j, i));
+        assert_eq!(out, expected);
+        // No new elements, and nothing old.
+        merge_sorted(&old, keep, &[], |&(i, j)| (j, i), &mut out);
+        assert_eq!(out, old.iter().copied().filter(keep).collect::<Vec<_>>());
+        merge_sorted(&[], keep, &new, |&(i, j)| (j, i), &mut out);
+        assert_eq!(out, new);
     }
 
     #[test]
