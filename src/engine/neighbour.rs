@@ -795,16 +795,18 @@ mod tests {
     fn a_merge_keeps_the_order_of_a_filter_and_a_sort() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         let mut all: Vec<(u32, u32)> = (0..3000)
-            .map(|_| (rng.gen_range(0..500), rng.gen_range(0..500)))
+            .map(|_| (rng.random_range(0..500), rng.random_range(0..500)))
             .collect();
         all.sort_unstable_by_key(|&(i, j)| (j, i));
         all.dedup();
         // Every fifth pair is new; the old ones with i divisible by 7 are dropped.
-        let (new, old): (Vec<_>, Vec<_>) = all.iter().enumerate().partition(|(k, _)| k % 5 == 0);
-        let (new, old): (Vec<(u32, u32)>, Vec<(u32, u32)>) = (
-            new.into_iter().map(|(_, &p)| p).collect(),
-            old.into_iter().map(|(_, &p)| p).collect(),
-        );
+        let new: Vec<(u32, u32)> = all.iter().copied().step_by(5).collect();
+        let old: Vec<(u32, u32)> = all
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| k % 5 != 0)
+            .map(|(_, &pair)| pair)
+            .collect();
         let keep = |&(i, _): &(u32, u32)| i % 7 != 0;
         let mut out = vec![(9, 9)];
         merge_sorted(&old, keep, &new, |&(i, j)| (j, i), &mut out);
