@@ -539,8 +539,12 @@ impl NeighbourList {
     /// positions: until the next rebuild the two displacements from the references
     /// sum to at most a skin, and the partner may already be a skin from its
     /// reference, so the pair closes by at most 2·skin from now and no future
-    /// contact is missed. Fixed partners: R_i + R_j + skin. Returns false (nothing done)
-    /// when the lists are stale or were built for another configured skin.
+    /// contact is missed. Fixed partners: R_i + R_j + skin. The moving partners come
+    /// from the moving grid, not a pass over every moving particle: one binned there
+    /// and not loose is at most a skin from where it was binned at the last check, and
+    /// one step (at most its radius, `numerics.max_step_displacement_fraction` ≤ 1)
+    /// beyond it now; the loose ones are checked one by one. Returns false (nothing
+    /// done) when the lists are stale or were built for another configured skin.
     pub fn append_last(&mut self, particles: &Particles, walls: &[Wall], min_skin_m: f64) -> bool {
         let p = particles;
         let n = p.len();
@@ -560,9 +564,19 @@ impl NeighbourList {
                     }
                 });
         }
-        for &i in &self.moving {
+        let within = |i: u32| {
             let reach = rj + p.radius_m[i as usize] + 2.0 * skin_m;
-            if (p.position_m[i as usize] - pj).norm_sq() < reach * reach {
+            (p.position_m[i as usize] - pj).norm_sq() < reach * reach
+        };
+        let grid_reach = rj + 2.0 * self.moving_radius_max_m + 3.0 * skin_m;
+        let loose_mark = &self.loose_mark;
+        self.moving_grid.for_each_near(pj, grid_reach, |i| {
+            if !loose_mark[i as usize] && within(i) {
+                self.pairs.push((i, j as u32));
+            }
+        });
+        for &i in &self.loose {
+            if within(i) {
                 self.pairs.push((i, j as u32));
             }
         }
@@ -858,6 +872,38 @@ mod tests {
             list.pairs.windows(2).all(|w| (w[0].1, w[0].0) < (w[1].1, w[1].0)),
             "order stays (j, i)"
         );
+    }
+
+    #[test]
+    fn an_appended_particle_finds_a_partner_a_skin_and_a_step_from_where_it_was_binned() {
+        // The grid's cells are 2 R + skin wide; A is binned in cell 0 along x, drifts
+        // 0.95 skin (the lists are kept) and one step of its radius, and the new
+        // particle B comes to within R_A + R_B + 1.99 skin of it: two cells from A's.
+        let (r, skin) = (0.001, 0.0004);
+        let mut p = Particles::default();
+        let moving = |p: &mut Particles, id: u64, x: f64, y: f64| {
+            p.push(
+                id,
+                ParticleKind::Bubble,
+                r,
+                1.0,
+                Vec3::new(x, y, y),
+                Vec3::ZERO,
+                false,
+            );
+        };
+        moving(&mut p, 0, 0.0, 0.0);
+        moving(&mut p, 1, 0.0012, 0.01);
+        moving(&mut p, 2, 0.02, 0.01);
+        let mut list = NeighbourList::default();
+        list.rebuild(&p, &[], skin);
+        p.position_m[1].x += 0.95 * skin;
+        assert_eq!(list.refresh(&p, &[], skin, None), Refresh::Kept);
+        p.position_m[1].x += r;
+        let x_b = p.position_m[1].x + 2.0 * r + 1.99 * skin;
+        moving(&mut p, 3, x_b, 0.01);
+        assert!(list.append_last(&p, &[], skin));
+        assert!(list.pairs.contains(&(1, 3)), "pairs {:?}", list.pairs);
     }
 
     #[test]
