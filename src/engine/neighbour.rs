@@ -225,6 +225,28 @@ impl CellGrid {
     }
 }
 
+/// Calls `f(j)` for the moving candidates of a query at `p`: each particle binned in
+/// `grid`'s cells within `reach_m` of `p`'s and not loose, then every loose one
+/// (`loose`, marked in `loose_mark`: re-listed or appended since the rebuild, so no
+/// longer near where `grid` binned it). `reach_m` must cover the binned ones' drift.
+fn for_each_moving_near(
+    grid: &CellGrid,
+    loose: &[u32],
+    loose_mark: &[bool],
+    p: Vec3,
+    reach_m: f64,
+    mut f: impl FnMut(u32),
+) {
+    grid.for_each_near(p, reach_m, |j| {
+        if !loose_mark[j as usize] {
+            f(j)
+        }
+    });
+    for &j in loose {
+        f(j);
+    }
+}
+
 /// `out` = the elements of `old` that `keep` keeps and all of `new`, in the order of
 /// `key`; both inputs sorted by it and no key in both. The kept runs between two new
 /// elements are found by bisection: a re-listing adds a few thousand pairs to hundreds
@@ -429,16 +451,11 @@ impl NeighbourList {
                             out.push((i.min(f), i.max(f)));
                         }
                     });
-                    moving_grid.for_each_near(pf, rf + grid_reach, |j| {
-                        if !mark[j as usize] && !loose_mark[j as usize] && within(j, f) {
-                            out.push((j.min(f), j.max(f)));
-                        }
-                    });
-                    for &j in loose {
+                    for_each_moving_near(moving_grid, loose, loose_mark, pf, rf + grid_reach, |j| {
                         if !mark[j as usize] && within(j, f) {
                             out.push((j.min(f), j.max(f)));
                         }
-                    }
+                    });
                     for &g in &relisted[..k] {
                         if within(g, f) {
                             out.push((g, f));
@@ -569,17 +586,18 @@ impl NeighbourList {
             (p.position_m[i as usize] - pj).norm_sq() < reach * reach
         };
         let grid_reach = rj + 2.0 * self.moving_radius_max_m + 3.0 * skin_m;
-        let loose_mark = &self.loose_mark;
-        self.moving_grid.for_each_near(pj, grid_reach, |i| {
-            if !loose_mark[i as usize] && within(i) {
-                self.pairs.push((i, j as u32));
-            }
-        });
-        for &i in &self.loose {
-            if within(i) {
-                self.pairs.push((i, j as u32));
-            }
-        }
+        for_each_moving_near(
+            &self.moving_grid,
+            &self.loose,
+            &self.loose_mark,
+            pj,
+            grid_reach,
+            |i| {
+                if within(i) {
+                    self.pairs.push((i, j as u32));
+                }
+            },
+        );
         self.pairs[start..].sort_unstable();
         self.loose_mark.push(!p.fixed[j]);
         if p.fixed[j] {
