@@ -95,18 +95,20 @@ impl Particles {
     /// Keeps the particles for which `keep[i]` is true, preserving order.
     pub fn retain_mask(&mut self, keep: &[bool]) {
         assert_eq!(keep.len(), self.len());
-        fn retain<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
-            let mut k = keep.iter();
-            v.retain(|_| *k.next().unwrap());
-        }
-        retain(&mut self.id, keep);
-        retain(&mut self.kind, keep);
-        retain(&mut self.radius_m, keep);
-        retain(&mut self.mass_kg, keep);
-        retain(&mut self.position_m, keep);
-        retain(&mut self.velocity_m_s, keep);
-        retain(&mut self.angular_velocity_rad_s, keep);
-        retain(&mut self.fixed, keep);
+        let gone: Vec<usize> = (0..keep.len()).filter(|&i| !keep[i]).collect();
+        self.drop_at(&gone);
+    }
+    /// Drops the particles at the ascending indices `gone`, preserving the order of
+    /// the others.
+    pub fn drop_at(&mut self, gone: &[usize]) {
+        drop_at(&mut self.id, gone);
+        drop_at(&mut self.kind, gone);
+        drop_at(&mut self.radius_m, gone);
+        drop_at(&mut self.mass_kg, gone);
+        drop_at(&mut self.position_m, gone);
+        drop_at(&mut self.velocity_m_s, gone);
+        drop_at(&mut self.angular_velocity_rad_s, gone);
+        drop_at(&mut self.fixed, gone);
     }
     /// The next unused id.
     pub fn next_id(&self) -> u64 {
@@ -125,6 +127,35 @@ impl Particles {
     pub fn count_of(&self, kind: ParticleKind) -> usize {
         self.kind.iter().filter(|&&k| k == kind).count()
     }
+}
+
+/// Drops the entries at the ascending positions `gone` from `v`, keeping the order of
+/// the others. Each run between two dropped entries moves down in one copy: venting
+/// takes a bubble or two out of arrays of 10^5 particles or 10^6 contacts, where an
+/// element-by-element pass would cost more than the rest of a step's bookkeeping.
+pub fn drop_at<T: Copy>(v: &mut Vec<T>, gone: &[usize]) {
+    let Some(&first) = gone.first() else {
+        return;
+    };
+    debug_assert!(gone.windows(2).all(|w| w[0] < w[1]), "ascending positions");
+    let mut write = first;
+    for (g, &at) in gone.iter().enumerate() {
+        let end = gone.get(g + 1).map_or(v.len(), |&next| next);
+        v.copy_within(at + 1..end, write);
+        write += end - at - 1;
+    }
+    v.truncate(write);
+}
+
+/// Appends to `gone` the positions `from + k` of the entries `v[k]` that `is_gone`
+/// names, ascending.
+pub fn positions_gone<T>(v: &[T], from: usize, is_gone: impl Fn(&T) -> bool, gone: &mut Vec<usize>) {
+    gone.extend(
+        v.iter()
+            .enumerate()
+            .filter(|(_, e)| is_gone(e))
+            .map(|(k, _)| from + k),
+    );
 }
 
 #[cfg(test)]
@@ -150,5 +181,30 @@ mod tests {
         assert_eq!(p.radius_m, vec![1.0, 3.0]);
         assert_eq!(p.position_m[1].x, 2.0);
         assert_eq!(p.next_id(), 3);
+    }
+
+    /// Dropping by positions leaves what a filter leaves, for gaps at the ends,
+    /// side by side and alone.
+    #[test]
+    fn dropping_at_positions_keeps_what_a_filter_keeps() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for n in [0usize, 1, 2, 5, 40] {
+            for _ in 0..50 {
+                let share = rng.random_range(0.0..1.0);
+                let gone: Vec<usize> = (0..n).filter(|_| rng.random_bool(share)).collect();
+                let mut v: Vec<usize> = (0..n).map(|i| 10 * i).collect();
+                let filtered: Vec<usize> = (0..n).filter(|i| !gone.contains(i)).map(|i| 10 * i).collect();
+                drop_at(&mut v, &gone);
+                assert_eq!(v, filtered, "n {n}, gone {gone:?}");
+                let mut found = Vec::new();
+                positions_gone(&filtered, 3, |&x| x % 20 == 0, &mut found);
+                let expected: Vec<usize> = (0..filtered.len())
+                    .filter(|&k| filtered[k] % 20 == 0)
+                    .map(|k| k + 3)
+                    .collect();
+                assert_eq!(found, expected);
+            }
+        }
     }
 }

@@ -23,8 +23,9 @@
 
 use super::neighbour::NeighbourList;
 use super::shares::{Disjoint, Shares};
+use super::Removal;
 use crate::math::Vec3;
-use crate::particles::{ParticleKind, Particles};
+use crate::particles::{drop_at, positions_gone, ParticleKind, Particles};
 use crate::physics::contact_law::{
     with_contact_law, ContactCoefficients, ContactHistory, ContactKinematics, ContactLaw,
 };
@@ -362,44 +363,39 @@ impl<K: Copy> SlotTable<K> {
         self.history.push(history);
     }
 
-    /// Keeps the slots whose bodies pass `keep`, in order, and renumbers them.
-    fn retain(&mut self, keep: impl Fn((u32, u32)) -> bool, renumber: impl Fn((u32, u32)) -> (u32, u32)) {
-        let mut kept = 0;
-        let per_class = self.per_class();
-        for k in 0..self.len() {
-            if keep(self.body[k]) {
-                self.body[kept] = renumber(self.body[k]);
-                self.key[kept] = self.key[k];
-                self.touching[kept] = self.touching[k];
-                let frictionless = self.is_frictionless(k);
-                if per_class {
-                    self.class_pair[kept] = self.class_pair[k];
-                } else {
-                    self.frictionless[kept] = frictionless;
-                    self.normal[kept] = self.normal[k];
-                }
-                // A frictionless slot's coefficients and history are never read (as in
-                // the merge): moving them would be most of the bytes moved.
-                if !frictionless {
-                    if !per_class {
-                        self.coefficients[kept] = self.coefficients[k];
-                    }
-                    self.history[kept] = self.history[k];
-                }
-                kept += 1;
-            }
-        }
-        self.body.truncate(kept);
-        self.key.truncate(kept);
-        self.touching.truncate(kept);
-        if per_class {
-            self.class_pair.truncate(kept);
+    /// Drops the slots from `from` on whose bodies `is_gone` names, keeping the
+    /// order, and renumbers the bodies from `from` on (the slots before it keep
+    /// theirs). `gone` is a workspace.
+    fn remove(
+        &mut self,
+        from: usize,
+        is_gone: impl Fn(&(u32, u32)) -> bool,
+        renumber: impl Fn((u32, u32)) -> (u32, u32),
+        gone: &mut Vec<usize>,
+    ) {
+        gone.clear();
+        positions_gone(&self.body[from..], from, is_gone, gone);
+        drop_at(&mut self.body, gone);
+        drop_at(&mut self.key, gone);
+        drop_at(&mut self.touching, gone);
+        if self.per_class() {
+            drop_at(&mut self.class_pair, gone);
         } else {
-            self.frictionless.truncate(kept);
-            self.normal.truncate(kept);
-            self.coefficients.truncate(kept);
+            drop_at(&mut self.frictionless, gone);
+            drop_at(&mut self.normal, gone);
+            drop_at(&mut self.coefficients, gone);
         }
-        self.history.truncate(kept);
+        // A frictionless slot's history is never read (as in the merge): when no slot
+        // can have friction, none is moved, most of the bytes a removal would move.
+        let any_friction = !self.per_class() || self.class_terms.iter().any(|t| !t.frictionless);
+        if any_friction {
+            drop_at(&mut self.history, gone);
+        } else {
+            self.history.truncate(self.body.len());
+        }
+        for body in &mut self.body[from..] {
+            *body = renumber(*body);
+        }
     }
 }
 
@@ -535,6 +531,8 @@ pub struct ContactSlots {
     owed: Vec<Vec<Owed>>,
     /// The wall candidates as slot bodies (workspace of `rebuild`).
     wall_bodies_scratch: Vec<(u32, u32)>,
+    /// The positions of the slots a removal drops from one table (its workspace).
+    gone_slots: Vec<usize>,
 }
 
 /// Contact history restored from a checkpoint, or kept across a change of the
@@ -962,21 +960,32 @@ impl ContactSlots {
 
     /// Drops the slots of removed particles and renumbers the rest (see
     /// `NeighbourList::remove`); history stays with its slot.
-    pub fn remove(&mut self, keep: &[bool], new_index: &[u32]) {
+    pub fn remove(&mut self, removal: &Removal) {
         debug_assert!(
             self.pending.is_none(),
             "lists removed from before the slots were made"
         );
-        let (kept, renumbered) = (|i: u32| keep[i as usize], |i: u32| new_index[i as usize]);
-        self.pairs.retain(
-            |(i, j)| kept(i) && kept(j),
-            |(i, j)| (renumbered(i), renumbered(j)),
+        let (first, gone) = (removal.first(), &mut self.gone_slots);
+        // Pairs sorted by j, walls by particle: the slots below the first removed
+        // index stay as they are.
+        let from = self.pairs.body.partition_point(|&(_, j)| j < first);
+        self.pairs.remove(
+            from,
+            |&(i, j)| !removal.kept(i) || !removal.kept(j),
+            |(i, j)| (removal.renumbered(i), removal.renumbered(j)),
+            gone,
         );
-        self.walls.retain(|(i, _)| kept(i), |(i, w)| (renumbered(i), w));
+        let from = self.walls.body.partition_point(|&(i, _)| i < first);
+        self.walls.remove(
+            from,
+            |&(i, _)| !removal.kept(i),
+            |(i, w)| (removal.renumbered(i), w),
+            gone,
+        );
         self.classes_cover = self
             .classes_cover
-            .filter(|&n| n == keep.len())
-            .map(|_| keep.iter().filter(|&&k| k).count());
+            .filter(|&n| n == removal.keep.len())
+            .map(|n| n - removal.gone.len());
     }
 
     /// The pair slots' bodies (i, j), sorted by j, from which the step's shares
@@ -1675,32 +1684,34 @@ mod tests {
         for _ in 0..3 {
             step(&mut slots, &p);
         }
-        let keep: Vec<bool> = (0..p.len()).map(|i| i < 200 || i % 7 != 3).collect();
-        let mut next = 0u32;
-        let new_index: Vec<u32> = keep
-            .iter()
-            .map(|&k| {
-                next += k as u32;
-                next - k as u32
-            })
-            .collect();
-        let gone: Vec<u64> = (0..p.len()).filter(|&i| !keep[i]).map(|i| p.id[i]).collect();
-        let before = slots.export();
-        p.retain_mask(&keep);
-        assert!(list.remove(&keep, &new_index));
-        slots.remove(&keep, &new_index);
-        let after = slots.export();
-        let expected: Vec<_> = before
-            .pairs
-            .iter()
-            .filter(|(ids, _)| ids.iter().all(|id| !gone.contains(id)))
-            .copied()
-            .collect();
-        assert_eq!(after.pairs, expected, "the other pairs' history, in order");
-        assert!(after.pairs.iter().any(|(_, h)| *h != ContactHistory::default()));
-        let mut fresh = ContactSlots::from_history(after);
-        fresh.rebuild(&list, &p, &scene);
-        assert_eq!(step(&mut slots, &p), step(&mut fresh, &p), "the next step's bits");
+        let (mut new_index, mut gone_at) = (Vec::new(), Vec::new());
+        let n = p.len();
+        // Many at once, then one alone, then two side by side.
+        for keep in [
+            (0..n).map(|i| i < 200 || i % 7 != 3).collect::<Vec<bool>>(),
+            (0..n).map(|i| i != 250).collect(),
+            (0..n).map(|i| i != 230 && i != 231).collect(),
+        ] {
+            let keep = &keep[..p.len()];
+            let gone: Vec<u64> = (0..p.len()).filter(|&i| !keep[i]).map(|i| p.id[i]).collect();
+            let before = slots.export();
+            p.retain_mask(keep);
+            let removal = Removal::new(keep, &mut new_index, &mut gone_at);
+            assert!(list.remove(&removal));
+            slots.remove(&removal);
+            let after = slots.export();
+            let expected: Vec<_> = before
+                .pairs
+                .iter()
+                .filter(|(ids, _)| ids.iter().all(|id| !gone.contains(id)))
+                .copied()
+                .collect();
+            assert_eq!(after.pairs, expected, "the other pairs' history, in order");
+            assert!(after.pairs.iter().any(|(_, h)| *h != ContactHistory::default()));
+            let mut fresh = ContactSlots::from_history(after);
+            fresh.rebuild(&list, &p, &scene);
+            assert_eq!(step(&mut slots, &p), step(&mut fresh, &p), "the next step's bits");
+        }
     }
 
     /// Lists the candidates of the particle last pushed to `p` and gives them slots,
@@ -1886,9 +1897,10 @@ mod tests {
         assert!(slots.classes.is_none(), "the rebuild does not rescan");
         same_as_fresh(&mut slots, &list, &p);
         let keep: Vec<bool> = (0..p.len()).map(|i| i + 1 < p.len()).collect();
-        let new_index: Vec<u32> = (0..p.len() as u32).collect();
-        assert!(list.remove(&keep, &new_index));
-        slots.remove(&keep, &new_index);
+        let (mut new_index, mut gone_at) = (Vec::new(), Vec::new());
+        let removal = Removal::new(&keep, &mut new_index, &mut gone_at);
+        assert!(list.remove(&removal));
+        slots.remove(&removal);
         p.retain_mask(&keep);
         list.rebuild(&p, &scene.walls, scene.skin_m);
         slots.rebuild(&list, &p, &scene);

@@ -114,6 +114,52 @@ impl ForceBalance {
     }
 }
 
+/// The particles one removal drops, and where the others go.
+pub(crate) struct Removal<'a> {
+    /// Per particle before the removal: whether it stays.
+    keep: &'a [bool],
+    /// Per particle before the removal: its index after it (for those that stay).
+    new_index: &'a [u32],
+    /// The indices removed, ascending (at least one).
+    gone: &'a [usize],
+}
+
+impl<'a> Removal<'a> {
+    /// The removal of the particles with `keep[i] == false`, its numbering worked
+    /// out in the workspaces `new_index` and `gone`.
+    pub(crate) fn new(keep: &'a [bool], new_index: &'a mut Vec<u32>, gone: &'a mut Vec<usize>) -> Self {
+        let mut next = 0u32;
+        new_index.clear();
+        new_index.extend(keep.iter().map(|&k| {
+            let i = next;
+            next += k as u32;
+            i
+        }));
+        gone.clear();
+        crate::particles::positions_gone(keep, 0, |&k| !k, gone);
+        Removal {
+            keep,
+            new_index,
+            gone,
+        }
+    }
+
+    #[inline]
+    fn kept(&self, i: u32) -> bool {
+        self.keep[i as usize]
+    }
+
+    #[inline]
+    fn renumbered(&self, i: u32) -> u32 {
+        self.new_index[i as usize]
+    }
+
+    /// The lowest index removed: every index below it keeps its number.
+    fn first(&self) -> u32 {
+        self.gone.first().map_or(self.keep.len(), |&i| i) as u32
+    }
+}
+
 /// The engine: scene, persistent state and workspace.
 pub struct Engine {
     /// What is simulated.
@@ -127,8 +173,10 @@ pub struct Engine {
     slots: ContactSlots,
     shares: Shares,
     work: integrate::Workspace,
-    /// Index of each particle after a removal (workspace of `remove_particles`).
+    /// Index of each particle after a removal, and the indices removed (workspace
+    /// of `remove_particles`).
     new_index: Vec<u32>,
+    gone: Vec<usize>,
     /// The two largest squared displacements from the neighbour lists' reference
     /// positions, found by the last step's integration; `None` once the particles
     /// or the lists were changed outside a step (the check then measures them).
@@ -148,6 +196,7 @@ impl Engine {
             shares: Shares::default(),
             work: integrate::Workspace::default(),
             new_index: Vec::new(),
+            gone: Vec::new(),
             top_displacement_sq: None,
             timers: PhaseTimers::default(),
         }
@@ -292,16 +341,10 @@ impl Engine {
     /// and contact history of the others without a rebuild where possible.
     pub fn remove_particles(&mut self, keep: &[bool]) {
         self.top_displacement_sq = None;
-        let mut next = 0u32;
-        self.new_index.clear();
-        self.new_index.extend(keep.iter().map(|&k| {
-            let i = next;
-            next += k as u32;
-            i
-        }));
-        self.state.particles.retain_mask(keep);
-        if self.neighbours.remove(keep, &self.new_index) {
-            self.slots.remove(keep, &self.new_index);
+        let removal = Removal::new(keep, &mut self.new_index, &mut self.gone);
+        self.state.particles.drop_at(removal.gone);
+        if self.neighbours.remove(&removal) {
+            self.slots.remove(&removal);
         } else {
             self.particles_changed();
         }

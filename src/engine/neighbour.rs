@@ -25,8 +25,9 @@
 //! canonical. This is workspace: never checkpointed, rebuilt after a restore.
 
 use super::shares::MIN_CHUNK;
+use super::Removal;
 use crate::math::{Aabb, Vec3};
-use crate::particles::Particles;
+use crate::particles::{drop_at, positions_gone, Particles};
 use crate::scene::Wall;
 use rayon::prelude::*;
 
@@ -323,6 +324,8 @@ pub struct NeighbourList {
     merged_pairs: Vec<(u32, u32)>,
     new_wall_pairs: Vec<(u32, u16)>,
     merged_wall_pairs: Vec<(u32, u16)>,
+    /// Workspace of a removal: the positions of the entries dropped from one list.
+    gone_entries: Vec<usize>,
     /// How many times the lists were built.
     pub builds: u64,
     /// How many times a few particles were re-listed instead.
@@ -615,43 +618,54 @@ impl NeighbourList {
         true
     }
 
-    /// Drops the particles with `keep[i] == false` from the lists without a rebuild
-    /// (the order of what remains is unchanged, so the lists stay canonical).
-    /// `new_index[i]` is particle i's index after the removal. Returns false
+    /// Drops the removed particles from the lists without a rebuild (the order of
+    /// what remains is unchanged, so the lists stay canonical). Returns false
     /// (nothing done) when the lists are stale or a fixed particle would change
     /// index (its static grid would then be stale).
-    pub fn remove(&mut self, keep: &[bool], new_index: &[u32]) -> bool {
-        if self.builds == 0 || self.reference_positions_m.len() != keep.len() {
+    pub fn remove(&mut self, removal: &Removal) -> bool {
+        if self.builds == 0 || self.reference_positions_m.len() != removal.keep.len() {
             return false;
         }
-        let first_removed = keep.iter().position(|k| !k).unwrap_or(keep.len());
-        if self.fixed.iter().any(|&i| i as usize >= first_removed) {
+        let first = removal.first();
+        if self.fixed.iter().any(|&i| i >= first) {
             return false;
         }
-        let kept = |i: u32| keep[i as usize];
-        self.pairs.retain(|&(i, j)| kept(i) && kept(j));
-        for pair in &mut self.pairs {
-            *pair = (new_index[pair.0 as usize], new_index[pair.1 as usize]);
+        let gone = &mut self.gone_entries;
+        // Every list is sorted by its highest particle index (pairs by (j, i)): the
+        // entries below the first removed index keep their places and numbers.
+        let from = self.pairs.partition_point(|&(_, j)| j < first);
+        gone.clear();
+        positions_gone(
+            &self.pairs[from..],
+            from,
+            |&(i, j)| !removal.kept(i) || !removal.kept(j),
+            gone,
+        );
+        drop_at(&mut self.pairs, gone);
+        for pair in &mut self.pairs[from..] {
+            *pair = (removal.renumbered(pair.0), removal.renumbered(pair.1));
         }
-        self.wall_pairs.retain(|&(i, _)| kept(i));
-        for pair in &mut self.wall_pairs {
-            pair.0 = new_index[pair.0 as usize];
+        let from = self.wall_pairs.partition_point(|&(i, _)| i < first);
+        gone.clear();
+        positions_gone(&self.wall_pairs[from..], from, |&(i, _)| !removal.kept(i), gone);
+        drop_at(&mut self.wall_pairs, gone);
+        for pair in &mut self.wall_pairs[from..] {
+            pair.0 = removal.renumbered(pair.0);
         }
-        self.moving.retain(|&i| kept(i));
-        for i in &mut self.moving {
-            *i = new_index[*i as usize];
+        let from = self.moving.partition_point(|&i| i < first);
+        gone.clear();
+        positions_gone(&self.moving[from..], from, |&i| !removal.kept(i), gone);
+        drop_at(&mut self.moving, gone);
+        for i in &mut self.moving[from..] {
+            *i = removal.renumbered(*i);
         }
-        self.moving_grid.remove(keep, new_index);
-        self.loose.retain(|&i| kept(i));
+        self.moving_grid.remove(removal.keep, removal.new_index);
+        self.loose.retain(|&i| removal.kept(i));
         for i in &mut self.loose {
-            *i = new_index[*i as usize];
+            *i = removal.renumbered(*i);
         }
-        let mut k = keep.iter();
-        self.loose_mark
-            .retain(|_| *k.next().expect("one flag per particle"));
-        let mut k = keep.iter();
-        self.reference_positions_m
-            .retain(|_| *k.next().expect("one flag per particle"));
+        drop_at(&mut self.loose_mark, removal.gone);
+        drop_at(&mut self.reference_positions_m, removal.gone);
         true
     }
 
@@ -929,23 +943,29 @@ mod tests {
         let mut p = scene(1300, |id| id < 300, |id, _| if id < 300 { 0.01 } else { 0.001 });
         let mut list = NeighbourList::default();
         list.rebuild(&p, &[], 0.0004);
-        let keep: Vec<bool> = (0..p.len()).map(|i| i < 300 || i % 7 != 0).collect();
-        let mut next = 0;
-        let new_index: Vec<u32> = keep
-            .iter()
-            .map(|&k| {
-                let i = next;
-                next += k as u32;
-                i
-            })
-            .collect();
-        assert!(list.remove(&keep, &new_index));
-        p.retain_mask(&keep);
-        assert_eq!(list.pairs, brute(&p, 0.0004));
-        assert_eq!(list.refresh(&p, &[], 0.0004, None), Refresh::Kept);
+        let (mut new_index, mut gone) = (Vec::new(), Vec::new());
+        // Many at once, then one alone, then two: those that are the higher index j of
+        // a listed pair (i, j), whose pairs come after every unchanged one.
+        for round in 0..3 {
+            let listed_j = |at: usize| list.pairs[at * list.pairs.len() / 3].1 as usize;
+            let (a, b) = (listed_j(1), listed_j(2));
+            let keep: Vec<bool> = (0..p.len())
+                .map(|i| match round {
+                    0 => i < 300 || i % 7 != 0,
+                    1 => i != a,
+                    _ => i != a && i != b,
+                })
+                .collect();
+            let keep = &keep[..];
+            assert!(list.remove(&Removal::new(keep, &mut new_index, &mut gone)));
+            p.retain_mask(keep);
+            assert_eq!(list.pairs, brute(&p, 0.0004));
+            assert_eq!(list.reference_positions(), &p.position_m[..]);
+            assert_eq!(list.refresh(&p, &[], 0.0004, None), Refresh::Kept);
+        }
         // Removing a fixed particle would stale the static grid: refused.
         let keep: Vec<bool> = (0..p.len()).map(|i| i != 5).collect();
-        assert!(!list.remove(&keep, &new_index[..p.len()]));
+        assert!(!list.remove(&Removal::new(&keep, &mut new_index, &mut gone)));
     }
 
     #[test]
@@ -1171,8 +1191,8 @@ mod tests {
             if step % 7 == 0 {
                 let gone = 200 + (step * 13) % (p.len() - 200);
                 let keep: Vec<bool> = (0..p.len()).map(|i| i != gone).collect();
-                let new_index: Vec<u32> = (0..p.len()).map(|i| (i - (i > gone) as usize) as u32).collect();
-                if list.remove(&keep, &new_index) {
+                let (mut new_index, mut gone_at) = (Vec::new(), Vec::new());
+                if list.remove(&Removal::new(&keep, &mut new_index, &mut gone_at)) {
                     removed += 1;
                 }
                 p.retain_mask(&keep);
