@@ -310,9 +310,24 @@ impl Run {
             let x = p.position_m[i];
             p.kind[i] == ParticleKind::Bubble && (x.z + p.radius_m[i] >= surface_z || !interior.contains(x))
         };
-        // Bubbles follow the fixed soil: only they are scanned.
+        // Bubbles follow the fixed soil: only they are scanned, first by position alone
+        // (a pass without branches, kinds or early exit, which the compiler streams
+        // through: most steps vent nothing).
         let fixed = p.fixed_prefix_len();
-        if !(fixed..p.len()).any(leaving) {
+        let (lo, hi) = (interior.min_m, interior.max_m);
+        let outside = p.position_m[fixed..]
+            .iter()
+            .zip(&p.radius_m[fixed..])
+            .fold(false, |any, (x, r)| {
+                any | (x.z + r >= surface_z)
+                    | (x.x < lo.x)
+                    | (x.x > hi.x)
+                    | (x.y < lo.y)
+                    | (x.y > hi.y)
+                    | (x.z < lo.z)
+                    | (x.z > hi.z)
+            });
+        if !outside || !(fixed..p.len()).any(leaving) {
             return;
         }
         let keep = &mut self.scratch.keep;
