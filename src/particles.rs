@@ -198,9 +198,9 @@ mod tests {
                 drop_at(&mut v, &gone);
                 assert_eq!(v, filtered, "n {n}, gone {gone:?}");
                 let mut found = Vec::new();
-                positions_gone(&filtered, 3, |&x| x % 20 == 0, &mut found);
+                positions_gone(&filtered, 3, |&x| x.is_multiple_of(20), &mut found);
                 let expected: Vec<usize> = (0..filtered.len())
-                    .filter(|&k| filtered[k] % 20 == 0)
+                    .filter(|&k| filtered[k].is_multiple_of(20))
                     .map(|k| k + 3)
                     .collect();
                 assert_eq!(found, expected);
