@@ -131,8 +131,8 @@ impl Particles {
 
 /// Drops the entries at the ascending positions `gone` from `v`, keeping the order of
 /// the others. Each run between two dropped entries moves down in one copy: venting
-/// takes a bubble or two out of arrays of 10^5 particles or 10^6 contacts, where an
-/// element-by-element pass would cost more than the rest of a step's bookkeeping.
+/// takes a bubble or two at a time out of arrays of 10^5 particles and 10^6 contacts,
+/// where a pass element by element walks everything behind the first.
 pub fn drop_at<T: Copy>(v: &mut Vec<T>, gone: &[usize]) {
     let Some(&first) = gone.first() else {
         return;

@@ -120,7 +120,7 @@ pub(crate) struct Removal<'a> {
     keep: &'a [bool],
     /// Per particle before the removal: its index after it (for those that stay).
     new_index: &'a [u32],
-    /// The indices removed, ascending (at least one).
+    /// The indices removed, ascending.
     gone: &'a [usize],
 }
 
