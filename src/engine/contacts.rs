@@ -25,7 +25,7 @@ use super::neighbour::NeighbourList;
 use super::shares::{Disjoint, Shares};
 use super::Removal;
 use crate::math::Vec3;
-use crate::particles::{drop_at, positions_gone, ParticleKind, Particles};
+use crate::particles::{drop_at, ParticleKind, Particles};
 use crate::physics::contact_law::{
     with_contact_law, ContactCoefficients, ContactHistory, ContactKinematics, ContactLaw,
 };
@@ -363,19 +363,18 @@ impl<K: Copy> SlotTable<K> {
         self.history.push(history);
     }
 
-    /// Drops the slots from `from` on whose bodies `is_gone` names, keeping the
-    /// order, and renumbers the bodies from `from` on (the slots before it keep
-    /// theirs). `gone` is a workspace.
+    /// Drops the slots whose bodies name a removed particle (`is_gone`) and renumbers
+    /// the others (`renumber`); the table is sorted by each body's highest particle
+    /// index (`highest`), see [`Removal::drop_sorted`]. `gone` is a workspace.
     fn remove(
         &mut self,
-        from: usize,
+        removal: &Removal,
+        highest: impl Fn(&(u32, u32)) -> u32,
         is_gone: impl Fn(&(u32, u32)) -> bool,
-        renumber: impl Fn((u32, u32)) -> (u32, u32),
+        renumber: impl Fn(&mut (u32, u32)),
         gone: &mut Vec<usize>,
     ) {
-        gone.clear();
-        positions_gone(&self.body[from..], from, is_gone, gone);
-        drop_at(&mut self.body, gone);
+        removal.drop_sorted(&mut self.body, highest, is_gone, renumber, gone);
         drop_at(&mut self.key, gone);
         drop_at(&mut self.touching, gone);
         if self.per_class() {
@@ -392,9 +391,6 @@ impl<K: Copy> SlotTable<K> {
             drop_at(&mut self.history, gone);
         } else {
             self.history.truncate(self.body.len());
-        }
-        for body in &mut self.body[from..] {
-            *body = renumber(*body);
         }
     }
 }
@@ -965,21 +961,20 @@ impl ContactSlots {
             self.pending.is_none(),
             "lists removed from before the slots were made"
         );
-        let (first, gone) = (removal.first(), &mut self.gone_slots);
-        // Pairs sorted by j, walls by particle: the slots below the first removed
-        // index stay as they are.
-        let from = self.pairs.body.partition_point(|&(_, j)| j < first);
+        // Pairs sorted by j, walls by particle.
+        let gone = &mut self.gone_slots;
         self.pairs.remove(
-            from,
+            removal,
+            |&(_, j)| j,
             |&(i, j)| !removal.kept(i) || !removal.kept(j),
-            |(i, j)| (removal.renumbered(i), removal.renumbered(j)),
+            |(i, j)| (*i, *j) = (removal.renumbered(*i), removal.renumbered(*j)),
             gone,
         );
-        let from = self.walls.body.partition_point(|&(i, _)| i < first);
         self.walls.remove(
-            from,
+            removal,
+            |&(i, _)| i,
             |&(i, _)| !removal.kept(i),
-            |(i, w)| (removal.renumbered(i), w),
+            |(i, _)| *i = removal.renumbered(*i),
             gone,
         );
         self.classes_cover = self

@@ -158,6 +158,27 @@ impl<'a> Removal<'a> {
     fn first(&self) -> u32 {
         self.gone.first().map_or(self.keep.len(), |&i| i) as u32
     }
+
+    /// Drops from `v`, sorted by each entry's highest particle index (`highest`), the
+    /// entries that name a removed particle (`is_gone`), and renumbers the others
+    /// (`renumber`). The entries whose highest index is below the first removed one
+    /// keep their places and numbers and are not visited. The positions dropped (in
+    /// `v` as it was) are left in `gone`, for arrays kept beside `v`.
+    fn drop_sorted<T: Copy>(
+        &self,
+        v: &mut Vec<T>,
+        highest: impl Fn(&T) -> u32,
+        is_gone: impl Fn(&T) -> bool,
+        renumber: impl Fn(&mut T),
+        gone: &mut Vec<usize>,
+    ) {
+        let first = self.first();
+        let from = v.partition_point(|e| highest(e) < first);
+        gone.clear();
+        crate::particles::positions_gone(&v[from..], from, is_gone, gone);
+        crate::particles::drop_at(v, gone);
+        v[from..].iter_mut().for_each(renumber);
+    }
 }
 
 /// The engine: scene, persistent state and workspace.

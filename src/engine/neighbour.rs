@@ -27,7 +27,7 @@
 use super::shares::MIN_CHUNK;
 use super::Removal;
 use crate::math::{Aabb, Vec3};
-use crate::particles::{drop_at, positions_gone, Particles};
+use crate::particles::{drop_at, Particles};
 use crate::scene::Wall;
 use rayon::prelude::*;
 
@@ -626,39 +626,32 @@ impl NeighbourList {
         if self.builds == 0 || self.reference_positions_m.len() != removal.keep.len() {
             return false;
         }
-        let first = removal.first();
-        if self.fixed.iter().any(|&i| i >= first) {
+        if self.fixed.iter().any(|&i| i >= removal.first()) {
             return false;
         }
+        // Every list is sorted by its highest particle index (pairs by (j, i)).
         let gone = &mut self.gone_entries;
-        // Every list is sorted by its highest particle index (pairs by (j, i)): the
-        // entries below the first removed index keep their places and numbers.
-        let from = self.pairs.partition_point(|&(_, j)| j < first);
-        gone.clear();
-        positions_gone(
-            &self.pairs[from..],
-            from,
+        removal.drop_sorted(
+            &mut self.pairs,
+            |&(_, j)| j,
             |&(i, j)| !removal.kept(i) || !removal.kept(j),
+            |pair| *pair = (removal.renumbered(pair.0), removal.renumbered(pair.1)),
             gone,
         );
-        drop_at(&mut self.pairs, gone);
-        for pair in &mut self.pairs[from..] {
-            *pair = (removal.renumbered(pair.0), removal.renumbered(pair.1));
-        }
-        let from = self.wall_pairs.partition_point(|&(i, _)| i < first);
-        gone.clear();
-        positions_gone(&self.wall_pairs[from..], from, |&(i, _)| !removal.kept(i), gone);
-        drop_at(&mut self.wall_pairs, gone);
-        for pair in &mut self.wall_pairs[from..] {
-            pair.0 = removal.renumbered(pair.0);
-        }
-        let from = self.moving.partition_point(|&i| i < first);
-        gone.clear();
-        positions_gone(&self.moving[from..], from, |&i| !removal.kept(i), gone);
-        drop_at(&mut self.moving, gone);
-        for i in &mut self.moving[from..] {
-            *i = removal.renumbered(*i);
-        }
+        removal.drop_sorted(
+            &mut self.wall_pairs,
+            |&(i, _)| i,
+            |&(i, _)| !removal.kept(i),
+            |pair| pair.0 = removal.renumbered(pair.0),
+            gone,
+        );
+        removal.drop_sorted(
+            &mut self.moving,
+            |&i| i,
+            |&i| !removal.kept(i),
+            |i| *i = removal.renumbered(*i),
+            gone,
+        );
         self.moving_grid.remove(removal.keep, removal.new_index);
         self.loose.retain(|&i| removal.kept(i));
         for i in &mut self.loose {
