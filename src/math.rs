@@ -154,9 +154,11 @@ impl Aabb {
         d.x * d.y * d.z
     }
 
-    /// True when `p` is inside or on the boundary.
+    /// True when `p` is inside or on the boundary. Without branches (`&`): scans
+    /// over every bubble call it.
     pub fn contains(&self, p: Vec3) -> bool {
-        (0..3).all(|k| self.min_m.axis(k) <= p.axis(k) && p.axis(k) <= self.max_m.axis(k))
+        let (lo, hi) = (self.min_m, self.max_m);
+        (lo.x <= p.x) & (p.x <= hi.x) & (lo.y <= p.y) & (p.y <= hi.y) & (lo.z <= p.z) & (p.z <= hi.z)
     }
 
     /// Volume shared with `other`, m³.

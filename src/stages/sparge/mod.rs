@@ -306,27 +306,18 @@ impl Run {
         let p = &engine.state.particles;
         let t = engine.state.time_s;
         let (surface_z, interior) = (self.surface_z_m, &self.interior);
-        let leaving = |i: usize| {
-            let x = p.position_m[i];
-            p.kind[i] == ParticleKind::Bubble && (x.z + p.radius_m[i] >= surface_z || !interior.contains(x))
-        };
+        // At the surface or out of the box, whatever the kind: the comparisons without
+        // branches (`|`), so that the first pass below streams.
+        let at_boundary = |x: Vec3, r: f64| (x.z + r >= surface_z) | !interior.contains(x);
+        let leaving =
+            |i: usize| p.kind[i] == ParticleKind::Bubble && at_boundary(p.position_m[i], p.radius_m[i]);
         // Bubbles follow the fixed soil: only they are scanned, first by position alone
-        // (a pass without branches, kinds or early exit, which the compiler streams
-        // through: most steps vent nothing).
+        // (one pass without kinds or early exit: most steps vent nothing).
         let fixed = p.fixed_prefix_len();
-        let (lo, hi) = (interior.min_m, interior.max_m);
         let outside = p.position_m[fixed..]
             .iter()
             .zip(&p.radius_m[fixed..])
-            .fold(false, |any, (x, r)| {
-                any | (x.z + r >= surface_z)
-                    | (x.x < lo.x)
-                    | (x.x > hi.x)
-                    | (x.y < lo.y)
-                    | (x.y > hi.y)
-                    | (x.z < lo.z)
-                    | (x.z > hi.z)
-            });
+            .fold(false, |any, (&x, &r)| any | at_boundary(x, r));
         if !outside || !(fixed..p.len()).any(leaving) {
             return;
         }
