@@ -157,6 +157,32 @@ fn a_study_runs_shares_samples_skips_what_is_done_and_collects() {
             "{figure}"
         );
     }
+
+    // What each case cost: its checkpoints' wall time, steps and threads.
+    let cost = std::fs::read_to_string(dir.join("out/demo-study/collect/cost.csv")).unwrap();
+    let lines: Vec<&str> = cost.lines().collect();
+    assert_eq!(lines.len(), 5, "{cost}");
+    let header: Vec<&str> = lines[0].split(',').collect();
+    for line in &lines[1..] {
+        let row: Vec<&str> = line.split(',').collect();
+        let cell = |c: &str| {
+            row[header
+                .iter()
+                .position(|h| *h == c)
+                .unwrap_or_else(|| panic!("{c} in {cost}"))]
+        };
+        let sparged = read(&dir.join("out/demo-study").join(cell("case")).join("sparge.h5"));
+        let pv = &sparged.provenance;
+        assert_eq!(cell("sparge_steps"), sparged.state.step.to_string(), "{cost}");
+        assert_eq!(cell("sparge_threads"), pv.threads.unwrap().to_string(), "{cost}");
+        let wall_s: f64 = cell("sparge_wall_s").parse().unwrap();
+        assert!(
+            wall_s > 0.0 && (wall_s - pv.wall_time_s.unwrap()).abs() <= 1e-6 * wall_s,
+            "{cost}"
+        );
+        let sample_wall_s: f64 = cell("sample_wall_s").parse().unwrap();
+        assert!(sample_wall_s > 0.0, "{cost}");
+    }
 }
 
 /// `--task N` runs case N alone; two tasks that need the same missing sample,

@@ -61,11 +61,12 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
             let s = study::load_study(&a.study)?;
             let c = study::collect::collect(&s)?;
             println!(
-                "{} cases: {} with a settled sample, {} with an analysed sparge result; table {}",
+                "{} cases: {} with a settled sample, {} with an analysed sparge result; table {}, wall time per case {}",
                 s.cases.len(),
                 c.measured,
                 c.analysed,
-                c.table.display()
+                c.table.display(),
+                c.cost_table.display()
             );
             Ok(())
         }

@@ -9,6 +9,13 @@
 //! `collect/study_*.png`). A case without an output
 //! leaves its columns empty. To add a column: a name in [`SAMPLE_COLUMNS`],
 //! [`SPARGE_COLUMNS`] or [`ANALYSIS_COLUMNS`].
+//!
+//! What each case cost is a table of its own, `collect/cost.csv` ([`COST_COLUMNS`]):
+//! the wall time its checkpoints record (the invocations that made each file's
+//! state, resumes summed; a shared sample's in every case that uses it), the
+//! simulated time and steps sparged, and the threads and host of the sparge's
+//! latest invocation. Apart because it is not a result: `study.csv` is the same,
+//! byte for byte, however the study was run.
 
 use super::file::Study;
 use super::run::{case_state, stage_outputs};
@@ -42,6 +49,17 @@ pub const SPARGE_COLUMNS: &[&str] = &[
     "removed_soil",
 ];
 
+/// What a case cost, from its checkpoints: pack and settle wall time of its sample,
+/// the sparge's wall time, simulated time and steps, its latest threads and host.
+pub const COST_COLUMNS: &[&str] = &[
+    "sample_wall_s",
+    "sparge_wall_s",
+    "sparge_time_s",
+    "sparge_steps",
+    "sparge_threads",
+    "sparge_host",
+];
+
 /// Quantities of `analyze`'s summary (docs/ANALYZE.md), by their summary names.
 pub const ANALYSIS_COLUMNS: &[&str] = &[
     "alpha_deg",
@@ -62,6 +80,8 @@ pub const ANALYSIS_COLUMNS: &[&str] = &[
 pub struct Collected {
     /// The table.
     pub table: PathBuf,
+    /// The cost table (wall time per case).
+    pub cost_table: PathBuf,
     /// Cases with a row of measurements (a settled sample at least).
     pub measured: usize,
     /// Cases with an analysed sparge result (in the figures).
@@ -86,6 +106,12 @@ pub fn collect(study: &Study) -> anyhow::Result<Collected> {
         }
     }
     let mut lines = vec![header.iter().map(|h| csv_field(h)).collect::<Vec<_>>().join(",")];
+    let cost_header: Vec<&str> = ["task", "case", "state"]
+        .iter()
+        .chain(COST_COLUMNS)
+        .copied()
+        .collect();
+    let mut cost_lines = vec![cost_header.join(",")];
     let (mut measured, mut entries, mut points) = (0, Vec::new(), Vec::new());
     for case in &study.cases {
         let mut cells = Cells::new();
@@ -97,15 +123,41 @@ pub fn collect(study: &Study) -> anyhow::Result<Collected> {
         }
         let outputs = stage_outputs(study, case);
         let output = |stage: StageName| outputs.iter().find(|(s, _)| *s == stage).map(|(_, p)| p.clone());
+        let mut cost = Cells::new();
         let mut porosity = None;
         if let Some(settled) = output(StageName::Settle).filter(|p| p.exists()) {
-            let c = read_measurements(&settled)?;
-            porosity = c.get("porosity").copied();
-            put_numbers(&mut cells, &c, SAMPLE_COLUMNS);
+            let c = read_checkpoint(&settled)?;
+            porosity = c.measurements.get("porosity").copied();
+            put_numbers(&mut cells, &c.measurements, SAMPLE_COLUMNS);
+            let packed = match output(StageName::Pack).filter(|p| p.exists()) {
+                Some(p) => Some(read_checkpoint(&p)?),
+                None => None,
+            };
+            let walls: Vec<f64> = [Some(&c), packed.as_ref()]
+                .iter()
+                .flatten()
+                .filter_map(|c| c.provenance.wall_time_s)
+                .collect();
+            if !walls.is_empty() {
+                cost.insert("sample_wall_s".into(), fmt_num(walls.iter().sum()));
+            }
             measured += 1;
         }
         if let Some(sparged) = output(StageName::Sparge).filter(|p| p.exists()) {
-            put_numbers(&mut cells, &read_measurements(&sparged)?, SPARGE_COLUMNS);
+            let c = read_checkpoint(&sparged)?;
+            put_numbers(&mut cells, &c.measurements, SPARGE_COLUMNS);
+            let pv = &c.provenance;
+            for (column, value) in [
+                ("sparge_wall_s", pv.wall_time_s.map(fmt_num)),
+                ("sparge_time_s", Some(fmt_num(c.state.time_s))),
+                ("sparge_steps", Some(c.state.step.to_string())),
+                ("sparge_threads", pv.threads.map(|t| t.to_string())),
+                ("sparge_host", pv.host.clone()),
+            ] {
+                if let Some(value) = value {
+                    cost.insert(column.into(), value);
+                }
+            }
             let r = SpargeResult::open(&sparged)?;
             let analysis = analyze(&r, &AnalyzeOptions::default());
             for row in summary_rows(&analysis) {
@@ -154,9 +206,18 @@ pub fn collect(study: &Study) -> anyhow::Result<Collected> {
                 .collect::<Vec<_>>()
                 .join(","),
         );
+        cost_lines.push(
+            cost_header
+                .iter()
+                .map(|&h| csv_field(cost.get(h).or_else(|| cells.get(h)).map_or("", String::as_str)))
+                .collect::<Vec<_>>()
+                .join(","),
+        );
     }
     let table = out.join("study.csv");
     super::sample::write_atomically(&table, &(lines.join("\n") + "\n"))?;
+    let cost_table = out.join("cost.csv");
+    super::sample::write_atomically(&cost_table, &(cost_lines.join("\n") + "\n"))?;
     let analysed = entries.len();
     if !entries.is_empty() {
         write_sweep(&entries, Some("porosity"), &out, false, &FigureStyle::default())?;
@@ -166,15 +227,14 @@ pub fn collect(study: &Study) -> anyhow::Result<Collected> {
     }
     Ok(Collected {
         table,
+        cost_table,
         measured,
         analysed,
     })
 }
 
-fn read_measurements(path: &Path) -> anyhow::Result<BTreeMap<String, f64>> {
-    Ok(checkpoint::read(path)
-        .with_context(|| format!("reading {}", path.display()))?
-        .measurements)
+fn read_checkpoint(path: &Path) -> anyhow::Result<checkpoint::Checkpoint> {
+    checkpoint::read(path).with_context(|| format!("reading {}", path.display()))
 }
 
 fn put_numbers(cells: &mut Cells, m: &BTreeMap<String, f64>, names: &[&str]) {
