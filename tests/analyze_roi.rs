@@ -73,6 +73,16 @@ fn uniform_exits_are_rejected() {
     assert!(n.ad.unwrap().2 < 1e-3, "AD p = {:?}", n.ad);
 }
 
+/// The source's count: 100,000 uniform exits are far from normal (A*² about 1,100,
+/// where the p-value's approximation had climbed back to 1).
+#[test]
+fn a_hundred_thousand_uniform_exits_are_rejected() {
+    let s = exits(100_000, |r| (r.random::<f64>() - 0.5) * 0.5);
+    let a = analyze_synthetic(&s, &whole_run());
+    let (_, a2s, p) = a.roi.normal.as_ref().unwrap().ad.unwrap();
+    assert!(a2s > 307.0 && p < 1e-100, "A*² = {a2s}, AD p = {p}");
+}
+
 #[test]
 fn histogram_counts_sum_to_the_vented_count() {
     let s = exits(1234, |r| 0.03 * gauss(r));

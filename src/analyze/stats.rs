@@ -154,8 +154,20 @@ pub fn anderson_darling_normal(sample: &[f64]) -> Option<(f64, f64, f64)> {
     }
     let a2 = -nf - sum / nf;
     let a2s = a2 * (1.0 + 0.75 / nf + 2.25 / (nf * nf));
+    Some((a2, a2s, anderson_darling_p_value(a2s)))
+}
+
+/// The p-value of a modified Anderson–Darling statistic `A*²` for the composite
+/// normal case: D'Agostino & Stephens' approximation (1986, Table 4.9). Its branch
+/// for `A*² ≥ 0.6`, `exp(1.2937 − 5.709 A*² + 0.0186 A*⁴)`, is a parabola in the
+/// exponent that turns at `A*² = 5.709 / 0.0372 ≈ 153` (p ≈ 1e-190) and climbs back
+/// to 1 at about 307, which a far-from-normal sample of 1e5 exits reaches (a
+/// uniform one has `A*²` ≈ 1,100). p falls with `A*²`, so it is held at the turn.
+pub fn anderson_darling_p_value(a2s: f64) -> f64 {
+    const TURN: f64 = 5.709 / (2.0 * 0.0186);
     let p = if a2s >= 0.6 {
-        (1.2937 - 5.709 * a2s + 0.0186 * a2s * a2s).exp()
+        let x = a2s.min(TURN);
+        (1.2937 - 5.709 * x + 0.0186 * x * x).exp()
     } else if a2s >= 0.34 {
         (0.9177 - 4.279 * a2s - 1.38 * a2s * a2s).exp()
     } else if a2s >= 0.2 {
@@ -163,7 +175,7 @@ pub fn anderson_darling_normal(sample: &[f64]) -> Option<(f64, f64, f64)> {
     } else {
         1.0 - (-13.436 + 101.14 * a2s - 223.73 * a2s * a2s).exp()
     };
-    Some((a2, a2s, p.clamp(0.0, 1.0)))
+    p.clamp(0.0, 1.0)
 }
 
 /// Ordinary least-squares line `y = a + b x`; returns `(a, b)`, `None` for fewer than
@@ -213,6 +225,24 @@ mod tests {
         let n = 1_000_000;
         let d = 1.358 / (n as f64).sqrt();
         assert!((ks_p_value(d, n) - 0.05).abs() < 2e-3);
+    }
+
+    /// The table's points for `A*²` (D'Agostino & Stephens, Table 4.7, μ and σ
+    /// estimated: 10 %, 5 %, 2.5 %, 1 % at 0.631, 0.752, 0.873, 1.035), and p never
+    /// rising with the statistic, far out as well (it returned to 1 above A*² ≈ 307).
+    #[test]
+    fn anderson_darling_p_values_match_the_table_and_fall_with_the_statistic() {
+        for (a2s, p) in [(0.631, 0.10), (0.752, 0.05), (0.873, 0.025), (1.035, 0.01)] {
+            let got = anderson_darling_p_value(a2s);
+            assert!((got - p).abs() < 0.1 * p, "p({a2s}) = {got}, table {p}");
+        }
+        let mut last = 1.0;
+        for k in 0..=20_000 {
+            let p = anderson_darling_p_value(k as f64 * 0.1);
+            assert!(p <= last, "p rose to {p} at A*² = {}", k as f64 * 0.1);
+            last = p;
+        }
+        assert!(anderson_darling_p_value(1100.0) < 1e-100);
     }
 
     #[test]
