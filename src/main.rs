@@ -7,6 +7,12 @@ use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    // A closed pipe (`sparge-pipe study status | head -2`) ends the program as it ends
+    // any Unix tool, by the signal, not by a panic at the next print (Rust ignores it).
+    // SAFETY: at start, one thread; SIG_DFL is the default a process inherits.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let args = cli::Cli::parse();
     // A damaged file's crash inside libhdf5 becomes an error line (checkpoint/probe.rs).
     sparge_pipe::checkpoint::enable_crash_probe();

@@ -2,8 +2,8 @@
 //! built binary: no overwrite without `--force`, one-line configuration errors that
 //! name file, line and key and leave no output behind, a wall-time pause that
 //! resumes to the same bits, `run` skipping up-to-date stages and re-making only what
-//! a changed key touches, a SIGTERM that pauses a running stage, and the `inspect`
-//! summary with its provenance chain.
+//! a changed key touches, a SIGTERM that pauses a running stage, the `inspect`
+//! summary with its provenance chain, and a closed output pipe.
 //!
 //! References: issue 2 ("Configuration", "Checkpoints", `inspect`) and the module
 //! docs of `src/stages/pipeline.rs`. Tolerances: exact (file bytes, exit codes,
@@ -455,4 +455,29 @@ fn a_bad_share_size_in_the_environment_is_a_clear_error() {
             "{bad}: {stderr}"
         );
     }
+}
+
+/// Output into a pipe whose reader is gone (`sparge-pipe config defaults | head -1`)
+/// ends the program by SIGPIPE, quietly, as any Unix tool: no panic and backtrace.
+/// The reader is closed before the program starts, so its first print meets it.
+#[test]
+fn a_closed_output_pipe_ends_the_program_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    let (reader, writer) = std::io::pipe().expect("a pipe");
+    drop(reader);
+    let out = binary()
+        .args(["config", "defaults"])
+        .env("RUST_BACKTRACE", "0")
+        .stdout(writer)
+        .stderr(std::process::Stdio::piped())
+        .output()
+        .expect("run sparge-pipe");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        out.status.signal(),
+        Some(libc::SIGPIPE),
+        "{:?}: {stderr}",
+        out.status
+    );
+    assert!(stderr.is_empty(), "{stderr}");
 }
