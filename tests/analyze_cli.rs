@@ -89,3 +89,44 @@ fn sweep_key_missing_is_an_error_naming_file_and_key() {
         "{err}"
     );
 }
+
+/// An earlier analysis is a result: a second `analyze` into its directory fails,
+/// names `--force` and leaves the summary's bytes as they were; with `--force` it
+/// replaces them (here with another share, so the summary changes).
+#[test]
+fn an_earlier_analysis_is_replaced_only_with_force() {
+    let _guard = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let tmp = tempfile::tempdir().unwrap();
+    let result = tmp.path().join("r.h5");
+    plume(3, 0.1, "").write(&result);
+    let out = tmp.path().join("analysis");
+    let analyze = |extra: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_sparge-pipe"))
+            .arg("analyze")
+            .arg(&result)
+            .arg("-o")
+            .arg(&out)
+            .args(["--bootstrap", "20", "--no-svg"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let first = analyze(&[]);
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let summary = std::fs::read(out.join("summary.csv")).unwrap();
+    let again = analyze(&["--share", "0.8"]);
+    let err = String::from_utf8_lossy(&again.stderr);
+    assert!(!again.status.success() && err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read(out.join("summary.csv")).unwrap(), summary);
+    let forced = analyze(&["--share", "0.8", "--force"]);
+    assert!(
+        forced.status.success(),
+        "{}",
+        String::from_utf8_lossy(&forced.stderr)
+    );
+    assert_ne!(std::fs::read(out.join("summary.csv")).unwrap(), summary);
+}

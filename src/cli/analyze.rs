@@ -56,6 +56,9 @@ pub struct AnalyzeArgs {
     /// Do not write SVG copies of the figures.
     #[arg(long)]
     pub no_svg: bool,
+    /// Replace the outputs of an earlier analysis in OUTPUT_DIR.
+    #[arg(long)]
+    pub force: bool,
     /// Figure size in pixels, WIDTHxHEIGHT.
     #[arg(long, default_value = "900x600")]
     pub figure_size: String,
@@ -100,6 +103,7 @@ pub fn run(args: AnalyzeArgs) -> Result<()> {
             bail!("--beam-height-m {h}: expected a finite height >= 0 m");
         }
     }
+    refuse_earlier_analysis(&args)?;
     let figures = analyze::plot::FigureStyle {
         size_px: analyze::plot::FigureStyle::parse_size(&args.figure_size)?,
         dpi: args.dpi,
@@ -164,5 +168,25 @@ pub fn run(args: AnalyzeArgs) -> Result<()> {
     println!();
     print!("{}", sweep::terminal_table(&entries, args.sweep_key.as_deref()));
     println!("outputs in {}", args.out.display());
+    Ok(())
+}
+
+/// An earlier analysis in the output directory (its summary, HDF5 file or sweep
+/// table) is a result: replaced only with `--force`, as every stage's output is.
+fn refuse_earlier_analysis(args: &AnalyzeArgs) -> Result<()> {
+    if args.force {
+        return Ok(());
+    }
+    let earlier = ["summary.csv", "analysis.h5", "sweep.csv"]
+        .iter()
+        .map(|name| args.out.join(name))
+        .find(|path| path.exists());
+    if let Some(path) = earlier {
+        bail!(
+            "{} holds an earlier analysis ({} exists); pass --force to replace it, or another --output",
+            args.out.display(),
+            path.display()
+        );
+    }
     Ok(())
 }
