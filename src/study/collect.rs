@@ -105,13 +105,14 @@ pub fn collect(study: &Study) -> anyhow::Result<Collected> {
             header.push(format!("{c}_err"));
         }
     }
-    let mut lines = vec![header.iter().map(|h| csv_field(h)).collect::<Vec<_>>().join(",")];
+    let mut lines = vec![csv_line(&header, |h| h)];
+    // One row of cells per case for both tables: each writes only its own columns.
     let cost_header: Vec<&str> = ["task", "case", "state"]
         .iter()
         .chain(COST_COLUMNS)
         .copied()
         .collect();
-    let mut cost_lines = vec![cost_header.join(",")];
+    let mut cost_lines = vec![csv_line(&cost_header, |h| h)];
     let (mut measured, mut entries, mut points) = (0, Vec::new(), Vec::new());
     for case in &study.cases {
         let mut cells = Cells::new();
@@ -123,7 +124,6 @@ pub fn collect(study: &Study) -> anyhow::Result<Collected> {
         }
         let outputs = stage_outputs(study, case);
         let output = |stage: StageName| outputs.iter().find(|(s, _)| *s == stage).map(|(_, p)| p.clone());
-        let mut cost = Cells::new();
         let mut porosity = None;
         if let Some(settled) = output(StageName::Settle).filter(|p| p.exists()) {
             let c = read_checkpoint(&settled)?;
@@ -133,13 +133,13 @@ pub fn collect(study: &Study) -> anyhow::Result<Collected> {
                 Some(p) => Some(read_checkpoint(&p)?),
                 None => None,
             };
-            let walls: Vec<f64> = [Some(&c), packed.as_ref()]
-                .iter()
+            let sample_wall_s = [Some(&c), packed.as_ref()]
+                .into_iter()
                 .flatten()
                 .filter_map(|c| c.provenance.wall_time_s)
-                .collect();
-            if !walls.is_empty() {
-                cost.insert("sample_wall_s".into(), fmt_num(walls.iter().sum()));
+                .reduce(|a, b| a + b);
+            if let Some(wall_s) = sample_wall_s {
+                cells.insert("sample_wall_s".into(), fmt_num(wall_s));
             }
             measured += 1;
         }
@@ -155,7 +155,7 @@ pub fn collect(study: &Study) -> anyhow::Result<Collected> {
                 ("sparge_host", pv.host.clone()),
             ] {
                 if let Some(value) = value {
-                    cost.insert(column.into(), value);
+                    cells.insert(column.into(), value);
                 }
             }
             let r = SpargeResult::open(&sparged)?;
@@ -199,20 +199,9 @@ pub fn collect(study: &Study) -> anyhow::Result<Collected> {
                 analysis,
             });
         }
-        lines.push(
-            header
-                .iter()
-                .map(|h| csv_field(cells.get(h).map_or("", String::as_str)))
-                .collect::<Vec<_>>()
-                .join(","),
-        );
-        cost_lines.push(
-            cost_header
-                .iter()
-                .map(|&h| csv_field(cost.get(h).or_else(|| cells.get(h)).map_or("", String::as_str)))
-                .collect::<Vec<_>>()
-                .join(","),
-        );
+        let cell = |h: &str| cells.get(h).map_or("", String::as_str);
+        lines.push(csv_line(&header, cell));
+        cost_lines.push(csv_line(&cost_header, cell));
     }
     let table = out.join("study.csv");
     super::sample::write_atomically(&table, &(lines.join("\n") + "\n"))?;
@@ -231,6 +220,15 @@ pub fn collect(study: &Study) -> anyhow::Result<Collected> {
         measured,
         analysed,
     })
+}
+
+/// One CSV line: `field` of each column, quoted where needed.
+fn csv_line<'a, S: AsRef<str>>(columns: &'a [S], field: impl Fn(&'a str) -> &'a str) -> String {
+    columns
+        .iter()
+        .map(|c| csv_field(field(c.as_ref())))
+        .collect::<Vec<_>>()
+        .join(",")
 }
 
 fn read_checkpoint(path: &Path) -> anyhow::Result<checkpoint::Checkpoint> {
