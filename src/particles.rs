@@ -95,7 +95,8 @@ impl Particles {
     /// Keeps the particles for which `keep[i]` is true, preserving order.
     pub fn retain_mask(&mut self, keep: &[bool]) {
         assert_eq!(keep.len(), self.len());
-        let gone: Vec<usize> = (0..keep.len()).filter(|&i| !keep[i]).collect();
+        let mut gone = Vec::new();
+        positions_gone(keep, 0, |&k| !k, &mut gone);
         self.drop_at(&gone);
     }
     /// Drops the particles at the ascending indices `gone`, preserving the order of

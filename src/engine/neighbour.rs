@@ -626,7 +626,8 @@ impl NeighbourList {
         if self.builds == 0 || self.reference_positions_m.len() != removal.keep.len() {
             return false;
         }
-        if self.fixed.iter().any(|&i| i >= removal.first()) {
+        let first_removed = removal.first();
+        if self.fixed.iter().any(|&i| i >= first_removed) {
             return false;
         }
         // Every list is sorted by its highest particle index (pairs by (j, i)).
