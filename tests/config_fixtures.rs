@@ -59,7 +59,7 @@ fn pipelines_load_and_round_trip() {
             .file_stem()
             .is_some_and(|s| s.to_string_lossy().ends_with("-study"))
         {
-            let study = sparge_pipe::study::load_study(&path).unwrap_or_else(|e| panic!("{e}"));
+            let study = sparge_pipe::study::load_study(&path, &[]).unwrap_or_else(|e| panic!("{e}"));
             assert!(!study.cases.is_empty(), "{}", path.display());
             for case in &study.cases {
                 let back = load_str(&to_yaml(&case.config), "resolved", &[]).unwrap();
@@ -79,7 +79,7 @@ fn pipelines_load_and_round_trip() {
 fn the_shipped_studies_are_the_documented_ones() {
     use sparge_pipe::config::{PackAmount, StageName};
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let s = sparge_pipe::study::load_study(&root.join("pipelines/porosity-study.yaml")).unwrap();
+    let s = sparge_pipe::study::load_study(&root.join("pipelines/porosity-study.yaml"), &[]).unwrap();
     let rows: Vec<(&str, PackAmount)> = s
         .cases
         .iter()
@@ -110,7 +110,7 @@ fn the_shipped_studies_are_the_documented_ones() {
             ]
         );
     }
-    let n = sparge_pipe::study::load_study(&root.join("pipelines/nozzle-study.yaml")).unwrap();
+    let n = sparge_pipe::study::load_study(&root.join("pipelines/nozzle-study.yaml"), &[]).unwrap();
     let keys: std::collections::BTreeSet<String> = n
         .cases
         .iter()

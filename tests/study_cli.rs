@@ -185,6 +185,97 @@ fn a_study_runs_shares_samples_skips_what_is_done_and_collects() {
     }
 }
 
+/// Cases made elsewhere come in as rows of that place's collect: with the last two
+/// cases' directories gone, `collect --merge` of the full collect gives the full
+/// collect's tables byte for byte (and says how many rows it took); the cases done
+/// in both are compared, a differing cell named and the row here kept; a table of
+/// another study's columns is refused naming the column.
+#[test]
+fn cases_collected_elsewhere_merge_into_one_table() {
+    use sparge_pipe::analyze::output::{csv_field, parse_csv};
+    let tmp = support::binary::tempdir();
+    let dir = tmp.path();
+    write_study(dir, str::to_string);
+    sparge(dir, &["study", "run", "study.yaml", "--threads", "1"]).expect_ok("study run");
+    sparge(dir, &["study", "collect", "study.yaml"]).expect_ok("full collect");
+    let collect = dir.join("out/demo-study/collect");
+    let elsewhere = dir.join("elsewhere");
+    std::fs::create_dir(&elsewhere).unwrap();
+    for table in ["study.csv", "cost.csv"] {
+        std::fs::copy(collect.join(table), elsewhere.join(table)).unwrap();
+    }
+    for case in ["nozzle0.02x0.01x0.01-seed1", "nozzle0.02x0.01x0.01-seed2"] {
+        std::fs::remove_dir_all(dir.join("out/demo-study").join(case)).unwrap();
+    }
+    let here = sparge(dir, &["study", "collect", "study.yaml"]).expect_ok("collect of what is here");
+    assert!(
+        here.stdout.contains("2 with an analysed sparge result;"),
+        "{}",
+        here.stdout
+    );
+
+    let merged =
+        sparge(dir, &["study", "collect", "study.yaml", "--merge", "elsewhere"]).expect_ok("merged collect");
+    assert!(
+        merged
+            .stdout
+            .contains("4 with an analysed sparge result (2 of them rows of the merged collects"),
+        "{}",
+        merged.stdout
+    );
+    for table in ["study.csv", "cost.csv"] {
+        assert_eq!(
+            std::fs::read_to_string(collect.join(table)).unwrap(),
+            std::fs::read_to_string(elsewhere.join(table)).unwrap(),
+            "{table}"
+        );
+    }
+    assert_eq!(
+        count(&merged.stderr, "done here, the same row as in"),
+        2,
+        "{}",
+        merged.stderr
+    );
+
+    // Another machine's value in a case done here: named, and the one here kept.
+    let full = std::fs::read_to_string(elsewhere.join("study.csv")).unwrap();
+    let mut rows = parse_csv(&full);
+    let vented = rows[0].iter().position(|h| h == "vented").unwrap();
+    rows[1][vented] = "12345".into();
+    let write = |rows: &[Vec<String>]| {
+        let text: String = rows
+            .iter()
+            .map(|r| r.iter().map(|f| csv_field(f)).collect::<Vec<_>>().join(",") + "\n")
+            .collect();
+        std::fs::write(elsewhere.join("study.csv"), text).unwrap();
+    };
+    write(&rows);
+    let differing = sparge(dir, &["study", "collect", "study.yaml", "--merge", "elsewhere"])
+        .expect_ok("collect with a differing row");
+    assert!(
+        differing
+            .stderr
+            .contains("nozzle0.01x0.01x0.01-seed1: done here, the row here differs from")
+            && differing.stderr.contains("in vented (the one here is kept)"),
+        "{}",
+        differing.stderr
+    );
+    assert_eq!(std::fs::read_to_string(collect.join("study.csv")).unwrap(), full);
+
+    rows[0][vented] = "vented_count".into();
+    write(&rows);
+    let refused = sparge(dir, &["study", "collect", "study.yaml", "--merge", "elsewhere"])
+        .expect_failure("collect of another study's table");
+    assert!(
+        refused.stderr.contains(&format!(
+            "column {} is \"vented_count\", a collect of this study has \"vented\"",
+            vented + 1
+        )),
+        "{}",
+        refused.stderr
+    );
+}
+
 /// `--task N` runs case N alone; two tasks that need the same missing sample,
 /// started together, make it once (one packs and settles, the other waits and
 /// finds it up to date), and both sparge it.

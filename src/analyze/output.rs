@@ -172,6 +172,34 @@ pub fn csv_field(s: &str) -> String {
     }
 }
 
+/// Reads a table of [`csv_field`]s back: fields split at commas outside quotes,
+/// `""` inside quotes one quote, a quoted field holding commas and newlines; one
+/// row per line.
+pub fn parse_csv(text: &str) -> Vec<Vec<String>> {
+    let (mut rows, mut row, mut field) = (Vec::new(), Vec::new(), String::new());
+    let (mut quoted, mut chars) = (false, text.chars().peekable());
+    while let Some(c) = chars.next() {
+        match (quoted, c) {
+            (true, '"') if chars.peek() == Some(&'"') => {
+                field.push('"');
+                chars.next();
+            }
+            (_, '"') => quoted = !quoted,
+            (false, ',') => row.push(std::mem::take(&mut field)),
+            (false, '\n') => {
+                row.push(std::mem::take(&mut field));
+                rows.push(std::mem::take(&mut row));
+            }
+            _ => field.push(c),
+        }
+    }
+    if !field.is_empty() || !row.is_empty() {
+        row.push(field);
+        rows.push(row);
+    }
+    rows
+}
+
 /// Formats a number for tables: shortest round-trip, `inf`/`nan` spelled out.
 pub fn fmt_num(v: f64) -> String {
     if v.is_nan() {
@@ -514,4 +542,25 @@ pub fn terminal_summary(a: &Analysis) -> String {
         show(t.rise.p95_s, 1.0, 4)
     );
     o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_table_of_quoted_fields_reads_back_as_written() {
+        let rows = [
+            vec!["task", "case", "nozzle.size_m"],
+            vec!["0", "a,b", "[0.01, 0.01, 0.01]"],
+            vec!["1", "say \"so\"", "two\nlines"],
+            vec!["2", "", ""],
+        ];
+        let text: String = rows
+            .iter()
+            .map(|r| r.iter().map(|f| csv_field(f)).collect::<Vec<_>>().join(",") + "\n")
+            .collect();
+        assert_eq!(parse_csv(&text), rows);
+        assert_eq!(parse_csv(text.trim_end()), rows, "no newline after the last row");
+    }
 }

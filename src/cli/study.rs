@@ -24,19 +24,40 @@ enum Action {
     /// Count the cases by state (done, paused, running, failed, changed, missing).
     Status(FileArg),
     /// Write OUTPUT_DIR/collect/study.csv and the sweep figures.
-    Collect(FileArg),
+    Collect(CollectArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct CollectArgs {
+    #[command(flatten)]
+    file: FileArg,
+    /// A collect directory of this study made elsewhere (its study.csv, and
+    /// cost.csv where it exists): the cases not done here take their rows from it
+    /// (repeatable; the first that has a case done wins).
+    #[arg(long, value_name = "DIR")]
+    merge: Vec<PathBuf>,
 }
 
 #[derive(Debug, clap::Args)]
 struct FileArg {
     /// The study file.
     study: PathBuf,
+    /// Set a key in every case, over the file's `set` (not an axis key), e.g.
+    /// --set sparge.max_vented=10000 (repeatable; give the same to every command).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+}
+
+impl FileArg {
+    fn load(&self) -> anyhow::Result<Study> {
+        Ok(study::load_study(&self.study, &self.sets)?)
+    }
 }
 
 #[derive(Debug, clap::Args)]
 struct RunStudyArgs {
-    /// The study file.
-    study: PathBuf,
+    #[command(flatten)]
+    file: FileArg,
     /// Run only the case with this task index (0-based; a job array's task id).
     #[arg(long)]
     task: Option<usize>,
@@ -49,19 +70,28 @@ struct RunStudyArgs {
 /// Runs `study`.
 pub fn run(args: StudyArgs) -> anyhow::Result<()> {
     match args.action {
-        Action::Plan(a) => plan(&study::load_study(&a.study)?),
-        Action::Status(a) => status(&study::load_study(&a.study)?),
+        Action::Plan(a) => plan(&a.load()?),
+        Action::Status(a) => status(&a.load()?),
         Action::Run(a) => {
             let deadline = a
                 .wall_time_limit_s
                 .map(|s| std::time::Instant::now() + std::time::Duration::from_secs_f64(s.max(0.0)));
-            run_study(&study::load_study(&a.study)?, a.task, deadline)
+            run_study(&a.file.load()?, a.task, deadline)
         }
         Action::Collect(a) => {
-            let s = study::load_study(&a.study)?;
-            let c = study::collect::collect(&s)?;
+            let s = a.file.load()?;
+            let c = study::collect::collect(&s, &a.merge)?;
+            for line in &c.comparisons {
+                eprintln!("{line}");
+            }
+            let merged = match c.merged {
+                0 => String::new(),
+                n => {
+                    format!(" ({n} of them rows of the merged collects; the sweep_* figures show the others)")
+                }
+            };
             println!(
-                "{} cases: {} with a settled sample, {} with an analysed sparge result; table {}, wall time per case {}",
+                "{} cases: {} with a settled sample, {} with an analysed sparge result{merged}; table {}, wall time per case {}",
                 s.cases.len(),
                 c.measured,
                 c.analysed,
@@ -200,17 +230,17 @@ fn run_study(s: &Study, task: Option<usize>, deadline: Option<std::time::Instant
     }
     if stopped && paused == 0 && processed < cases.len() {
         return Err(Paused(format!(
-            "stopped by a signal after {processed} of {} cases; run `sparge-pipe study run {}` again to continue",
+            "stopped by a signal after {processed} of {} cases; run `{}` again to continue",
             cases.len(),
-            s.path.display()
+            s.command("run")
         ))
         .into());
     }
     if paused > 0 {
         return Err(Paused(format!(
-            "{paused} of {} cases paused; run `sparge-pipe study run {}` again to continue",
+            "{paused} of {} cases paused; run `{}` again to continue",
             cases.len(),
-            s.path.display()
+            s.command("run")
         ))
         .into());
     }

@@ -16,16 +16,23 @@
 //! simulated time and steps sparged, and the threads and host of the sparge's
 //! latest invocation. Apart because it is not a result: `study.csv` is the same,
 //! byte for byte, however the study was run.
+//!
+//! Cases made elsewhere (another machine, another cluster) come in as rows of that
+//! place's collect ([`EarlierCollect`], `study collect --merge DIR`): a case not
+//! done here takes its row from the first such table where it is done, so the
+//! table and the study figures hold the whole study without its checkpoints;
+//! `analyze`'s sweep figures, which need the exits, show the cases analysed here.
+//! A case done here and there is compared, column by column (a reproduction).
 
 use super::file::Study;
 use super::run::{case_state, stage_outputs};
-use crate::analyze::output::{csv_field, fmt_num, summary_rows, Value};
+use crate::analyze::output::{csv_field, fmt_num, parse_csv, summary_rows, Value};
 use crate::analyze::plot::FigureStyle;
 use crate::analyze::sweep::{write_sweep, SweepEntry};
 use crate::analyze::{analyze, AnalyzeOptions, SpargeResult};
 use crate::checkpoint;
 use crate::config::StageName;
-use anyhow::Context;
+use anyhow::{bail, Context};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -84,15 +91,21 @@ pub struct Collected {
     pub cost_table: PathBuf,
     /// Cases with a row of measurements (a settled sample at least).
     pub measured: usize,
-    /// Cases with an analysed sparge result (in the figures).
+    /// Cases with an analysed sparge result (in the figures), here or in a merged
+    /// collect.
     pub analysed: usize,
+    /// Of those, the rows taken from merged collects.
+    pub merged: usize,
+    /// Cases done here and in a merged collect: whether their rows agree.
+    pub comparisons: Vec<String>,
 }
 
 /// One table cell per column name (empty: not measured).
 type Cells = BTreeMap<String, String>;
 
-/// Writes the study's table (and figures when some case has a sparge result).
-pub fn collect(study: &Study) -> anyhow::Result<Collected> {
+/// Writes the study's table (and figures when some case has a sparge result),
+/// taking the cases not done here from the collect directories `merge`.
+pub fn collect(study: &Study, merge: &[PathBuf]) -> anyhow::Result<Collected> {
     let out = study.output_dir.join("collect");
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let mut header: Vec<String> = ["task", "case", "state"].iter().map(|s| s.to_string()).collect();
@@ -113,7 +126,12 @@ pub fn collect(study: &Study) -> anyhow::Result<Collected> {
         .copied()
         .collect();
     let mut cost_lines = vec![csv_line(&cost_header, |h| h)];
-    let (mut measured, mut entries, mut points) = (0, Vec::new(), Vec::new());
+    let earlier = merge
+        .iter()
+        .map(|dir| EarlierCollect::read(dir, &header, &cost_header))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let (mut measured, mut merged, mut comparisons) = (0, 0, Vec::new());
+    let (mut entries, mut points) = (Vec::new(), Vec::new());
     for case in &study.cases {
         let mut cells = Cells::new();
         cells.insert("task".into(), case.index.to_string());
@@ -124,10 +142,8 @@ pub fn collect(study: &Study) -> anyhow::Result<Collected> {
         }
         let outputs = stage_outputs(study, case);
         let output = |stage: StageName| outputs.iter().find(|(s, _)| *s == stage).map(|(_, p)| p.clone());
-        let mut porosity = None;
         if let Some(settled) = output(StageName::Settle).filter(|p| p.exists()) {
             let c = read_checkpoint(&settled)?;
-            porosity = c.measurements.get("porosity").copied();
             put_numbers(&mut cells, &c.measurements, SAMPLE_COLUMNS);
             let packed = match output(StageName::Pack).filter(|p| p.exists()) {
                 Some(p) => Some(read_checkpoint(&p)?),
@@ -141,8 +157,8 @@ pub fn collect(study: &Study) -> anyhow::Result<Collected> {
             if let Some(wall_s) = sample_wall_s {
                 cells.insert("sample_wall_s".into(), fmt_num(wall_s));
             }
-            measured += 1;
         }
+        let mut analysed_here = false;
         if let Some(sparged) = output(StageName::Sparge).filter(|p| p.exists()) {
             let c = read_checkpoint(&sparged)?;
             put_numbers(&mut cells, &c.measurements, SPARGE_COLUMNS);
@@ -173,13 +189,42 @@ pub fn collect(study: &Study) -> anyhow::Result<Collected> {
                     }
                 }
             }
-            if let Some(porosity) = porosity {
-                let number = |k: &str| {
-                    summary_rows(&analysis)
-                        .into_iter()
-                        .find(|r| r.key == k)
-                        .and_then(|r| r.number())
-                };
+            entries.push(SweepEntry {
+                param: number(&cells, "porosity").unwrap_or(case.index as f64),
+                analysis,
+            });
+            analysed_here = true;
+        }
+        let done_elsewhere = earlier
+            .iter()
+            .find_map(|t| t.done_row(&case.name).map(|row| (t, row)));
+        if let Some((table, row)) = done_elsewhere {
+            if analysed_here {
+                comparisons.push(table.compare(&case.name, &cells, &header));
+            } else {
+                for a in &case.assignments {
+                    let theirs = row.get(&a.key).map_or("", String::as_str);
+                    if theirs != a.value_text {
+                        bail!(
+                            "{}: case {} has {} = {}, this study has {}: not a collect of this study",
+                            table.study_csv.display(),
+                            case.name,
+                            a.key,
+                            theirs,
+                            a.value_text
+                        );
+                    }
+                }
+                cells = row.clone();
+                cells.insert("task".into(), case.index.to_string());
+                merged += 1;
+            }
+        }
+        if cells.get("porosity").is_some_and(|p| !p.is_empty()) {
+            measured += 1;
+        }
+        if analysed_here || cells.get("state").is_some_and(|s| s == "done") {
+            if let Some(porosity) = number(&cells, "porosity") {
                 points.push(super::figure::Point {
                     group: case
                         .assignments
@@ -189,15 +234,11 @@ pub fn collect(study: &Study) -> anyhow::Result<Collected> {
                         .collect::<Vec<_>>()
                         .join(" "),
                     porosity,
-                    alpha_deg: number("alpha_deg"),
-                    width_50pct_m: number("width_50pct_m"),
-                    steady: analysis.time.steady.reached,
+                    alpha_deg: number(&cells, "alpha_deg"),
+                    width_50pct_m: number(&cells, "width_50pct_m"),
+                    steady: cells.get("steady_reached").is_some_and(|s| s == "true"),
                 });
             }
-            entries.push(SweepEntry {
-                param: porosity.unwrap_or(case.index as f64),
-                analysis,
-            });
         }
         let cell = |h: &str| cells.get(h).map_or("", String::as_str);
         lines.push(csv_line(&header, cell));
@@ -207,7 +248,7 @@ pub fn collect(study: &Study) -> anyhow::Result<Collected> {
     super::sample::write_atomically(&table, &(lines.join("\n") + "\n"))?;
     let cost_table = out.join("cost.csv");
     super::sample::write_atomically(&cost_table, &(cost_lines.join("\n") + "\n"))?;
-    let analysed = entries.len();
+    let analysed = entries.len() + merged;
     if !entries.is_empty() {
         write_sweep(&entries, Some("porosity"), &out, false, &FigureStyle::default())?;
     }
@@ -219,7 +260,101 @@ pub fn collect(study: &Study) -> anyhow::Result<Collected> {
         cost_table,
         measured,
         analysed,
+        merged,
+        comparisons,
     })
+}
+
+/// The tables of an earlier collect of the same study, made elsewhere
+/// (`DIR/study.csv`, and `DIR/cost.csv` where it exists): one map of cells per case.
+pub struct EarlierCollect {
+    study_csv: PathBuf,
+    rows: BTreeMap<String, Cells>,
+}
+
+impl EarlierCollect {
+    /// Reads `dir`'s tables; their columns must be this study's (`header`,
+    /// `cost_header`), so a table of another study or program version is refused.
+    fn read(dir: &Path, header: &[String], cost_header: &[&str]) -> anyhow::Result<Self> {
+        let study_csv = dir.join("study.csv");
+        let mut rows: BTreeMap<String, Cells> = BTreeMap::new();
+        let header: Vec<&str> = header.iter().map(String::as_str).collect();
+        for (path, columns) in [
+            (study_csv.clone(), &header[..]),
+            (dir.join("cost.csv"), cost_header),
+        ] {
+            if path != study_csv && !path.exists() {
+                continue;
+            }
+            let text =
+                std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+            let table = parse_csv(&text);
+            let Some((head, body)) = table.split_first() else {
+                bail!("{} is empty", path.display());
+            };
+            if let Some(i) = (0..head.len().max(columns.len()))
+                .find(|&i| head.get(i).map(String::as_str) != columns.get(i).copied())
+            {
+                bail!(
+                    "{}: column {} is {:?}, a collect of this study has {:?}: not a collect of this study (or of another program version)",
+                    path.display(),
+                    i + 1,
+                    head.get(i).map_or("", String::as_str),
+                    columns.get(i).copied().unwrap_or("")
+                );
+            }
+            for (line, row) in body.iter().enumerate() {
+                if row.len() != head.len() {
+                    bail!(
+                        "{}: line {}: {} fields, the header has {}",
+                        path.display(),
+                        line + 2,
+                        row.len(),
+                        head.len()
+                    );
+                }
+                let cells = head.iter().cloned().zip(row.iter().cloned());
+                rows.entry(row[1].clone()).or_default().extend(cells);
+            }
+        }
+        Ok(EarlierCollect { study_csv, rows })
+    }
+
+    /// The row of `case` when it is done there.
+    fn done_row(&self, case: &str) -> Option<&Cells> {
+        self.rows
+            .get(case)
+            .filter(|c| c.get("state").is_some_and(|s| s == "done"))
+    }
+
+    /// One line saying whether `case`'s row here (`cells`) is the one there, and
+    /// where not, in which of the study table's columns.
+    fn compare(&self, case: &str, cells: &Cells, header: &[String]) -> String {
+        let field = |c: &Cells, h: &str| c.get(h).map_or("", String::as_str).to_string();
+        let theirs = &self.rows[case];
+        let differing: Vec<&str> = header
+            .iter()
+            .filter(|h| field(cells, h) != field(theirs, h))
+            .map(String::as_str)
+            .collect();
+        if differing.is_empty() {
+            format!(
+                "{case}: done here, the same row as in {}",
+                self.study_csv.display()
+            )
+        } else {
+            format!(
+                "{case}: done here, the row here differs from {} in {} (the one here is kept)",
+                self.study_csv.display(),
+                differing.join(", ")
+            )
+        }
+    }
+}
+
+/// A number of `cells` (`None` when empty or not one).
+fn number(cells: &Cells, column: &str) -> Option<f64> {
+    cells.get(column).and_then(|v| v.parse().ok())
 }
 
 /// One CSV line: `field` of each column, quoted where needed.

@@ -118,12 +118,22 @@ pub struct Study {
     pub cases: Vec<Case>,
     /// The swept keys, in axis order (the parameter columns of the table).
     pub keys: Vec<String>,
+    /// The command line's `--set KEY=VALUE`s, over the file's `set` in every case.
+    pub sets: Vec<String>,
 }
 
 impl Study {
     /// The directory of a case.
     pub fn case_dir(&self, case: &Case) -> PathBuf {
         self.output_dir.join(&case.name)
+    }
+
+    /// The command `sparge-pipe study ACTION` on this study as loaded (its `--set`s
+    /// included), for messages that say what to run next.
+    pub fn command(&self, action: &str) -> String {
+        let mut words = vec![format!("sparge-pipe study {action} {}", self.path.display())];
+        words.extend(self.sets.iter().map(|s| format!("--set {s}")));
+        words.join(" ")
     }
 }
 
@@ -134,16 +144,17 @@ struct Point {
     sets: Vec<Assignment>,
 }
 
-/// Reads and expands the study file at `path`.
-pub fn load_study(path: &Path) -> Result<Study, ConfigError> {
+/// Reads and expands the study file at `path`, with the command line's `sets`
+/// (`KEY=VALUE`, over the file's `set`; an axis key is refused).
+pub fn load_study(path: &Path, sets: &[String]) -> Result<Study, ConfigError> {
     let name = path.display().to_string();
     let text = std::fs::read_to_string(path)
         .map_err(|err| file_error(&name, None, None, format!("cannot read study file: {err}")))?;
-    load_study_str(&text, path)
+    load_study_str(&text, path, sets)
 }
 
 /// Expands study text; `path` names it in messages and anchors a relative base path.
-pub fn load_study_str(text: &str, path: &Path) -> Result<Study, ConfigError> {
+pub fn load_study_str(text: &str, path: &Path, sets: &[String]) -> Result<Study, ConfigError> {
     let name = path.display().to_string();
     let (file, tree): (StudyFile, Node) = parse_typed(&name, text)?;
     let base = base_source(&file, &tree, text, path)?;
@@ -195,6 +206,19 @@ pub fn load_study_str(text: &str, path: &Path) -> Result<Study, ConfigError> {
                 .collect(),
         );
     }
+    for arg in sets {
+        let key = arg.split_once('=').map_or(arg.as_str(), |(k, _)| k.trim());
+        if keys.iter().any(|k| k == key) {
+            return Err(ConfigError {
+                origin: ErrorOrigin::Set { arg: arg.clone() },
+                key: Some(key.to_string()),
+                value: None,
+                message: format!(
+                    "is an axis of {name}: every case sets its own; change the axis in the file"
+                ),
+            });
+        }
+    }
     let output_dir = PathBuf::from(file.output_dir.clone().unwrap_or_else(|| {
         format!(
             "out/{}",
@@ -222,11 +246,9 @@ pub fn load_study_str(text: &str, path: &Path) -> Result<Study, ConfigError> {
                 ),
             ));
         }
-        let mut overrides: Vec<String> = common
-            .iter()
-            .chain(&point.sets)
-            .map(Assignment::set_arg)
-            .collect();
+        let mut overrides: Vec<String> = common.iter().map(Assignment::set_arg).collect();
+        overrides.extend(sets.iter().cloned());
+        overrides.extend(point.sets.iter().map(Assignment::set_arg));
         let dir = output_dir.join(&case_name);
         overrides.push(format!(
             "output.dir='{}'",
@@ -235,7 +257,7 @@ pub fn load_study_str(text: &str, path: &Path) -> Result<Study, ConfigError> {
         let blamed: Vec<Assignment> = common.iter().chain(&point.sets).cloned().collect();
         let config = base
             .load(&overrides)
-            .map_err(|e| blame_assignment(e, &name, &blamed))?;
+            .map_err(|e| blame_assignment(e, &name, &blamed, sets))?;
         cases.push(Case {
             index,
             name: case_name,
@@ -248,6 +270,7 @@ pub fn load_study_str(text: &str, path: &Path) -> Result<Study, ConfigError> {
         output_dir,
         cases,
         keys,
+        sets: sets.to_vec(),
     })
 }
 
@@ -531,8 +554,16 @@ fn product(axes: &[Vec<Point>]) -> Vec<Point> {
 
 /// A configuration error caused by a case's assignment, moved to its line in the
 /// study file.
-fn blame_assignment(mut e: ConfigError, study: &str, sets: &[Assignment]) -> ConfigError {
+fn blame_assignment(
+    mut e: ConfigError,
+    study: &str,
+    sets: &[Assignment],
+    command_line: &[String],
+) -> ConfigError {
     if let ErrorOrigin::Set { arg } = &e.origin {
+        if command_line.contains(arg) {
+            return e;
+        }
         let culprit = sets.iter().find(|a| &a.set_arg() == arg);
         // A key the configuration lacks is the key's fault, a bad value the value's.
         let key_fault =
@@ -582,7 +613,7 @@ output_dir: out/s
 ";
 
     fn study(axes: &str) -> Result<Study, ConfigError> {
-        load_study_str(&format!("{BASE}{axes}"), Path::new("s.yaml"))
+        load_study_str(&format!("{BASE}{axes}"), Path::new("s.yaml"), &[])
     }
 
     fn names(s: &Study) -> Vec<&str> {
@@ -647,6 +678,31 @@ output_dir: out/s
     }
 
     #[test]
+    fn a_command_line_set_goes_over_the_file_in_every_case_but_not_over_an_axis() {
+        let text =
+            format!("{BASE}set:\n  sparge.max_time_s: 0.2\naxes:\n  - {{key: seed, values: [1, 2]}}\n");
+        let sets = ["sparge.max_time_s=0.3".to_string()];
+        let s = load_study_str(&text, Path::new("s.yaml"), &sets).unwrap();
+        assert!(s.cases.iter().all(|c| c.config.sparge.max_time_s == 0.3));
+        assert_eq!(
+            s.command("run"),
+            "sparge-pipe study run s.yaml --set sparge.max_time_s=0.3"
+        );
+        let e = load_study_str(&text, Path::new("s.yaml"), &["seed=3".to_string()]).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "--set seed=3: seed: is an axis of s.yaml: every case sets its own; change the axis in the file"
+        );
+        let e =
+            load_study_str(&text, Path::new("s.yaml"), &["sparge.max_time_s=-1".to_string()]).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("--set sparge.max_time_s=-1: sparge.max_time_s"),
+            "{e}"
+        );
+    }
+
+    #[test]
     fn no_axes_is_one_case_and_a_base_may_be_a_file() {
         let s = study("").unwrap();
         assert_eq!(names(&s), ["base"]);
@@ -654,7 +710,7 @@ output_dir: out/s
         std::fs::write(dir.path().join("b.yaml"), "pack:\n  amount: {count: 7}\n").unwrap();
         let path = dir.path().join("st.yaml");
         std::fs::write(&path, "base: b.yaml\naxes:\n  - {key: seed, values: [3]}\n").unwrap();
-        let s = load_study(&path).unwrap();
+        let s = load_study(&path, &[]).unwrap();
         assert_eq!(s.cases[0].config.pack.amount, PackAmount::Count(7));
         assert_eq!(s.output_dir, PathBuf::from("out/st"));
         assert_eq!(names(&s), ["seed3"]);
@@ -687,7 +743,7 @@ output_dir: out/s
         assert!(e.starts_with("s.yaml:9: seeds: is empty"), "{e}");
         let e = err("axes:\n  - {key: seed, values: [1, 1]}\n");
         assert!(e.contains("both named `seed1`"), "{e}");
-        let e = load_study_str("base:\n  soil:\n    densty_kg_m3: 3\n", Path::new("s.yaml"))
+        let e = load_study_str("base:\n  soil:\n    densty_kg_m3: 3\n", Path::new("s.yaml"), &[])
             .unwrap_err()
             .to_string();
         assert!(e.starts_with("s.yaml:3: soil.densty_kg_m3: unknown field"), "{e}");
