@@ -87,17 +87,14 @@ fn a_study_runs_shares_samples_skips_what_is_done_and_collects() {
 
     // One sparging key changed: every case sparges again, no sample is remade.
     write_study(dir, |t| {
-        t.replace(
-            "max_time_s: 0.01\n    checkpoint_interval_s: 0.005",
-            "max_time_s: 0.012\n    checkpoint_interval_s: 0.005",
-        )
+        t.replace("injection_interval_s: 2.0e-5", "injection_interval_s: 2.5e-5")
     });
     let status = sparge(dir, &["study", "status", "study.yaml"]).expect_ok("status after the change");
     assert!(status.stdout.starts_with("4 cases: 0 done"), "{}", status.stdout);
     assert!(status.stdout.contains("4 changed"), "{}", status.stdout);
     let third = sparge(dir, &["study", "run", "study.yaml"]).expect_ok("run after a sparge change");
     assert_eq!(
-        count(&third.stdout, "Sparge: sparged 0.0120 s"),
+        count(&third.stdout, "Sparge: sparged 0.0100 s"),
         4,
         "{}",
         third.stdout
@@ -183,6 +180,64 @@ fn a_study_runs_shares_samples_skips_what_is_done_and_collects() {
         let sample_wall_s: f64 = cell("sample_wall_s").parse().unwrap();
         assert!(sample_wall_s > 0.0, "{cost}");
     }
+}
+
+/// A study run to a shorter stop (`--set sparge.max_time_s=0.01`) and then to a
+/// later one goes on from where the case stopped (its result extended, its sample
+/// and its first 0.01 s not made again) and ends with the bits of a study run to
+/// the later stop at once.
+#[test]
+fn a_later_stop_extends_a_finished_case_with_the_bits_of_one_run() {
+    let (stepwise, at_once) = (support::binary::tempdir(), support::binary::tempdir());
+    for d in [stepwise.path(), at_once.path()] {
+        write_study(d, str::to_string);
+    }
+    let run = |dir: &Path, max_time: &str| {
+        let set = format!("sparge.max_time_s={max_time}");
+        sparge(
+            dir,
+            &[
+                "study",
+                "run",
+                "study.yaml",
+                "--threads",
+                "1",
+                "--task",
+                "0",
+                "--set",
+                &set,
+            ],
+        )
+    };
+    run(stepwise.path(), "0.01").expect_ok("run to 0.01 s");
+    let longer = run(stepwise.path(), "0.02").expect_ok("run on to 0.02 s");
+    assert!(
+        longer.stdout.contains("Settle: up to date") && longer.stdout.contains("Sparge: sparged 0.0200 s"),
+        "{}",
+        longer.stdout
+    );
+    let again = run(stepwise.path(), "0.02").expect_ok("a third run");
+    assert!(again.stdout.contains("no simulation work"), "{}", again.stdout);
+    run(at_once.path(), "0.02").expect_ok("run to 0.02 s at once");
+    let case = "out/demo-study/nozzle0.01x0.01x0.01-seed1/sparge.h5";
+    let (a, b) = (
+        read(&stepwise.path().join(case)),
+        read(&at_once.path().join(case)),
+    );
+    assert_eq!(a.provenance.resumed_by.len(), 1, "extended, not made again");
+    assert_same_state(&a, &b, "extended against one run");
+    assert_eq!(a.measurements, b.measurements);
+    let (a, b) = (
+        sparge_pipe::analyze::SpargeResult::open(&stepwise.path().join(case)).unwrap(),
+        sparge_pipe::analyze::SpargeResult::open(&at_once.path().join(case)).unwrap(),
+    );
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert!(a.exits.len() >= 10, "{} exits only", a.exits.len());
+    assert_eq!(a.exits.id, b.exits.id);
+    assert_eq!(bits(&a.exits.x_m), bits(&b.exits.x_m));
+    assert_eq!(bits(&a.exits.time_s), bits(&b.exits.time_s));
+    assert_eq!(bits(&a.counters.time_s), bits(&b.counters.time_s));
+    assert_eq!(a.counters.in_box, b.counters.in_box);
 }
 
 /// Cases made elsewhere come in as rows of that place's collect: with the last two

@@ -87,12 +87,7 @@ pub use crate::run_env::{command_line, PROGRAM_VERSION};
 /// one started with the new settings.
 pub fn resumed_config(stored: Config, given: Option<&Config>) -> anyhow::Result<Config> {
     let Some(given) = given else { return Ok(stored) };
-    let mut rest = given.clone();
-    rest.sparge.max_time_s = stored.sparge.max_time_s;
-    rest.sparge.max_vented = stored.sparge.max_vented;
-    rest.settle.max_time_s = stored.settle.max_time_s;
-    rest.numerics.skin_fraction = stored.numerics.skin_fraction;
-    if rest != stored {
+    if with_resume_keys_of(given.clone(), &stored) != stored {
         bail!(
             "--resume continues with the checkpoint's own configuration; only its stop criteria and the \
              neighbour skin may change (--set sparge.max_time_s, sparge.max_vented, settle.max_time_s or \
@@ -100,6 +95,17 @@ pub fn resumed_config(stored: Config, given: Option<&Config>) -> anyhow::Result<
         );
     }
     Ok(given.clone())
+}
+
+/// `config` with the keys a resumed run may change taken from `of`: the stop
+/// criteria (`sparge.max_time_s`, `sparge.max_vented`, `settle.max_time_s`) and the
+/// neighbour skin ([`resumed_config`]).
+pub fn with_resume_keys_of(mut config: Config, of: &Config) -> Config {
+    config.sparge.max_time_s = of.sparge.max_time_s;
+    config.sparge.max_vented = of.sparge.max_vented;
+    config.settle.max_time_s = of.settle.max_time_s;
+    config.numerics.skin_fraction = of.numerics.skin_fraction;
+    config
 }
 
 /// The configuration a stage runs with, decided once where the stage reads its

@@ -4,7 +4,10 @@
 //! and the rule for skipping a stage: its output exists, was made from the same
 //! configuration sections the stage depends on, and from the current parent file
 //! (checksum). A stage whose output exists but differs is an error unless `--force`;
-//! a settle interrupted after a periodic checkpoint is resumed.
+//! a settle or sparge interrupted after a periodic checkpoint is resumed, and a
+//! finished sparge whose configuration now only runs it longer (a later
+//! `sparge.max_time_s`, a larger `sparge.max_vented`) is extended: either gives the
+//! bits of one run with the configuration now.
 
 use super::fingerprint::fingerprint;
 use super::pack::pack_to_file;
@@ -76,13 +79,42 @@ fn up_to_date(
     }
 }
 
-/// Whether a periodic checkpoint exists that was made with this configuration.
-fn resumable(periodic: &Path, config: &Config, stage: StageName) -> bool {
-    periodic.exists()
-        && checkpoint::read(periodic).is_ok_and(|c| {
-            config::load_str(&c.config_yaml, "periodic", &[])
-                .is_ok_and(|stored| fingerprint(&stored, stage) == fingerprint(config, stage))
+/// Whether the run in the checkpoint at `path` can go on to `config`'s end with the
+/// bits of one run made with `config`: made with this configuration, or with one
+/// that differs only in the keys a resumed run may change
+/// ([`super::with_resume_keys_of`]: stop criteria, skin) and short of `config`'s
+/// stop (an earlier time; for sparge fewer vented).
+fn continuable(path: &Path, config: &Config, stage: StageName) -> bool {
+    path.exists()
+        && checkpoint::read(path).is_ok_and(|c| {
+            config::load_str(&c.config_yaml, "checkpoint", &[]).is_ok_and(|stored| {
+                if fingerprint(&stored, stage) == fingerprint(config, stage) {
+                    return true;
+                }
+                let vented = c.measurements.get("vented").copied().unwrap_or(0.0);
+                let short_of_stop = match stage {
+                    StageName::Sparge => {
+                        c.state.time_s < config.sparge.max_time_s
+                            && config.sparge.max_vented.is_none_or(|n| vented < n as f64)
+                    }
+                    _ => c.state.time_s < config.settle.max_time_s,
+                };
+                short_of_stop
+                    && fingerprint(&super::with_resume_keys_of(stored, config), stage)
+                        == fingerprint(config, stage)
+            })
         })
+}
+
+/// Whether `output` is a finished sparge result, from `parent` as it is now, that
+/// `config` only runs longer.
+fn extendable(output: &Path, config: &Config, parent: &Path) -> anyhow::Result<bool> {
+    if !continuable(output, config, StageName::Sparge) {
+        return Ok(false);
+    }
+    let existing = checkpoint::read(output).with_context(|| format!("reading {}", output.display()))?;
+    Ok(existing.status == Status::Final
+        && existing.provenance.parent_sha256.as_deref() == Some(&checkpoint::file_sha256(parent)?))
 }
 
 /// Runs the stages of `config.output.stages` into `dir`, telling `report` about
@@ -164,7 +196,21 @@ pub fn run_pipeline_from(
                     bail!("{stage:?} needs the stage that makes its input before it in output.stages")
                 };
                 let periodic = periodic_path(&output);
-                let resume = resumable(&periodic, config, stage);
+                if stage == StageName::Sparge
+                    && !continuable(&periodic, config, stage)
+                    && extendable(&output, config, &input)?
+                {
+                    // The finished run goes on as a paused one (a stage never
+                    // replaces what it reads), so an interruption leaves it resumable.
+                    std::fs::rename(&output, &periodic)
+                        .with_context(|| format!("moving {} to {}", output.display(), periodic.display()))?;
+                    let sidecar = output.with_extension("xdmf");
+                    if sidecar.exists() {
+                        std::fs::remove_file(&sidecar)
+                            .with_context(|| format!("removing {}", sidecar.display()))?;
+                    }
+                }
+                let resume = continuable(&periodic, config, stage);
                 let options = StageOptions {
                     input: if resume { periodic.clone() } else { input },
                     resume,
