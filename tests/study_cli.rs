@@ -317,6 +317,21 @@ fn cases_collected_elsewhere_merge_into_one_table() {
     );
     assert_eq!(std::fs::read_to_string(collect.join("study.csv")).unwrap(), full);
 
+    // A row whose swept value is not this study's case: refused, naming both.
+    let nozzle = rows[0].iter().position(|h| h == "nozzle.size_m").unwrap();
+    assert_eq!(rows[3][nozzle], "0.02x0.01x0.01", "{full}");
+    rows[3][nozzle] = "0.03x0.01x0.01".into();
+    write(&rows);
+    let other = sparge(dir, &["study", "collect", "study.yaml", "--merge", "elsewhere"])
+        .expect_failure("collect of a row of another case");
+    assert!(
+        other.stderr.contains(
+            "case nozzle0.02x0.01x0.01-seed1 has nozzle.size_m = 0.03x0.01x0.01, this study has 0.02x0.01x0.01"
+        ),
+        "{}",
+        other.stderr
+    );
+
     rows[0][vented] = "vented_count".into();
     write(&rows);
     let refused = sparge(dir, &["study", "collect", "study.yaml", "--merge", "elsewhere"])
