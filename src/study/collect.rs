@@ -235,6 +235,7 @@ pub fn collect(study: &Study, merge: &[PathBuf]) -> anyhow::Result<Collected> {
                         .join(" "),
                     porosity,
                     alpha_deg: number(&cells, "alpha_deg"),
+                    alpha_err_deg: number(&cells, "alpha_deg_err"),
                     width_50pct_m: number(&cells, "width_50pct_m"),
                     steady: cells.get("steady_reached").is_some_and(|s| s == "true"),
                 });

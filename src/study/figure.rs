@@ -1,9 +1,10 @@
 //! The study's sweep figures (`collect/study_alpha.png`, `collect/study_width50.png`):
 //! a measured quantity against the measured bed porosity (never the requested
 //! one). Every case is a point, filled when its run reached a steady state and
-//! hollow when it did not; the replicates of one point of the sweep (cases that
-//! differ only in `seed`) get their mean (a black cross) with the interval mean ±
-//! one standard deviation of the replicates.
+//! hollow when it did not, with its own uncertainty as a bar where the quantity has
+//! one (α: `analyze`'s bootstrap standard deviation); the replicates of one point of
+//! the sweep (cases that differ only in `seed`) get their mean (a black cross) with
+//! the interval mean ± one standard deviation of the replicates.
 //!
 //! To add a figure: a [`Metric`] and a call in [`write_figures`].
 
@@ -25,6 +26,8 @@ pub struct Point {
     pub porosity: f64,
     /// Aeration angle α, deg.
     pub alpha_deg: Option<f64>,
+    /// Its bootstrap standard deviation, deg.
+    pub alpha_err_deg: Option<f64>,
     /// Width of the centred window holding 50 % of the exits, m.
     pub width_50pct_m: Option<f64>,
     /// Whether the run reached a steady state.
@@ -37,6 +40,8 @@ struct Metric {
     y_desc: &'static str,
     caption: &'static str,
     value: fn(&Point) -> Option<f64>,
+    /// The case's own uncertainty of `value` (a bar of ± it).
+    err: fn(&Point) -> Option<f64>,
 }
 
 /// Writes the study figures into `dir`.
@@ -47,12 +52,14 @@ pub fn write_figures(points: &[Point], dir: &Path) -> anyhow::Result<()> {
             y_desc: "α (deg)",
             caption: "Aeration angle against measured porosity",
             value: |p| p.alpha_deg,
+            err: |p| p.alpha_err_deg,
         },
         Metric {
             name: "study_width50",
             y_desc: "50 % exit window width (m)",
             caption: "Effective aeration width against measured porosity",
             value: |p| p.width_50pct_m,
+            err: |_| None,
         },
     ];
     register_font()?;
@@ -91,6 +98,11 @@ where
         .iter()
         .filter_map(|p| (m.value)(p).map(|v| (p, v)))
         .collect();
+    // Each case's own interval, v ± err: (x, low, high).
+    let bars: Vec<(f64, f64, f64)> = pts
+        .iter()
+        .filter_map(|&(p, v)| (m.err)(p).map(|e| (p.porosity, v - e, v + e)))
+        .collect();
     let mut groups: BTreeMap<&str, Vec<(f64, f64)>> = BTreeMap::new();
     for &(p, v) in &pts {
         groups.entry(p.group.as_str()).or_default().push((p.porosity, v));
@@ -113,6 +125,7 @@ where
     let ys = pts
         .iter()
         .map(|&(_, v)| (v, v))
+        .chain(bars.iter().map(|&(_, lo, hi)| (lo, hi)))
         .chain(means.iter().map(|&(_, y, sd)| (y - sd, y + sd)));
     let (ylo, yhi) = ys.fold((0.0f64, f64::NEG_INFINITY), |(a, b), (lo, hi)| {
         (a.min(lo), b.max(hi))
@@ -132,6 +145,12 @@ where
         span(ylo - ypad, yhi + ypad),
         axes,
     )?;
+    for &(x, lo, hi) in &bars {
+        c.draw_series(std::iter::once(PathElement::new(
+            vec![(x, lo), (x, hi)],
+            BLACK.mix(0.5),
+        )))?;
+    }
     for (steady, label) in [(true, "case (steady state)"), (false, "case (no steady state)")] {
         let style = if steady {
             BLUE.filled()
