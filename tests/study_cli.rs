@@ -495,7 +495,8 @@ fn batch_logs_get_plain_progress_lines() {
 /// for bit, to an uninterrupted study's, and the same collected table, byte for
 /// byte; a case or sample finished before the kill is not computed again. Sparged
 /// for 0.02 s here (about 30 exits per case, 1 s of work each); killed early in
-/// the first sample, in the first cases' sparging and later.
+/// the first sample, in the first cases' sparging, later, and at a moment drawn
+/// from the clock (100–3000 ms).
 #[test]
 fn a_study_killed_at_any_moment_completes_with_the_bits_of_an_uninterrupted_one() {
     let longer = |t: &str| {
@@ -518,7 +519,15 @@ fn a_study_killed_at_any_moment_completes_with_the_bits_of_an_uninterrupted_one(
         "nozzle0.02x0.01x0.01-seed1",
         "nozzle0.02x0.01x0.01-seed2",
     ];
-    for delay_ms in [200u64, 1300, 2900] {
+    // Three fixed moments and one drawn from the clock, so that CI runs try others;
+    // a failure names its delay, which reproduces it.
+    let random_ms = 100
+        + std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .subsec_nanos() as u64
+            % 2900;
+    for delay_ms in [200u64, 1300, 2900, random_ms] {
         let tmp = support::binary::tempdir();
         let dir = tmp.path();
         write_study(dir, longer);
