@@ -85,35 +85,37 @@ fn up_to_date(
 /// ([`super::with_resume_keys_of`]: stop criteria, skin) and short of `config`'s
 /// stop (an earlier time; for sparge fewer vented).
 fn continuable(path: &Path, config: &Config, stage: StageName) -> bool {
-    path.exists()
-        && checkpoint::read(path).is_ok_and(|c| {
-            config::load_str(&c.config_yaml, "checkpoint", &[]).is_ok_and(|stored| {
-                if fingerprint(&stored, stage) == fingerprint(config, stage) {
-                    return true;
-                }
-                let vented = c.measurements.get("vented").copied().unwrap_or(0.0);
-                let short_of_stop = match stage {
-                    StageName::Sparge => {
-                        c.state.time_s < config.sparge.max_time_s
-                            && config.sparge.max_vented.is_none_or(|n| vented < n as f64)
-                    }
-                    _ => c.state.time_s < config.settle.max_time_s,
-                };
-                short_of_stop
-                    && fingerprint(&super::with_resume_keys_of(stored, config), stage)
-                        == fingerprint(config, stage)
-            })
-        })
+    path.exists() && checkpoint::read(path).is_ok_and(|c| goes_on_to(&c, config, stage))
+}
+
+/// [`continuable`] of a checkpoint read.
+fn goes_on_to(c: &checkpoint::Checkpoint, config: &Config, stage: StageName) -> bool {
+    config::load_str(&c.config_yaml, "checkpoint", &[]).is_ok_and(|stored| {
+        if fingerprint(&stored, stage) == fingerprint(config, stage) {
+            return true;
+        }
+        let vented = c.measurements.get("vented").copied().unwrap_or(0.0);
+        let short_of_stop = match stage {
+            StageName::Sparge => {
+                c.state.time_s < config.sparge.max_time_s
+                    && config.sparge.max_vented.is_none_or(|n| vented < n as f64)
+            }
+            _ => c.state.time_s < config.settle.max_time_s,
+        };
+        short_of_stop
+            && fingerprint(&super::with_resume_keys_of(stored, config), stage) == fingerprint(config, stage)
+    })
 }
 
 /// Whether `output` is a finished sparge result, from `parent` as it is now, that
 /// `config` only runs longer.
 fn extendable(output: &Path, config: &Config, parent: &Path) -> anyhow::Result<bool> {
-    if !continuable(output, config, StageName::Sparge) {
+    if !output.exists() {
         return Ok(false);
     }
     let existing = checkpoint::read(output).with_context(|| format!("reading {}", output.display()))?;
     Ok(existing.status == Status::Final
+        && goes_on_to(&existing, config, StageName::Sparge)
         && existing.provenance.parent_sha256.as_deref() == Some(&checkpoint::file_sha256(parent)?))
 }
 
@@ -196,10 +198,8 @@ pub fn run_pipeline_from(
                     bail!("{stage:?} needs the stage that makes its input before it in output.stages")
                 };
                 let periodic = periodic_path(&output);
-                if stage == StageName::Sparge
-                    && !continuable(&periodic, config, stage)
-                    && extendable(&output, config, &input)?
-                {
+                let mut resume = continuable(&periodic, config, stage);
+                if !resume && stage == StageName::Sparge && extendable(&output, config, &input)? {
                     // The finished run goes on as a paused one (a stage never
                     // replaces what it reads), so an interruption leaves it resumable.
                     std::fs::rename(&output, &periodic)
@@ -209,8 +209,8 @@ pub fn run_pipeline_from(
                         std::fs::remove_file(&sidecar)
                             .with_context(|| format!("removing {}", sidecar.display()))?;
                     }
+                    resume = true;
                 }
-                let resume = continuable(&periodic, config, stage);
                 let options = StageOptions {
                     input: if resume { periodic.clone() } else { input },
                     resume,
