@@ -18,7 +18,7 @@ pub use describe::annotate;
 pub use error::{ConfigError, ErrorOrigin};
 pub(crate) use load::parse_typed;
 pub use load::{key_error, load, load_str, load_with_source, to_yaml, ConfigSource};
-pub use overrides::TAG_KEYS;
+pub use overrides::{set_writes, TAG_KEYS};
 pub use renamed::RENAMED;
 pub use schema::*;
 pub use tree::Node;

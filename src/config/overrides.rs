@@ -18,6 +18,13 @@ use super::tree::{key_at, parse_tree, Entry, Node};
 /// (Paths, not names: `nozzle.mode` is a plain key beside the nozzle's others.)
 pub const TAG_KEYS: &[&str] = &["soil.size.kind", "bubble.size.kind", "numerics.time_step.mode"];
 
+/// Whether the `--set` argument `arg` writes the dotted key `key` or a section
+/// holding it, its key given by its current name or an old one (false when `arg`
+/// does not parse: loading it reports that).
+pub fn set_writes(arg: &str, key: &str) -> bool {
+    Override::parse(arg).is_ok_and(|o| o.covers(key))
+}
+
 /// One parsed `--set` argument.
 pub(super) struct Override {
     pub(super) arg: String,

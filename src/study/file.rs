@@ -207,11 +207,10 @@ pub fn load_study_str(text: &str, path: &Path, sets: &[String]) -> Result<Study,
         );
     }
     for arg in sets {
-        let key = arg.split_once('=').map_or(arg.as_str(), |(k, _)| k.trim());
-        if keys.iter().any(|k| k == key) {
+        if let Some(key) = keys.iter().find(|k| crate::config::set_writes(arg, k)) {
             return Err(ConfigError {
                 origin: ErrorOrigin::Set { arg: arg.clone() },
-                key: Some(key.to_string()),
+                key: Some(key.clone()),
                 value: None,
                 message: format!(
                     "is an axis of {name}: every case sets its own; change the axis in the file"
@@ -693,6 +692,18 @@ output_dir: out/s
             e.to_string(),
             "--set seed=3: seed: is an axis of s.yaml: every case sets its own; change the axis in the file"
         );
+        // The axis key under its old name, or a section holding it, is the axis too.
+        let nozzle = format!("{BASE}axes:\n  - {{key: nozzle.size_m, values: [[0.01, 0.01, 0.01]]}}\n");
+        for arg in [
+            "sparge.nozzle_size_m=[0.02, 0.01, 0.01]",
+            "nozzle={size_m: [0.02, 0.01, 0.01]}",
+        ] {
+            let e = load_study_str(&nozzle, Path::new("s.yaml"), &[arg.to_string()]).unwrap_err();
+            assert_eq!(
+                e.to_string(),
+                format!("--set {arg}: nozzle.size_m: is an axis of s.yaml: every case sets its own; change the axis in the file")
+            );
+        }
         let e =
             load_study_str(&text, Path::new("s.yaml"), &["sparge.max_time_s=-1".to_string()]).unwrap_err();
         assert!(
