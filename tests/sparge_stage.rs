@@ -661,3 +661,71 @@ fn a_fresh_run_does_not_replace_a_paused_runs_checkpoint_without_force() {
     (forced.force, forced.stop_at_step) = (true, Some(5));
     assert!(matches!(sparge(&forced), Ok(SpargeEnd::Paused { step: 5, .. })));
 }
+
+/// `sparge.time_step` is the sparge's own step over the pipeline's
+/// `numerics.time_step`: a run of the shared sample takes the step it gives (auto at
+/// twice the safety: twice the shared run's step; fixed: that step), and the sample
+/// it starts from serves it unchanged (the settle fingerprint ignores the key, so a
+/// study with the sparge's step as an axis settles its samples once).
+#[test]
+fn the_sparge_takes_its_own_time_step_and_keeps_the_sample() {
+    use sparge_pipe::config::{StageName, TimeStepConfig};
+    use sparge_pipe::stages::fingerprint::fingerprint;
+    let s = shared();
+    let shared_dt = s.result.ckpt.state.dt_s;
+    let TimeStepConfig::Auto { safety } = s.config.numerics.time_step else {
+        panic!("the shared run takes an automatic step");
+    };
+    for (name, choice, dt) in [
+        (
+            "own_step_auto",
+            TimeStepConfig::Auto { safety: 2.0 * safety },
+            2.0 * shared_dt,
+        ),
+        (
+            "own_step_fixed",
+            TimeStepConfig::Fixed {
+                dt_s: 0.75 * shared_dt,
+                unchecked: false,
+            },
+            0.75 * shared_dt,
+        ),
+    ] {
+        let mut c = s.config.clone();
+        c.sparge.time_step = Some(choice);
+        c.sparge.max_time_s = 5.0 * shared_dt;
+        let (report, output) = variant_run(name, c.clone());
+        let result = read_sparge(&output);
+        assert_eq!(result.ckpt.state.dt_s, dt, "{name}");
+        let steps = report.steps as f64;
+        assert!(
+            steps * dt >= c.sparge.max_time_s * (1.0 - 1e-12) && (steps - 1.0) * dt < c.sparge.max_time_s,
+            "{name}: {steps} steps of {dt:e} s to {} s",
+            c.sparge.max_time_s
+        );
+        assert_eq!(
+            fingerprint(&c, StageName::Settle),
+            fingerprint(&s.config, StageName::Settle),
+            "{name}: the sample is the shared run's"
+        );
+        assert_ne!(
+            fingerprint(&c, StageName::Sparge),
+            fingerprint(&s.config, StageName::Sparge),
+            "{name}: a sparge result of another step is another result"
+        );
+    }
+    // Unset, the key is not written: a sparge fingerprint stays what it was before
+    // the key existed, and results made then are still found.
+    let unset = fingerprint(&s.config, StageName::Sparge);
+    let sparge_section: Vec<&str> = unset
+        .lines()
+        .skip_while(|l| *l != "sparge:")
+        .skip(1)
+        .take_while(|l| l.starts_with(' '))
+        .collect();
+    assert!(sparge_section.len() > 5, "{unset}");
+    assert!(
+        !sparge_section.iter().any(|l| l.contains("time_step")),
+        "{sparge_section:?}"
+    );
+}

@@ -471,7 +471,10 @@ numerics:
 
     #[test]
     fn tag_keys_are_keys_of_the_resolved_configuration() {
-        let tree = parse_tree(&to_yaml(&Config::default())).unwrap();
+        let mut c = Config::default();
+        // An optional section is written only when set.
+        c.sparge.time_step = Some(TimeStepConfig::default());
+        let tree = parse_tree(&to_yaml(&c)).unwrap();
         for key in crate::config::TAG_KEYS {
             assert!(tree.find(key).is_some(), "{key}");
         }

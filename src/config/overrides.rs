@@ -16,7 +16,12 @@ use super::tree::{key_at, parse_tree, Entry, Node};
 /// (`#[serde(tag = ...)]`), as dotted paths. A `--set` that changes one of them
 /// clears the other keys of its section, since they belonged to the old variant.
 /// (Paths, not names: `nozzle.mode` is a plain key beside the nozzle's others.)
-pub const TAG_KEYS: &[&str] = &["soil.size.kind", "bubble.size.kind", "numerics.time_step.mode"];
+pub const TAG_KEYS: &[&str] = &[
+    "soil.size.kind",
+    "bubble.size.kind",
+    "numerics.time_step.mode",
+    "sparge.time_step.mode",
+];
 
 /// Whether the `--set` argument `arg` writes the dotted key `key` or a section
 /// holding it, its key given by its current name or an old one (false when `arg`

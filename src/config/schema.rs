@@ -681,6 +681,11 @@ pub struct SpargeConfig {
     pub counters_every_steps: u64,
     /// Simulated time between checkpoints (each with a bubble snapshot), s. Default 0.05.
     pub checkpoint_interval_s: f64,
+    /// The sparge stage's own time step, in place of `numerics.time_step` (which the
+    /// pack and settle of the same pipeline keep, so one sample serves sparges of any
+    /// step). Default: none, the step of `numerics.time_step`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_step: Option<TimeStepConfig>,
 }
 
 impl Default for SpargeConfig {
@@ -699,6 +704,7 @@ impl Default for SpargeConfig {
             trajectory_every_steps: 1000,
             counters_every_steps: 100,
             checkpoint_interval_s: 0.05,
+            time_step: None,
         }
     }
 }

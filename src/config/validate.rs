@@ -149,19 +149,25 @@ fn check_contact(key: &str, p: &ContactParams) -> Check {
     damping(&format!("{key}.shear_damping_ratio"), p.shear_damping_ratio)
 }
 
-fn check_numerics(n: &NumericsConfig) -> Check {
-    match n.time_step {
+/// A time step choice at `key` (`numerics.time_step`, `sparge.time_step`).
+fn check_time_step(key: &str, t: &TimeStepConfig) -> Check {
+    match *t {
         TimeStepConfig::Auto { safety } => {
             if !(safety > 0.0 && safety <= 1.0) {
                 return fail(
-                    "numerics.time_step.safety",
+                    &format!("{key}.safety"),
                     num(safety),
                     "must be in (0, 1] (dimensionless, a fraction of the critical step max(sqrt(m_c/k_n), c_c/k_n))",
                 );
             }
+            Ok(())
         }
-        TimeStepConfig::Fixed { dt_s, .. } => positive("numerics.time_step.dt_s", dt_s, "s")?,
+        TimeStepConfig::Fixed { dt_s, .. } => positive(&format!("{key}.dt_s"), dt_s, "s"),
     }
+}
+
+fn check_numerics(n: &NumericsConfig) -> Check {
+    check_time_step("numerics.time_step", &n.time_step)?;
     positive(
         "numerics.skin_fraction",
         n.skin_fraction,
@@ -426,7 +432,11 @@ fn check_sparge(s: &SpargeConfig) -> Check {
             return fail(key, "0".into(), format!("must be > 0 ({unit})"));
         }
     }
-    positive("sparge.checkpoint_interval_s", s.checkpoint_interval_s, "s")
+    positive("sparge.checkpoint_interval_s", s.checkpoint_interval_s, "s")?;
+    match &s.time_step {
+        Some(t) => check_time_step("sparge.time_step", t),
+        None => Ok(()),
+    }
 }
 
 fn check_output(o: &OutputConfig) -> Check {
@@ -543,6 +553,15 @@ mod tests {
         let mut c = Config::default();
         c.numerics.time_step = TimeStepConfig::Auto { safety: 1.5 };
         assert_eq!(key_of(&c), "numerics.time_step.safety");
+
+        let mut c = Config::default();
+        c.sparge.time_step = Some(TimeStepConfig::Auto { safety: 0.0 });
+        assert_eq!(key_of(&c), "sparge.time_step.safety");
+        c.sparge.time_step = Some(TimeStepConfig::Fixed {
+            dt_s: -1e-6,
+            unchecked: false,
+        });
+        assert_eq!(key_of(&c), "sparge.time_step.dt_s");
 
         let mut c = Config::default();
         c.pack.amount = PackAmount::Porosity(1.0);

@@ -273,13 +273,24 @@ pub fn child_provenance(
     })
 }
 
-/// The time step of `config` for these particles in `scene`
+/// The time step of `config`'s `numerics.time_step` for these particles in `scene`
 /// ([`engine::choose_time_step_s`]); a fixed step above the stable limit is an
 /// error naming its key.
 pub fn time_step_s(config: &Config, particles: &Particles, scene: &Scene) -> anyhow::Result<f64> {
-    engine::choose_time_step_s(&config.numerics.time_step, particles, scene).map_err(|e| match e {
+    time_step_of_s("numerics.time_step", &config.numerics.time_step, particles, scene)
+}
+
+/// The step `choice` (the configuration's key `key`) gives for these particles in
+/// `scene`; a fixed step above the stable limit is an error naming `key.dt_s`.
+pub fn time_step_of_s(
+    key: &str,
+    choice: &crate::config::TimeStepConfig,
+    particles: &Particles,
+    scene: &Scene,
+) -> anyhow::Result<f64> {
+    engine::choose_time_step_s(choice, particles, scene).map_err(|e| match e {
         TimeStepError::AboveCritical { .. } => {
-            crate::config::key_error("configuration", None, "numerics.time_step.dt_s", e.to_string()).into()
+            crate::config::key_error("configuration", None, &format!("{key}.dt_s"), e.to_string()).into()
         }
         TimeStepError::NothingMoves => e.into(),
     })

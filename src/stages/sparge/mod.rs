@@ -23,7 +23,7 @@ use super::driver::{self, DynamicStage, Flow, Limits, MadeWith};
 pub use super::periodic_path;
 use super::{child_provenance, refuse_overwrite_run, StageEnd, StageOptions};
 use crate::checkpoint::{self, Checkpoint, RngState, Stage, Status};
-use crate::config::{self, Config, FullNozzle, NozzleMode, SizeDistribution, SoilMotion};
+use crate::config::{self, Config, FullNozzle, NozzleMode, SizeDistribution, SoilMotion, TimeStepConfig};
 use crate::engine::{ContactState, Engine, ForceBalance, PhaseTimers, State};
 use crate::math::{Aabb, Vec3};
 use crate::particles::{ParticleKind, Particles};
@@ -401,8 +401,9 @@ impl Run {
     }
 }
 
-/// The time step for the soil skeleton and the bubbles of `config` (probing the
-/// lightest and the largest bubble, since none is in the box yet).
+/// The time step for the soil skeleton and the bubbles of `config`, from
+/// `sparge.time_step` if given, else `numerics.time_step` (probing the lightest and
+/// the largest bubble, since none is in the box yet).
 fn sparge_time_step_s(config: &Config, soil: &Particles, scene: &Scene) -> anyhow::Result<f64> {
     let mut probe = soil.clone();
     let id = probe.next_id();
@@ -419,7 +420,17 @@ fn sparge_time_step_s(config: &Config, soil: &Particles, scene: &Scene) -> anyho
             false,
         );
     }
-    super::time_step_s(config, &probe, scene)
+    let (key, choice) = time_step_choice(config);
+    super::time_step_of_s(key, choice, &probe, scene)
+}
+
+/// The sparge stage's time-step choice and the key that configures it:
+/// `sparge.time_step` when given, else the pipeline's `numerics.time_step`.
+fn time_step_choice(config: &Config) -> (&'static str, &TimeStepConfig) {
+    match &config.sparge.time_step {
+        Some(choice) => ("sparge.time_step", choice),
+        None => ("numerics.time_step", &config.numerics.time_step),
+    }
 }
 
 /// Runs `sparge`.
@@ -592,8 +603,9 @@ impl DynamicStage for Run {
                 "bubble {particle_id} was injected {steps_ago:.0} {steps} before, where it may overlap its \
                  neighbours by up to {fraction} of its radius (sparge.max_injection_overlap_fraction): released \
                  from an overlap δ a bubble leaves at about δ·sqrt(k_n/m), and the distance it moves in a step \
-                 grows with the step: lower numerics.time_step.safety (docs/MODEL.md, \"Time step\") or the \
-                 overlap fraction"
+                 grows with the step: lower {}.safety (docs/MODEL.md, \"Time step\") or the overlap \
+                 fraction",
+                time_step_choice(&self.config).0
             )
         })
     }
