@@ -199,8 +199,9 @@ pub struct Engine {
     new_index: Vec<u32>,
     gone: Vec<usize>,
     /// The two largest squared displacements from the neighbour lists' reference
-    /// positions, found by the last step's integration; `None` once the particles
-    /// or the lists were changed outside a step (the check then measures them).
+    /// positions, found by the last step's integration (bounds of them after an
+    /// injection or a removal); `None` once the particles or the lists were changed
+    /// otherwise outside a step (the check then measures them).
     top_displacement_sq: Option<[f64; 2]>,
     /// Time spent per phase so far.
     pub timers: PhaseTimers,
@@ -339,7 +340,9 @@ impl Engine {
         velocity_m_s: crate::math::Vec3,
         fixed: bool,
     ) {
-        self.top_displacement_sq = None;
+        // The last step's largest displacements stand: the new particle is listed
+        // where it is, at displacement zero (and if it cannot be, the lists' length
+        // no longer matches and the next step rebuilds them).
         self.state
             .particles
             .push(id, kind, radius_m, mass_kg, position_m, velocity_m_s, fixed);
@@ -361,7 +364,8 @@ impl Engine {
     /// Removes the particles with `keep[i] == false`, keeping the neighbour lists
     /// and contact history of the others without a rebuild where possible.
     pub fn remove_particles(&mut self, keep: &[bool]) {
-        self.top_displacement_sq = None;
+        // The last step's largest displacements still bound those of the particles
+        // that stay (a removal can only lower them), so the next check needs no pass.
         let removal = Removal::new(keep, &mut self.new_index, &mut self.gone);
         self.state.particles.drop_at(removal.gone);
         if self.neighbours.remove(&removal) {
@@ -386,5 +390,90 @@ impl Engine {
         let history = self.slots.export();
         self.slots = ContactSlots::from_history(history);
         self.neighbours.invalidate();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+    use crate::math::Vec3;
+    use crate::particles::ParticleKind;
+    use rand::{Rng, SeedableRng};
+
+    /// Every touching pair of `engine`'s particles is among its candidates; returns
+    /// how many there are.
+    fn assert_touching_listed(engine: &Engine, when: &str) -> usize {
+        let p = &engine.state.particles;
+        let mut count = 0;
+        for j in 0..p.len() {
+            for i in 0..j {
+                let touching = (p.position_m[j] - p.position_m[i]).norm() < p.radius_m[i] + p.radius_m[j];
+                if touching && !(p.fixed[i] && p.fixed[j]) {
+                    count += 1;
+                    assert!(
+                        engine.neighbours.pairs.contains(&(i as u32, j as u32)),
+                        "{when}: touching pair ({i}, {j}) not listed"
+                    );
+                }
+            }
+        }
+        count
+    }
+
+    /// An injection or a removal between steps keeps the last step's largest
+    /// displacements as the next check's bound (no pass over every particle): the new
+    /// particle sits at its reference, a removed one can only lower the maximum. Fast
+    /// particles crossing a crowd then still have every contact listed, step by step.
+    #[test]
+    fn the_displacement_bound_survives_injection_and_removal() {
+        let config = Config::default();
+        let (r, dt) = (1e-3, 2e-6);
+        let scene = Scene::from_config(&config, 0.0, r);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut particles = Particles::default();
+        let mass = 1.2 * crate::physics::fluid::sphere_volume_m3(r);
+        let at = |rng: &mut rand_chacha::ChaCha8Rng| {
+            Vec3::new(
+                rng.random_range(-0.01..0.01),
+                rng.random_range(-0.01..0.01),
+                rng.random_range(0.1..0.12),
+            )
+        };
+        for id in 0..150 {
+            let v = Vec3::new(
+                rng.random_range(-5.0..5.0),
+                rng.random_range(-5.0..5.0),
+                rng.random_range(-5.0..5.0),
+            );
+            particles.push(id, ParticleKind::Bubble, r, mass, at(&mut rng), v, false);
+        }
+        let state = State {
+            particles,
+            step: 0,
+            time_s: 0.0,
+            dt_s: dt,
+        };
+        let mut engine = Engine::new(scene, state, ContactState::default());
+        let (mut next_id, mut contacts) = (150, 0);
+        for step in 0..300 {
+            engine.step(false).expect("stable");
+            contacts += assert_touching_listed(&engine, &format!("step {step}"));
+            // One injection each step: the check after it must still see the others move.
+            let v = Vec3::new(0.0, 0.0, 20.0);
+            engine.push_particle(next_id, ParticleKind::Bubble, r, mass, at(&mut rng), v, false);
+            next_id += 1;
+            assert!(
+                engine.top_displacement_sq.is_some(),
+                "an injection keeps the bound"
+            );
+            if step % 7 == 0 {
+                let n = engine.state.particles.len();
+                let keep: Vec<bool> = (0..n).map(|i| i % 40 != step % 40).collect();
+                engine.remove_particles(&keep);
+            }
+        }
+        assert!(contacts > 300, "{contacts} contacts seen");
+        assert!(engine.timers.neighbour_relists + engine.timers.neighbour_builds > 10);
     }
 }
