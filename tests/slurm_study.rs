@@ -97,14 +97,13 @@ fn a_study_runs_as_a_slurm_job_array_with_a_dependent_collect_job() {
     );
     let conf = cluster_dir.join("slurm.conf");
     // Sparged for 0.02 s (about a second per case), so that task 0 is still
-    // sparging when its signal comes.
-    let study = include_str!("../pipelines/demo-study.yaml").replace(
-        "max_time_s: 0.01\n    checkpoint_interval_s: 0.005",
-        "max_time_s: 0.02\n    checkpoint_interval_s: 0.005",
-    );
+    // sparging when its signal comes; set by `submit --set`, which must reach the
+    // tasks and the collect job alike (else collect finds the cases changed).
+    let study = include_str!("../pipelines/demo-study.yaml");
+    assert!(study.contains("max_time_s: 0.01\n    checkpoint_interval_s: 0.005"));
     std::fs::write(dir.join("study.yaml"), study).unwrap();
     let submit = Command::new(script("submit"))
-        .arg("study.yaml")
+        .args(["study.yaml", "--set", "sparge.max_time_s=0.02"])
         .current_dir(dir)
         .env("SLURM_CONF", &conf)
         .env("SPARGE_PIPE", support::binary::BIN)

@@ -8,10 +8,12 @@
 #SBATCH --output=slurm-%j-collect.out
 #SBATCH --cpus-per-task=1
 set -u
-study="${1:?usage: sbatch collect.sbatch STUDY.yaml}"
+study="${1:?usage: sbatch collect.sbatch STUDY.yaml [--set KEY=VALUE ...]}"
+shift
 bin="${SPARGE_PIPE:-sparge-pipe}"
-"$bin" study collect "$study" || exit $?
-status_line=$("$bin" study status "$study") || exit $?
+# "$@": the submission's --sets, as its tasks ran them.
+"$bin" study collect "$study" "$@" || exit $?
+status_line=$("$bin" study status "$study" "$@") || exit $?
 echo "$status_line"
 case "$(echo "$status_line" | head -1)" in
 *" 0 paused, 0 running, 0 failed, 0 changed, 0 missing"*) exit 0 ;;

@@ -1,10 +1,11 @@
 #!/bin/bash
 # One task of a study as a SLURM job array: task i runs case i of the study file.
 #
-#   scripts/slurm/submit STUDY.yaml [SBATCH OPTIONS...]   (array + dependent collect)
+#   scripts/slurm/submit STUDY.yaml [--set KEY=VALUE ...] [SBATCH OPTIONS...]
+#   (array + dependent collect)
 # or by hand:
-#   sbatch --array=0-$((N-1)) scripts/slurm/study.sbatch STUDY.yaml
-#   (N: the first line of `sparge-pipe study plan STUDY.yaml`)
+#   sbatch --array=0-$((N-1)) scripts/slurm/study.sbatch STUDY.yaml [--set KEY=VALUE ...]
+#   (N: the first line of `sparge-pipe study plan STUDY.yaml [--set ...]`)
 #
 # Five minutes before the time limit SLURM sends SIGTERM to this script (--signal),
 # which passes it on: the running stage pauses with a periodic checkpoint and
@@ -19,11 +20,13 @@
 #SBATCH --output=slurm-%A_%a.out
 #SBATCH --cpus-per-task=1
 set -u
-study="${1:?usage: sbatch --array=0-N study.sbatch STUDY.yaml}"
+study="${1:?usage: sbatch --array=0-N study.sbatch STUDY.yaml [--set KEY=VALUE ...]}"
+shift
 bin="${SPARGE_PIPE:-sparge-pipe}"
 task="${SLURM_ARRAY_TASK_ID:?not an array task: submit with --array}"
+# "$@": the submission's --sets, the same for every study command of it.
 # shellcheck disable=SC2086 # SPARGE_STUDY_ARGS is a list of words
-"$bin" --threads "${SLURM_CPUS_PER_TASK:-1}" study run "$study" --task "$task" ${SPARGE_STUDY_ARGS:-} &
+"$bin" --threads "${SLURM_CPUS_PER_TASK:-1}" study run "$study" --task "$task" "$@" ${SPARGE_STUDY_ARGS:-} &
 pid=$!
 trap 'kill -TERM "$pid" 2>/dev/null' TERM
 wait "$pid"
