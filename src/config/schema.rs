@@ -351,7 +351,8 @@ impl Default for TimeStepConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct NumericsConfig {
-    /// Time step choice. Default auto with safety 0.05.
+    /// Time step choice. Default auto with safety 0.05. The sparge stage takes
+    /// `sparge.time_step` instead when that is set (same form; unset by default).
     pub time_step: TimeStepConfig,
     /// Narrowest Verlet skin, as a fraction of the smallest radius. Default 0.4. The
     /// lists widen it (up to 3×) while particles leave it within a few steps and
